@@ -1,0 +1,128 @@
+"""Ray actors: thin shells around the plain classes in workers/ (Ray is transport).
+
+PolicyReplica hosts a policy + PCD decoder; MaskerService hosts one masker session per running
+trial (tracker state is per episode); SimulatorWorker owns one ManiSkill env per task and runs
+whole episodes, calling the other two. Every remote wait has a timeout.
+"""
+
+from __future__ import annotations
+
+import os
+
+import ray
+
+CALL_TIMEOUT_S = 60.0
+
+
+class PolicyReplicaImpl:
+    def __init__(self, family: str, checkpoint: str, threads: int = 1):
+        from workers.policies import load_policy
+        from workers.pcd.plugin import PCDTokenAgent
+        from workers.runtime import set_threads
+
+        set_threads(threads)
+        self.agent = PCDTokenAgent(load_policy(family, checkpoint))
+
+    def act(self, obs, masked_obs, instruction, decoder):
+        return self.agent.act(obs, masked_obs, instruction, decoder)
+
+    def pid(self) -> int:
+        return os.getpid()
+
+
+class MaskerServiceImpl:
+    def __init__(self, threads: int = 1):
+        import cv2
+
+        cv2.setNumThreads(threads)
+        self.sessions: dict[str, object] = {}
+
+    def reset(self, key: str, name: str, options: dict, first_obs, instruction: str, objects) -> None:
+        from workers.maskers import MASKERS
+
+        masker = MASKERS.get(name)(**options)
+        masker.reset(first_obs, instruction, tuple(objects))
+        self.sessions[key] = masker
+
+    def mask(self, key: str, obs):
+        return self.sessions[key].mask(obs)
+
+    def close(self, key: str) -> None:
+        self.sessions.pop(key, None)
+
+
+class RemoteAgent:
+    """The agent contract over a PolicyReplica handle."""
+
+    def __init__(self, handle):
+        self.handle = handle
+
+    def act(self, obs, masked_obs, instruction, decoder):
+        return ray.get(self.handle.act.remote(obs, masked_obs, instruction, decoder), timeout=CALL_TIMEOUT_S)
+
+
+class RemoteMasker:
+    """The masker contract over a MaskerService handle, for one trial's session."""
+
+    def __init__(self, handle, key: str, name: str, options: dict):
+        self.handle, self.key, self.name, self.options = handle, key, name, options
+
+    def reset(self, first_obs, instruction, objects) -> None:
+        ray.get(self.handle.reset.remote(self.key, self.name, self.options, first_obs, instruction, objects),
+                timeout=CALL_TIMEOUT_S)
+
+    def mask(self, obs):
+        return ray.get(self.handle.mask.remote(self.key, obs), timeout=CALL_TIMEOUT_S)
+
+    def close(self) -> None:
+        self.handle.close.remote(self.key)
+
+
+class SimulatorWorkerImpl:
+    def __init__(self, policies: dict, masker, image_size: int = 128):
+        from workers.runtime import ensure_render_env, set_threads
+
+        ensure_render_env(reexec=False)
+        set_threads(1)
+        self.policies, self.masker, self.image_size = policies, masker, image_size
+        self.sims: dict[str, object] = {}
+        self.trials_run = 0
+
+    def _sim(self, task: str):
+        if task not in self.sims:
+            from workers.simulators.maniskill import ManiSkillSimulator
+
+            self.sims[task] = ManiSkillSimulator(task, image_size=self.image_size)
+        return self.sims[task]
+
+    def run_trial(self, spec_json: str) -> dict:
+        from orchestrator.spec import TrialSpec
+        from workers.rollout import EpisodeSpec, rollout
+
+        spec = TrialSpec.from_json(spec_json)
+        masker = None
+        if spec.method == "pcd":
+            masker = RemoteMasker(self.masker, spec.trial_id, spec.masker, {"inpainter": spec.inpainter})
+        try:
+            result = rollout(self._sim(spec.task), RemoteAgent(self.policies[spec.policy]), masker,
+                             EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None))
+        finally:
+            if masker is not None:
+                masker.close()
+        self.trials_run += 1
+        out = result.to_dict()
+        out["worker_pid"] = os.getpid()
+        return out
+
+    def pid(self) -> int:
+        return os.getpid()
+
+    def exit(self) -> None:
+        for sim in self.sims.values():
+            sim.close()
+        ray.actor.exit_actor()
+
+
+PolicyReplica = ray.remote(PolicyReplicaImpl)
+MaskerService = ray.remote(MaskerServiceImpl)
+SimulatorWorker = ray.remote(SimulatorWorkerImpl)

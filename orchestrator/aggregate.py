@@ -1,0 +1,79 @@
+"""Per-cell success rates with Wilson 95% intervals (scipy's binomtest), any-step and final-step."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+from scipy.stats import binomtest
+
+from orchestrator.spec import TrialSpec
+
+
+@dataclass(frozen=True)
+class Rate:
+    k: int
+    n: int
+    low: float
+    high: float
+
+    @property
+    def rate(self) -> float:
+        return self.k / self.n if self.n else float("nan")
+
+    def __str__(self) -> str:
+        return f"{100 * self.rate:5.1f}% [{100 * self.low:4.1f}, {100 * self.high:5.1f}] ({self.k}/{self.n})"
+
+
+def wilson(k: int, n: int, confidence: float = 0.95) -> Rate:
+    if n == 0:
+        return Rate(0, 0, float("nan"), float("nan"))
+    ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return Rate(k, n, float(ci.low), float(ci.high))
+
+
+@dataclass(frozen=True)
+class CellSummary:
+    task: str
+    policy: str
+    method: str
+    alpha: float
+    masker: str | None
+    inpainter: str | None
+    decoder_preset: str
+    any_step: Rate
+    final_step: Rate
+    mask_failure_rate: float
+    policy_ms: float
+    step_ms: float
+
+
+def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
+    cells: dict[tuple, list[dict]] = defaultdict(list)
+    for spec, res in results:
+        cells[spec.cell].append(res)
+    out = []
+    for cell, rows in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        n = len(rows)
+        steps = sum(r["steps"] for r in rows)
+        mean = lambda key: sum(r["timings_ms"].get(key, 0.0) * r["steps"] for r in rows) / max(steps, 1)  # noqa: E731
+        out.append(CellSummary(
+            *cell,
+            any_step=wilson(sum(r["success_any"] for r in rows), n),
+            final_step=wilson(sum(r["success_final"] for r in rows), n),
+            mask_failure_rate=sum(r["mask_failures"] for r in rows) / max(steps, 1),
+            policy_ms=mean("policy_ms"),
+            step_ms=sum(mean(k) for k in ("policy_ms", "mask_ms", "env_ms")),
+        ))
+    return out
+
+
+def format_table(cells: list[CellSummary]) -> str:
+    from tabulate import tabulate
+
+    rows = [[c.task, c.policy, c.method, "-" if c.method == "base" else f"{c.alpha:g}",
+             c.masker or "-", c.inpainter or "-", str(c.any_step), str(c.final_step),
+             f"{100 * c.mask_failure_rate:.1f}%", f"{c.policy_ms:.1f}", f"{c.step_ms:.1f}"] for c in cells]
+    headers = ["task", "policy", "method", "alpha", "masker", "inpaint", "success any-step (95% Wilson CI)",
+               "success final-step (95% CI)", "mask fail", "policy ms", "step ms"]
+    return tabulate(rows, headers=headers, tablefmt="github")

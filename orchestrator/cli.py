@@ -1,0 +1,111 @@
+"""The `pcd` command line: record, train, sweep, status, report.
+
+Exit codes: 0 ok, 1 some trials failed, 2 bad input (config, paths, names), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _cmd_sweep(args) -> int:
+    from orchestrator.config import load_config
+    from orchestrator.sweep import dry_run, run_sweep
+
+    cfg = load_config(args.config)
+    if args.store:
+        cfg = cfg.model_copy(update={"store": str(Path(args.store).resolve())})
+    if args.dry_run:
+        print(dry_run(cfg))
+        return 0
+    return run_sweep(cfg)
+
+
+def _cmd_status(args) -> int:
+    from orchestrator.sweep import status_report
+
+    print(status_report(args.store))
+    return 0
+
+
+def _cmd_record(args) -> int:
+    from concurrent.futures import ProcessPoolExecutor
+
+    from workers.simulators.recorder import RecordConfig, record
+
+    cfg = RecordConfig(task=args.task, out_dir=args.out, episodes=args.episodes, noise=args.noise)
+    with ProcessPoolExecutor(args.workers) as pool:
+        done = list(pool.map(record, [cfg] * args.workers, range(args.workers), [args.workers] * args.workers))
+    recorded, failed = sum(d[0] for d in done), sum(d[1] for d in done)
+    print(f"recorded {recorded} new demonstrations ({failed} expert failures skipped) in {args.out}")
+    return 0
+
+
+def _cmd_train(args) -> int:
+    from workers.policies.ar.train import TrainConfig, train
+
+    if args.family != "ar":
+        raise SystemExit(f"pcd train: unknown family '{args.family}' (choices: ar)")
+    summary = train(TrainConfig(demos=args.demos, out=args.out, steps=args.steps, seed=args.seed,
+                                threads=args.threads, batch_size=args.batch_size))
+    print(f"wrote {args.out}: {summary['episodes']} episodes, {summary['frames']} frames, "
+          f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="pcd", description="Evaluate robot policies with Policy Contrastive Decoding.")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("sweep", help="run (or resume) a sweep config")
+    s.add_argument("config")
+    s.add_argument("--dry-run", action="store_true", help="print the grid and a sample of trials; run nothing")
+    s.add_argument("--store", help="override the config's SQLite store path")
+    s.set_defaults(func=_cmd_sweep)
+
+    s = sub.add_parser("status", help="progress and table of any store")
+    s.add_argument("store")
+    s.set_defaults(func=_cmd_status)
+
+    s = sub.add_parser("report", help="print the per-cell success table of a store")
+    s.add_argument("store")
+    s.set_defaults(func=_cmd_status)
+
+    s = sub.add_parser("record", help="record scripted-expert demonstrations (resumable)")
+    s.add_argument("--task", default="pick_cube")
+    s.add_argument("--episodes", type=int, default=400)
+    s.add_argument("--out", default=".cache/demos/pick_cube")
+    s.add_argument("--workers", type=int, default=2)
+    s.add_argument("--noise", type=float, default=0.1)
+    s.set_defaults(func=_cmd_record)
+
+    s = sub.add_parser("train", help="train a policy on recorded demonstrations")
+    s.add_argument("--family", default="ar")
+    s.add_argument("--demos", default=".cache/demos/pick_cube")
+    s.add_argument("--out", default="checkpoints/ar_pick_cube")
+    s.add_argument("--steps", type=int, default=4000)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--threads", type=int, default=2)
+    s.add_argument("--batch-size", type=int, default=64)
+    s.set_defaults(func=_cmd_train)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    from orchestrator.config import ConfigError
+    from workers.runtime import ensure_render_env
+
+    args = build_parser().parse_args(argv)
+    if args.command in ("sweep", "record") and not getattr(args, "dry_run", False):
+        ensure_render_env()  # may re-exec once so the software Vulkan libraries are found
+    try:
+        return args.func(args)
+    except (ConfigError, FileNotFoundError, KeyError) as err:
+        print(f"pcd {args.command}: {err.args[0] if err.args else err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

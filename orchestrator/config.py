@@ -1,0 +1,153 @@
+"""Sweep configs: YAML in, validated frozen values out, or an error that names file, field and value.
+
+    name: quickstart
+    store: runs/quickstart.sqlite
+    tasks: [pick_cube]
+    policies: {ar_pick_cube: checkpoints/ar_pick_cube}
+    grid: {method: [base, pcd], alpha: [0.5, 1.0], masker: [gt], inpainter: [telea]}
+    episodes: 4
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from orchestrator.spec import DECODER_PRESETS, METHODS
+from workers.runtime import PROJECT_ROOT
+
+KNOWN_TASKS = ("pick_cube",)  # kept in step with workers.simulators.tasks (checked by a test)
+KNOWN_MASKERS = ("gt",)
+KNOWN_INPAINTERS = ("telea", "ns")
+
+
+class ConfigError(ValueError):
+    """A sweep config that cannot run; the message names the file, the field and the value."""
+
+
+def _choice(value: str, choices: tuple[str, ...], what: str) -> str:
+    if value not in choices:
+        close = difflib.get_close_matches(value, choices, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise ValueError(f"unknown {what} '{value}'{hint} (choices: {', '.join(choices)})")
+    return value
+
+
+class Grid(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    method: list[str] = Field(default_factory=lambda: ["base", "pcd"], min_length=1)
+    alpha: list[float] = Field(default_factory=lambda: [1.0], min_length=1)
+    masker: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
+    inpainter: list[str] = Field(default_factory=lambda: ["telea"], min_length=1)
+    decoder_preset: list[str] = Field(default_factory=lambda: ["default"], min_length=1)
+
+    @field_validator("method")
+    @classmethod
+    def _methods(cls, v):
+        return [_choice(m, METHODS, "method") for m in v]
+
+    @field_validator("alpha")
+    @classmethod
+    def _alphas(cls, v):
+        for a in v:
+            if not a >= 0:
+                raise ValueError(f"alpha must be >= 0 (0 is the base policy), got {a}")
+        return v
+
+    @field_validator("masker")
+    @classmethod
+    def _maskers(cls, v):
+        return [_choice(m, KNOWN_MASKERS, "masker") for m in v]
+
+    @field_validator("inpainter")
+    @classmethod
+    def _inpainters(cls, v):
+        return [_choice(m, KNOWN_INPAINTERS, "inpainter") for m in v]
+
+    @field_validator("decoder_preset")
+    @classmethod
+    def _presets(cls, v):
+        return [_choice(m, DECODER_PRESETS, "decoder_preset") for m in v]
+
+
+class Resources(BaseModel):
+    """Raise ``simulators`` on bigger machines: one simulator worker holds one CPU and ~0.9 GB."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    simulators: int = Field(default=1, ge=1)
+    simulator_cpus: float = Field(default=1.0, gt=0)
+    policy_cpus: float = Field(default=0.5, gt=0)
+    masker_cpus: float = Field(default=0.5, gt=0)
+    max_attempts: int = Field(default=3, ge=1)
+    recycle_after: int = Field(default=50, ge=1)
+    trial_timeout_s: float = Field(default=600.0, gt=0)
+
+
+class Tracking(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    wandb: Literal["off", "offline", "online"] = "off"
+    project: str = "pcd"
+
+
+class SweepConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str = Field(min_length=1)
+    store: str
+    tasks: list[str] = Field(min_length=1)
+    policies: dict[str, str] = Field(min_length=1)
+    grid: Grid = Field(default_factory=Grid)
+    episodes: int = Field(ge=1)
+    seed_base: int = Field(default=0, ge=0)
+    resources: Resources = Field(default_factory=Resources)
+    tracking: Tracking = Field(default_factory=Tracking)
+
+    @field_validator("tasks")
+    @classmethod
+    def _tasks(cls, v):
+        return [_choice(t, KNOWN_TASKS, "task") for t in v]
+
+    def resolve(self, base: Path) -> "SweepConfig":
+        """Relative store and checkpoint paths are relative to the project root."""
+        def fix(p: str) -> str:
+            return p if Path(p).is_absolute() else str((base / p).resolve())
+
+        return self.model_copy(update={"store": fix(self.store),
+                                       "policies": {k: fix(v) for k, v in self.policies.items()}})
+
+
+def _format(err: ValidationError, path: Path) -> str:
+    lines = [f"{path}: invalid sweep config"]
+    for e in err.errors():
+        field = ".".join(str(x) for x in e["loc"]) or "(top level)"
+        msg = e["msg"].removeprefix("Value error, ")
+        value = e.get("input")
+        shown = "" if isinstance(value, dict) else f" (got {value!r})"
+        lines.append(f"  field '{field}': {msg}{shown}")
+    return "\n".join(lines)
+
+
+def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such sweep config")
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as err:
+        raise ConfigError(f"{path}: not valid YAML: {err}") from err
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: a sweep config is a YAML mapping, got {type(raw).__name__}")
+    try:
+        cfg = SweepConfig.model_validate(raw).resolve(root)
+    except ValidationError as err:
+        raise ConfigError(_format(err, path)) from err
+    for name, ckpt in cfg.policies.items():
+        if not ((Path(ckpt) / "config.json").is_file() and (Path(ckpt) / "model.safetensors").is_file()):
+            raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "
+                              f"(expected config.json + model.safetensors from `pcd train`)")
+    return cfg

@@ -1,0 +1,45 @@
+"""Grid expansion: a validated sweep config -> the list of trial specs, in a stable order.
+
+The base method ignores alpha, masker and inpainter, so its cells collapse to one per
+(task, policy, decoder preset); duplicates are removed by trial id.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+from functools import lru_cache
+from pathlib import Path
+
+from orchestrator.config import SweepConfig
+from orchestrator.spec import TrialSpec
+
+
+@lru_cache(maxsize=None)
+def weights_sha(checkpoint: str) -> str:
+    from workers.policies.base import WEIGHTS_FILE
+
+    return hashlib.sha256((Path(checkpoint) / WEIGHTS_FILE).read_bytes()).hexdigest()[:16]
+
+
+def expand(cfg: SweepConfig) -> list[TrialSpec]:
+    g = cfg.grid
+    specs: dict[str, TrialSpec] = {}
+    for task, (policy, ckpt), method, preset in itertools.product(
+            cfg.tasks, cfg.policies.items(), g.method, g.decoder_preset):
+        variants = [(0.0, None, None)] if method == "base" else list(
+            itertools.product(g.alpha, g.masker, g.inpainter))
+        for (alpha, masker, inpainter), episode in itertools.product(variants, range(cfg.episodes)):
+            spec = TrialSpec(task=task, policy=policy, policy_sha=weights_sha(ckpt), method=method, alpha=float(alpha),
+                             masker=masker, inpainter=inpainter,
+                             decoder_preset=preset if method == "pcd" else "default",
+                             episode=episode, seed=cfg.seed_base + episode)
+            specs.setdefault(spec.trial_id, spec)
+    return list(specs.values())
+
+
+def axis_sizes(cfg: SweepConfig) -> dict[str, int]:
+    g = cfg.grid
+    return {"task": len(cfg.tasks), "policy": len(cfg.policies), "method": len(g.method),
+            "alpha": len(g.alpha), "masker": len(g.masker), "inpainter": len(g.inpainter),
+            "decoder_preset": len(g.decoder_preset), "episodes": cfg.episodes}

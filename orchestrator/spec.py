@@ -1,0 +1,52 @@
+"""Trial specs: frozen, hashable, serialisable; the id is a hash of the content.
+
+Base and PCD trials of one cell share ``seed`` (paired comparisons): the seed depends on the
+episode index only, never on the method.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+
+METHODS = ("base", "pcd")
+DECODER_PRESETS = ("default", "reference")
+
+
+@dataclass(frozen=True)
+class TrialSpec:
+    task: str
+    policy: str
+    policy_sha: str  # content hash of the weights: ids stay stable wherever the checkout lives
+    method: str
+    alpha: float
+    masker: str | None
+    inpainter: str | None
+    decoder_preset: str
+    episode: int
+    seed: int
+
+    @property
+    def trial_id(self) -> str:
+        return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
+
+    @property
+    def cell(self) -> tuple:
+        """What a table row groups by: everything but the episode and its seed."""
+        return (self.task, self.policy, self.method, self.alpha, self.masker, self.inpainter, self.decoder_preset)
+
+    def to_json(self) -> str:
+        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+
+    @classmethod
+    def from_json(cls, text: str) -> "TrialSpec":
+        return cls(**json.loads(text))
+
+    def decoder(self):
+        from workers.pcd import TokenContrastConfig
+
+        alpha = self.alpha if self.method == "pcd" else 0.0
+        if self.decoder_preset == "reference":
+            return TokenContrastConfig.reference(alpha=alpha)
+        return TokenContrastConfig(alpha=alpha)

@@ -1,0 +1,118 @@
+"""The results store: SQLite in WAL mode, one row per trial, idempotent writes.
+
+A trial row moves pending -> running -> ok | failed. ``finish`` only ever writes a row that is
+not yet ``ok``, inside one transaction, so a trial lands exactly once however often it ran
+(retries, a resumed sweep, a duplicate result from a restarted actor). Readers (``pcd status``,
+dashboards) open the file read-only and can read while a sweep writes.
+
+    store = ResultStore("runs/quickstart.sqlite")
+    store.register(specs)               # new trials become pending; known ones are kept as they are
+    store.finish(trial_id, result)      # True the first time, False ever after
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import time
+from collections import Counter
+from pathlib import Path
+
+from orchestrator.spec import TrialSpec
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS trials (
+    trial_id    TEXT PRIMARY KEY,
+    sweep       TEXT NOT NULL,
+    spec        TEXT NOT NULL,
+    status      TEXT NOT NULL CHECK (status IN ('pending', 'running', 'ok', 'failed')),
+    attempts    INTEGER NOT NULL DEFAULT 0,
+    result      TEXT,
+    error       TEXT,
+    worker      TEXT,
+    created_at  REAL NOT NULL,
+    updated_at  REAL NOT NULL,
+    finished_at REAL
+);
+CREATE INDEX IF NOT EXISTS trials_status ON trials (status);
+"""
+
+
+class ResultStore:
+    def __init__(self, path: str | Path, readonly: bool = False):
+        self.path = Path(path)
+        if readonly:
+            if not self.path.is_file():
+                raise FileNotFoundError(f"no results store at {self.path}")
+            self.db = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
+            self.db.execute("PRAGMA journal_mode=WAL")
+            self.db.execute("PRAGMA synchronous=NORMAL")
+            self.db.executescript(SCHEMA)
+        self.db.row_factory = sqlite3.Row
+
+    def close(self) -> None:
+        self.db.close()
+
+    def register(self, sweep: str, specs: list[TrialSpec]) -> int:
+        """Add unseen trials as pending; returns how many were new."""
+        now = time.time()
+        with self.db:
+            before = self.db.total_changes
+            self.db.executemany(
+                "INSERT OR IGNORE INTO trials (trial_id, sweep, spec, status, created_at, updated_at) "
+                "VALUES (?, ?, ?, 'pending', ?, ?)",
+                [(s.trial_id, sweep, s.to_json(), now, now) for s in specs])
+            return self.db.total_changes - before
+
+    def todo(self, trial_ids: list[str], max_attempts: int) -> list[str]:
+        """Trials of this sweep still to run: not ok, and not failed for good."""
+        rows = self._rows(trial_ids)
+        return [t for t in trial_ids if t in rows and rows[t]["status"] != "ok"
+                and not (rows[t]["status"] == "failed" and rows[t]["attempts"] >= max_attempts)]
+
+    def start(self, trial_id: str, worker: str) -> int:
+        """Mark running and count the attempt; returns the attempt number."""
+        with self.db:
+            self.db.execute("UPDATE trials SET status='running', attempts=attempts+1, worker=?, updated_at=? "
+                            "WHERE trial_id=? AND status!='ok'", (worker, time.time(), trial_id))
+            return self.db.execute("SELECT attempts FROM trials WHERE trial_id=?", (trial_id,)).fetchone()[0]
+
+    def finish(self, trial_id: str, result: dict) -> bool:
+        now = time.time()
+        with self.db:
+            cur = self.db.execute(
+                "UPDATE trials SET status='ok', result=?, error=NULL, updated_at=?, finished_at=? "
+                "WHERE trial_id=? AND status!='ok'", (json.dumps(result, sort_keys=True), now, now, trial_id))
+            return cur.rowcount == 1
+
+    def fail(self, trial_id: str, error: str, final: bool) -> None:
+        """Record an error; ``final=False`` puts the trial back to pending for a retry."""
+        with self.db:
+            self.db.execute("UPDATE trials SET status=?, error=?, updated_at=? WHERE trial_id=? AND status!='ok'",
+                            ("failed" if final else "pending", error[-4000:], time.time(), trial_id))
+
+    def release_running(self) -> int:
+        """Trials left 'running' by a killed driver go back to pending (their attempt stays counted)."""
+        with self.db:
+            return self.db.execute("UPDATE trials SET status='pending' WHERE status='running'").rowcount
+
+    def _rows(self, trial_ids: list[str] | None = None) -> dict[str, sqlite3.Row]:
+        rows = self.db.execute("SELECT * FROM trials").fetchall()
+        wanted = None if trial_ids is None else set(trial_ids)
+        return {r["trial_id"]: r for r in rows if wanted is None or r["trial_id"] in wanted}
+
+    def counts(self, sweep: str | None = None) -> Counter:
+        q = "SELECT status, COUNT(*) FROM trials" + (" WHERE sweep=?" if sweep else "") + " GROUP BY status"
+        return Counter(dict(self.db.execute(q, (sweep,) if sweep else ()).fetchall()))
+
+    def results(self, sweep: str | None = None) -> list[tuple[TrialSpec, dict]]:
+        q = "SELECT spec, result FROM trials WHERE status='ok'" + (" AND sweep=?" if sweep else "")
+        return [(TrialSpec.from_json(s), json.loads(r)) for s, r in
+                self.db.execute(q + " ORDER BY trial_id", (sweep,) if sweep else ())]
+
+    def failures(self, sweep: str | None = None) -> list[tuple[str, int, str]]:
+        q = "SELECT trial_id, attempts, error FROM trials WHERE error IS NOT NULL" + (" AND sweep=?" if sweep else "")
+        return [tuple(r) for r in self.db.execute(q, (sweep,) if sweep else ())]

@@ -1,0 +1,104 @@
+"""`pcd sweep`: config -> grid -> store -> Ray actors -> scheduler -> table.
+
+Re-running the same command resumes: finished trials are skipped (the store is the ledger), trials a
+killed driver left 'running' go back to pending, and a finished sweep prints its table at once.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+from orchestrator.aggregate import format_table, summarise
+from orchestrator.config import SweepConfig
+from orchestrator.grid import axis_sizes, expand
+from orchestrator.store import ResultStore
+
+
+def dry_run(cfg: SweepConfig, sample: int = 5) -> str:
+    specs = expand(cfg)
+    lines = [f"sweep '{cfg.name}': {len(specs)} trials -> {cfg.store}",
+             "axes: " + ", ".join(f"{k}={v}" for k, v in axis_sizes(cfg).items())]
+    lines += [f"  {s.trial_id}  {s.to_json()}" for s in specs[:sample]]
+    return "\n".join(lines)
+
+
+def init_ray(cfg: SweepConfig) -> None:
+    import ray
+
+    if os.environ.get("RAY_ADDRESS"):  # inside `ray job submit` or pointed at a cluster
+        ray.init(address=os.environ["RAY_ADDRESS"], log_to_driver=False)
+        return
+    r = cfg.resources
+    ray.init(address="local", num_cpus=os.cpu_count() or 2, include_dashboard=False, log_to_driver=False,
+             resources={"simulator": r.simulators, "policy": len(cfg.policies), "masker": 1},
+             _node_ip_address="127.0.0.1")
+
+
+def start_services(cfg: SweepConfig):
+    from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker
+
+    r = cfg.resources
+    policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1}, name=None)
+                .remote("ar", ckpt, 1) for name, ckpt in cfg.policies.items()}
+    masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1}).remote(1)
+
+    def make_worker(name: str):
+        return SimulatorWorker.options(num_cpus=r.simulator_cpus, resources={"simulator": 1},
+                                       max_restarts=0, max_task_retries=0).remote(policies, masker)
+
+    return policies, masker, make_worker
+
+
+def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
+    from orchestrator.progress import Progress
+    from orchestrator.scheduler import Scheduler
+
+    specs = {s.trial_id: s for s in expand(cfg)}
+    store = ResultStore(cfg.store)
+    new = store.register(cfg.name, list(specs.values()))
+    store.release_running()
+    todo = store.todo(list(specs), cfg.resources.max_attempts)
+    print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "
+          f"{len(todo)} to run) -> {cfg.store}", file=out, flush=True)
+    status = 0
+    if todo:
+        import ray
+
+        started = time.time()
+        init_ray(cfg)
+        progress = Progress(len(todo), out)
+        try:
+            _, _, make_worker = start_services(cfg)
+            sched = Scheduler(store, specs, make_worker, num_workers=cfg.resources.simulators,
+                              max_attempts=cfg.resources.max_attempts,
+                              recycle_after=cfg.resources.recycle_after,
+                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=progress.event)
+            state = sched.run(todo)
+            status = 1 if state.failed else 0
+        except KeyboardInterrupt:
+            print("\ninterrupted: finished trials are stored; run the same command to resume", file=out)
+            status = 130
+        finally:
+            progress.close()
+            ray.shutdown()
+        print(f"ran {len(todo)} trials in {time.time() - started:.0f}s", file=out)
+    results = [(s, r) for s, r in store.results() if s.trial_id in specs]
+    print(format_table(summarise(results)), file=out)
+    for trial_id, attempts, error in store.failures(cfg.name):
+        if trial_id in specs:
+            print(f"  trial {trial_id} (attempts {attempts}): {error.splitlines()[-1] if error else ''}", file=out)
+    store.close()
+    return status
+
+
+def status_report(path: str | Path) -> str:
+    store = ResultStore(path, readonly=True)
+    counts = store.counts()
+    total = sum(counts.values())
+    lines = [f"{path}: {total} trials: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))]
+    lines.append(format_table(summarise(store.results())))
+    store.close()
+    return "\n".join(lines)

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# One-time (idempotent) set-up: .venv with all dependencies, software Vulkan, cache folders.
+# A second run takes about a second: it compares a stamp of the requirement files and exits.
+# Prints the path of the environment file that scripts/env.sh sources.
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$ROOT"
+export PCD_CACHE="${PCD_CACHE:-$ROOT/.cache}"
+mkdir -p "$PCD_CACHE"
+PY=${PYTHON:-python3}
+VENV="$ROOT/.venv"
+STAMP="$VENV/.pcd-setup-stamp"
+want=$(cat requirements/runtime.txt requirements/nodeps.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
+
+bash scripts/setup_vulkan.sh >/dev/null
+
+if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$want" ] && [ -x "$VENV/bin/python" ]; then
+  exit 0
+fi
+
+echo "[setup] creating/updating $VENV (first run: ~3 minutes)" >&2
+[ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
+pip=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
+"${pip[@]}" install --upgrade pip
+"${pip[@]}" install -r requirements/runtime.txt
+"${pip[@]}" install --no-deps -r requirements/nodeps.txt
+# sam2 compiles an optional CUDA extension unless told not to; it needs the installed torch to build.
+if ! "$VENV/bin/python" -c "import sam2" 2>/dev/null; then
+  SAM2_BUILD_CUDA=0 "${pip[@]}" install --no-deps --no-build-isolation sam2==1.1.0
+fi
+"${pip[@]}" install --no-deps -e .
+
+# Exactly one cv2 provider (see requirements/runtime.txt).
+if "$VENV/bin/python" -m pip show -q opencv-python >/dev/null 2>&1; then
+  echo "[setup] opencv-python (GUI build) crept in; replacing it with the headless build" >&2
+  "${pip[@]}" uninstall -y opencv-python
+  "${pip[@]}" install --force-reinstall --no-deps opencv-python-headless
+fi
+"$VENV/bin/python" -c "import cv2, torch, torchvision, ray, mani_skill, sapien, sam2, wandb" \
+  || { echo "[setup] import check failed" >&2; exit 1; }
+echo "$want" > "$STAMP"
+echo "[setup] done" >&2

@@ -1,0 +1,108 @@
+"""KDE-PM: the reference semantics against a plain re-derivation, plus the safe defaults."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from workers.pcd import KDEConfig, base_action, decode_samples
+from workers.pcd.kde import bandwidth
+
+N, T, D = 6, 2, 7
+samples = arrays(np.float64, (N, T, D), elements=st.floats(-1, 1, width=32))
+alphas = st.floats(0.0, 3.0)
+
+
+def naive_reference(x, xm, alpha, factor, keep):
+    """The authors' KDE-PM, element by element, with no vectorisation."""
+    n = x.shape[0]
+    out = np.zeros(x.shape[1:])
+    for t in range(x.shape[1]):
+        for d in range(x.shape[2]):
+            h = factor * 1.06 * np.std(x[:, t, d], ddof=1) * n ** (-0.2)
+            hm = factor * 1.06 * np.std(xm[:, t, d], ddof=1) * n ** (-0.2)
+            p = np.array([np.mean(np.exp(-0.5 * ((xj - x[:, t, d]) / h) ** 2)) / (h * np.sqrt(2 * np.pi))
+                          for xj in x[:, t, d]])
+            pm = np.array([np.mean(np.exp(-0.5 * ((xj - xm[:, t, d]) / hm) ** 2)) / (hm * np.sqrt(2 * np.pi))
+                           for xj in x[:, t, d]])
+            star = p * (p / pm) ** alpha
+            star[p < keep * p.max()] = 0
+            j = int(np.argmax(star)) if d < 6 else int(np.argmax(p))
+            out[t, d] = x[j, t, d]
+    return out
+
+
+@settings(max_examples=60)
+@given(samples, samples, alphas)
+def test_reference_preset_matches_the_reference_formula(x, xm, alpha):
+    spread = np.linspace(0, 0.5, N)[:, None, None]  # distinct samples: the reference needs std > 0
+    x, xm = x + spread, xm + spread[::-1]
+    cfg = KDEConfig.reference_octo(alpha=alpha)
+    with np.errstate(all="ignore"):
+        want = naive_reference(x, xm, alpha, 2.0, 0.5)
+    np.testing.assert_allclose(decode_samples(x, xm, cfg), want)
+
+
+@given(samples, samples)
+def test_alpha_zero_is_exactly_the_base_action_whatever_the_masked_samples(x, xm):
+    for cfg in (KDEConfig(alpha=0.0), KDEConfig.reference_pi0(alpha=0.0)):
+        with np.errstate(all="ignore"):
+            got = decode_samples(x, xm, cfg)
+            np.testing.assert_array_equal(got, base_action(x, cfg))
+            np.testing.assert_array_equal(got, decode_samples(x, None, cfg))
+
+
+@given(samples, st.one_of(samples, st.just(np.zeros((N, T, D))), st.just(np.full((N, T, D), 1e6))), alphas)
+def test_safe_default_never_returns_nan_and_picks_original_samples(x, xm, alpha):
+    got = decode_samples(x, xm, KDEConfig(alpha=alpha))
+    assert np.all(np.isfinite(got))
+    assert np.all(np.any(got[None] == x, axis=0)), "every element must be one of the original samples"
+
+
+def test_zero_variance_and_far_masked_samples_break_the_reference_but_not_the_default():
+    x = np.zeros((N, T, D))
+    xm = np.full((N, T, D), 50.0)  # p_masked underflows to 0 at every grid point
+    with np.errstate(all="ignore"):
+        ref = decode_samples(x + np.linspace(0, 1, N)[:, None, None], xm, KDEConfig.reference_octo())
+        assert np.all(np.isfinite(ref))  # inf p* still has an argmax ...
+        p_zero_var = decode_samples(x, xm, KDEConfig.reference_octo())  # ... but std = 0 gives NaN densities
+    assert np.all(p_zero_var == 0)  # argmax over NaN picks index 0, silently
+    safe = decode_samples(x, xm, KDEConfig())
+    np.testing.assert_array_equal(safe, np.zeros((T, D)))
+
+
+def test_contrast_prefers_samples_the_masked_policy_finds_unlikely():
+    rng = np.random.default_rng(0)
+    near = rng.normal(0.0, 0.05, (12, 1, 7))
+    far = rng.normal(0.6, 0.05, (12, 1, 7))
+    x = np.concatenate([near, far])  # bimodal: 0.0 and 0.6
+    xm = rng.normal(0.0, 0.05, (24, 1, 7))  # without the object the policy goes to 0.0
+    got = decode_samples(x, xm, KDEConfig(alpha=1.0, keep_threshold=0.1))
+    assert np.all(got[0, :6] > 0.4), got  # the object-driven mode wins on the arm dims
+    assert abs(got[0, 6]) < 0.2 or got[0, 6] > 0.4  # the gripper follows p, not the contrast
+
+
+def test_gripper_takes_the_base_density_mode():
+    rng = np.random.default_rng(1)
+    x, xm = rng.normal(size=(24, 3, 7)), rng.normal(size=(24, 3, 7))
+    cfg = KDEConfig(alpha=2.0)
+    np.testing.assert_array_equal(decode_samples(x, xm, cfg)[:, 6], base_action(x, cfg)[:, 6])
+
+
+def test_bandwidth_is_silverman_times_factor():
+    x = np.arange(24, dtype=float).reshape(24, 1, 1)
+    assert bandwidth(x, 2.0)[0, 0] == pytest.approx(2.0 * 1.06 * np.std(x, ddof=1) * 24 ** -0.2)
+
+
+@pytest.mark.parametrize("shape", [(1, 2, 7), (24, 7)])
+def test_bad_sample_shapes_are_rejected(shape):
+    with pytest.raises(ValueError, match="samples"):
+        decode_samples(np.zeros(shape), np.zeros(shape), KDEConfig())
+
+
+def test_non_finite_policy_samples_are_an_error():
+    x = np.zeros((4, 1, 7))
+    x[0, 0, 0] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        decode_samples(x, np.zeros((4, 1, 7)), KDEConfig())

@@ -1,0 +1,137 @@
+"""Token contrast: the reference semantics, the safe defaults, and invariants (hypothesis)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from workers.pcd import TokenContrastConfig, decode_autoregressive, decode_tokens
+from workers.pcd.tokens import log_softmax
+
+D, BINS = 7, 16
+logit_arrays = arrays(np.float64, (D, BINS), elements=st.floats(-30, 30))
+alphas = st.floats(0.0, 5.0)
+
+
+def naive_reference(logits, logits_m, alpha):
+    """The authors' OpenVLA contrast, written as plainly as possible."""
+    out = []
+    for d in range(logits.shape[0]):
+        s = (1 + alpha) * logits[d] - alpha * logits_m[d] if d < 6 else logits[d]
+        out.append(int(np.argmax(s)))
+    return np.array(out)
+
+
+@given(logit_arrays, logit_arrays, alphas)
+def test_reference_preset_matches_the_reference_formula(logits, logits_m, alpha):
+    got = decode_tokens(logits, logits_m, TokenContrastConfig.reference(alpha=alpha))
+    np.testing.assert_array_equal(got, naive_reference(logits, logits_m, alpha))
+
+
+@given(logit_arrays, logit_arrays, alphas)
+def test_safe_default_picks_the_same_tokens_as_the_reference_on_finite_logits(logits, logits_m, alpha):
+    # log-softmax shifts each distribution by a constant, which never changes an argmax
+    safe = decode_tokens(logits, logits_m, TokenContrastConfig(alpha=alpha))
+    ref = decode_tokens(logits, logits_m, TokenContrastConfig.reference(alpha=alpha))
+    ls, lsm = log_softmax(logits), log_softmax(logits_m)
+    scores = (1 + alpha) * ls - alpha * lsm
+    for d in range(6):  # ties after the shift can pick a different first index; skip those dims
+        top = np.sort(scores[d])[-2:]
+        if top[1] - top[0] > 1e-9:
+            assert safe[d] == ref[d]
+
+
+@given(logit_arrays, st.one_of(logit_arrays, st.just(np.full((D, BINS), np.nan))))
+def test_alpha_zero_is_exactly_the_base_greedy_action(logits, logits_m):
+    base = logits.argmax(-1)
+    for cfg in (TokenContrastConfig(alpha=0.0), TokenContrastConfig.reference(alpha=0.0)):
+        np.testing.assert_array_equal(decode_tokens(logits, logits_m, cfg), base)
+
+
+@given(logit_arrays, alphas)
+def test_identical_distributions_leave_the_base_action(logits, alpha):
+    np.testing.assert_array_equal(decode_tokens(logits, logits, TokenContrastConfig(alpha=alpha)),
+                                  logits.argmax(-1))
+
+
+@given(logit_arrays, logit_arrays, alphas)
+def test_gripper_is_never_contrasted(logits, logits_m, alpha):
+    got = decode_tokens(logits, logits_m, TokenContrastConfig(alpha=alpha))
+    assert got[6] == logits[6].argmax()
+
+
+@given(logit_arrays, alphas)
+def test_nan_or_inf_in_the_masked_pass_falls_back_to_base(logits, alpha):
+    bad = np.full((D, BINS), np.nan)
+    bad[0, 0] = np.inf
+    np.testing.assert_array_equal(decode_tokens(logits, bad, TokenContrastConfig(alpha=alpha)), logits.argmax(-1))
+
+
+def test_contrast_moves_away_from_what_the_masked_image_predicts():
+    logits = np.log(np.array([[0.5, 0.4, 0.1]] * 7))
+    masked = np.log(np.array([[0.8, 0.1, 0.1]] * 7))  # bin 0 is what the policy says without the object
+    got = decode_tokens(logits, masked, TokenContrastConfig(alpha=1.0))
+    assert list(got[:6]) == [1] * 6 and got[6] == 0
+
+
+def test_plausibility_cutoff_keeps_implausible_tokens_out():
+    logits = np.log(np.array([[0.90, 0.09, 0.01]] * 7))
+    masked = np.log(np.array([[0.98, 0.019, 0.001]] * 7))
+    no_cut = decode_tokens(logits, masked, TokenContrastConfig(alpha=5.0))
+    cut = decode_tokens(logits, masked, TokenContrastConfig(alpha=5.0, plausibility=0.2))
+    assert no_cut[0] == 2 and cut[0] == 0
+
+
+def test_non_finite_base_logits_are_an_error_not_a_silent_action():
+    logits = np.zeros((D, BINS))
+    logits[2, 3] = np.nan
+    with pytest.raises(ValueError, match="dim 2"):
+        decode_tokens(logits, np.zeros((D, BINS)), TokenContrastConfig(alpha=1.0))
+
+
+@pytest.mark.parametrize("bad", [dict(alpha=-0.1), dict(alpha=float("nan")), dict(plausibility=1.0),
+                                 dict(masked_prefix="mine")])
+def test_bad_configs_are_rejected_with_the_field_named(bad):
+    with pytest.raises(ValueError, match=next(iter(bad))):
+        TokenContrastConfig(**bad)
+
+
+class ToyAR:
+    """An autoregressive scorer whose dim-d logits depend on the previous token (known answer)."""
+
+    def __init__(self, table_orig, table_masked):
+        self.tables = (table_orig, table_masked)
+
+    def __call__(self, prefixes):
+        rows = []
+        for row, prefix in enumerate(prefixes):
+            prev = prefix[-1] if len(prefix) else 0
+            rows.append(self.tables[row][len(prefix), prev])
+        return np.array(rows)
+
+
+@settings(max_examples=50)
+@given(arrays(np.float64, (D, BINS, BINS), elements=st.floats(-10, 10)),
+       arrays(np.float64, (D, BINS, BINS), elements=st.floats(-10, 10)), alphas)
+def test_autoregressive_decode_conditions_as_configured(t_orig, t_masked, alpha):
+    toy = ToyAR(t_orig, t_masked)
+    for preset in ("own", "chosen"):
+        cfg = TokenContrastConfig(alpha=alpha, masked_prefix=preset, safe=False)
+        chosen, _ = decode_autoregressive(toy, D, cfg, with_masked=True)
+        prev_c, prev_m = 0, 0
+        for d in range(D):
+            lo, lm = t_orig[d, prev_c], t_masked[d, prev_m if preset == "own" else prev_c]
+            s = (1 + alpha) * lo - alpha * lm if d < 6 else lo
+            assert chosen[d] == int(np.argmax(s))
+            prev_m = int(np.argmax(lm))
+            prev_c = chosen[d]
+
+
+@given(arrays(np.float64, (D, BINS, BINS), elements=st.floats(-10, 10)))
+def test_autoregressive_alpha_zero_equals_a_plain_greedy_decode(t_orig):
+    toy = ToyAR(t_orig, t_orig)
+    chosen, base = decode_autoregressive(toy, D, TokenContrastConfig(alpha=0.0), with_masked=True)
+    plain, _ = decode_autoregressive(toy, D, TokenContrastConfig(alpha=0.0), with_masked=False)
+    np.testing.assert_array_equal(chosen, plain)
+    np.testing.assert_array_equal(chosen, base)

@@ -1,0 +1,82 @@
+"""The AR policy: checkpoint round trip (random weights, built by the test), errors, contract."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from workers.pcd import TokenContrastConfig
+from workers.pcd.plugin import PCDTokenAgent
+from workers.policies import load_policy
+from workers.policies.ar.configuration import ARPolicyConfig
+from workers.policies.ar.modeling import ARPolicyNet
+from workers.policies.ar.policy import ARPolicy, action_to_tokens, tokens_to_values
+from workers.policies.base import CheckpointError, write_checkpoint
+from workers.simulators.base import Observation
+
+SMALL = ARPolicyConfig(image_size=32, channels=8, keypoints=8, width=32, num_bins=16)
+
+
+def obs(seed=0):
+    rng = np.random.default_rng(seed)
+    return Observation(images={"base_camera": rng.integers(0, 255, (32, 32, 3), dtype=np.uint8)},
+                       proprio=rng.normal(size=5).astype(np.float32), step=0)
+
+
+@pytest.fixture
+def random_checkpoint(tmp_path):
+    """Random weights: exercises the loading code path, says nothing about task skill."""
+    torch.manual_seed(0)
+    net = ARPolicyNet(SMALL)
+    write_checkpoint(tmp_path, "ar", SMALL.to_dict(), net.state_dict(), {"note": "random weights (test)"})
+    return tmp_path, net
+
+
+def test_checkpoint_round_trip_reproduces_outputs(random_checkpoint):
+    path, net = random_checkpoint
+    policy = load_policy("ar", str(path))
+    probs = policy.action_distribution([obs(0), obs(1)], "pick up the red cube")
+    assert probs.shape == (2, 7, 16)
+    np.testing.assert_allclose(probs.sum(-1), 1.0, rtol=1e-6)
+    again = ARPolicy(net).action_distribution([obs(0), obs(1)], "pick up the red cube")
+    np.testing.assert_allclose(probs, again, rtol=1e-6)
+
+
+def test_missing_wrong_family_and_incompatible_checkpoints_are_clear_errors(random_checkpoint, tmp_path_factory):
+    path, _ = random_checkpoint
+    with pytest.raises(CheckpointError, match="missing config.json"):
+        load_policy("ar", str(tmp_path_factory.mktemp("empty")))
+    meta = json.loads((path / "config.json").read_text())
+    (path / "config.json").write_text(json.dumps({**meta, "family": "diffusion"}))
+    with pytest.raises(CheckpointError, match="family 'diffusion'"):
+        load_policy("ar", str(path))
+    (path / "config.json").write_text(json.dumps({**meta, "config": {**meta["config"], "width": 64}}))
+    with pytest.raises(CheckpointError, match="does not fit"):
+        load_policy("ar", str(path))
+
+
+def test_checkpoint_file_holds_tensors_only(random_checkpoint):
+    path, _ = random_checkpoint
+    head = (path / "model.safetensors").read_bytes()[:8]
+    assert int.from_bytes(head, "little") > 0  # safetensors header length, not a pickle opcode
+    assert not (path / "model.safetensors").read_bytes().startswith(b"\x80")
+
+
+def test_token_bins_round_trip():
+    a = np.array([-1.0, -0.5, 0.0, 0.37, 1.0])
+    vals = tokens_to_values(action_to_tokens(a, 256), 256)
+    assert np.all(np.abs(vals - a) <= 1 / 256 + 1e-9)
+
+
+def test_agent_base_equals_greedy_distribution_argmax(random_checkpoint):
+    path, _ = random_checkpoint
+    policy = load_policy("ar", str(path))
+    agent = PCDTokenAgent(policy)
+    o = obs(3)
+    base, _ = agent.act(o, None, "pick up the red cube", TokenContrastConfig(alpha=0.0))
+    greedy = policy.tokens_to_action(policy.action_distribution([o], "pick up the red cube")[0].argmax(-1))
+    np.testing.assert_array_equal(base, greedy)
+    same, info = agent.act(o, o, "pick up the red cube", TokenContrastConfig(alpha=1.0))
+    np.testing.assert_array_equal(same, base)  # masked == original: PCD changes nothing
+    assert info["changed_dims"] == 0

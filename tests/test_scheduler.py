@@ -1,0 +1,60 @@
+"""The scheduler on a real local Ray cluster, with workers that crash and trials that raise.
+
+The worker here is a scripted stand-in for SimulatorWorker (same run_trial contract, no simulator),
+so the fault paths run in seconds; the real worker runs in tests/test_e2e.py.
+"""
+
+import os
+from pathlib import Path
+
+import pytest
+import ray
+
+from orchestrator.scheduler import Scheduler
+from orchestrator.spec import TrialSpec
+from orchestrator.store import ResultStore
+
+pytestmark = pytest.mark.ray
+
+
+@ray.remote(num_cpus=0.25, max_restarts=0, max_task_retries=0)
+class ScriptedWorker:
+    def __init__(self, crash_dir: str):
+        self.crash_dir = Path(crash_dir)
+
+    def run_trial(self, spec_json: str) -> dict:
+        spec = TrialSpec.from_json(spec_json)
+        marker = self.crash_dir / spec.trial_id
+        if spec.episode == 1 and not marker.exists():  # this trial's first worker dies mid-trial
+            marker.touch()
+            os._exit(1)
+        if spec.episode == 2:
+            raise ValueError("masker found no object")
+        return {"success_any": spec.episode % 2 == 0, "episode": spec.episode}
+
+
+def specs(n):
+    return {s.trial_id: s for s in (TrialSpec(task="pick_cube", policy="p", policy_sha="x", method="base",
+                                              alpha=0.0, masker=None, inpainter=None, decoder_preset="default",
+                                              episode=i, seed=i) for i in range(n))}
+
+
+def test_crashes_retry_errors_fail_and_every_trial_lands_once(ray_local, tmp_path):
+    trials = specs(6)
+    store = ResultStore(tmp_path / "s.sqlite")
+    store.register("t", list(trials.values()))
+    events = []
+    sched = Scheduler(store, trials, lambda name: ScriptedWorker.remote(str(tmp_path)), num_workers=2,
+                      max_attempts=3, recycle_after=2, trial_timeout_s=60,
+                      on_event=lambda kind, tid, info: events.append((kind, trials[tid].episode)))
+    state = sched.run(list(trials))
+    by_ep = {s.episode: tid for tid, s in trials.items()}
+    assert state.done == {by_ep[i] for i in (0, 1, 3, 4, 5)}
+    assert state.failed == {by_ep[2]}
+    assert ("retry", 1) in events and ("failed", 2) in events
+    rows = {r[0]: r for r in store.db.execute("SELECT trial_id, status, attempts, error FROM trials")}
+    assert rows[by_ep[1]][1:3] == ("ok", 2)  # died once, then landed
+    assert rows[by_ep[2]][1] == "failed" and "no object" in rows[by_ep[2]][3]
+    assert len(store.results()) == 5 and sorted(e for k, e in events if k == "ok") == [0, 1, 3, 4, 5]
+    # a second scheduler over the finished trials has nothing to do
+    assert store.todo([by_ep[i] for i in (0, 1, 3, 4, 5)], max_attempts=3) == []

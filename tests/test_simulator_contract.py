@@ -1,0 +1,57 @@
+"""The simulator contract, run over every registered task (needs software Vulkan rendering)."""
+
+import numpy as np
+import pytest
+
+from workers.simulators.tasks import load_tasks
+
+pytestmark = pytest.mark.sim
+TASK_NAMES = load_tasks().names()
+
+
+@pytest.fixture(scope="module", params=TASK_NAMES)
+def sim(request, pick_cube_sim):
+    if request.param == "pick_cube":
+        yield pick_cube_sim
+        return
+    from workers.simulators.maniskill import ManiSkillSimulator
+
+    s = ManiSkillSimulator(request.param)
+    yield s
+    s.close()
+
+
+def test_seeded_reset_is_pixel_identical(sim):
+    a = sim.reset(seed=7)
+    sim.step(np.zeros(7, dtype=np.float32))
+    b = sim.reset(seed=7)
+    np.testing.assert_array_equal(a.images["base_camera"], b.images["base_camera"])
+    np.testing.assert_array_equal(a.proprio, b.proprio)
+    c = sim.reset(seed=8)
+    assert not np.array_equal(a.images["base_camera"], c.images["base_camera"])
+
+
+def test_observation_layout_and_ground_truth_masks(sim):
+    obs = sim.reset(seed=0)
+    img = obs.images["base_camera"]
+    assert img.shape == (128, 128, 3) and img.dtype == np.uint8
+    assert obs.proprio.shape == (5,) and np.all(np.isfinite(obs.proprio))
+    assert sim.instruction and sim.task_objects
+    for name in sim.task_objects:
+        mask = np.isin(obs.segmentation["base_camera"], obs.object_ids[name])
+        assert mask.sum() > 20, f"task object '{name}' barely visible on the first frame"
+    assert obs.robot_ids and np.isin(obs.segmentation["base_camera"], obs.robot_ids).any()
+
+
+def test_step_reports_success_and_the_expert_solves_the_task(sim):
+    obs = sim.reset(seed=3)
+    act = sim.expert()
+    successes = []
+    for t in range(sim.max_steps):
+        obs, success, done = sim.step(act(obs, t))
+        successes.append(success)
+        if done:
+            break
+    assert done and t == sim.max_steps - 1, "done is the time limit"
+    assert any(successes) and successes[-1]
+    assert not successes[0]

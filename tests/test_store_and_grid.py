@@ -1,0 +1,128 @@
+"""Specs, grid expansion, config validation and the exactly-once store."""
+
+import sqlite3
+import textwrap
+
+import pytest
+
+from orchestrator.config import ConfigError, load_config
+from orchestrator.grid import expand
+from orchestrator.spec import TrialSpec
+from orchestrator.store import ResultStore
+from tests.conftest import CHECKPOINT, ROOT
+
+
+def spec(**kw):
+    base = dict(task="pick_cube", policy="p", policy_sha="abc", method="pcd", alpha=1.0, masker="gt",
+                inpainter="telea", decoder_preset="default", episode=0, seed=0)
+    return TrialSpec(**{**base, **kw})
+
+
+def write(tmp_path, body):
+    p = tmp_path / "sweep.yaml"
+    p.write_text(textwrap.dedent(body))
+    return p
+
+
+GOOD = f"""
+name: t
+store: runs/t.sqlite
+tasks: [pick_cube]
+policies: {{ar: {CHECKPOINT}}}
+grid: {{method: [base, pcd], alpha: [0.5, 1.0]}}
+episodes: 3
+"""
+
+
+def test_trial_ids_are_content_hashes():
+    assert spec().trial_id == spec().trial_id
+    assert spec().trial_id != spec(alpha=0.5).trial_id
+    assert TrialSpec.from_json(spec().to_json()) == spec()
+
+
+def test_grid_collapses_base_and_pairs_seeds(tmp_path):
+    specs = expand(load_config(write(tmp_path, GOOD)))
+    base = [s for s in specs if s.method == "base"]
+    pcd = [s for s in specs if s.method == "pcd"]
+    assert len(base) == 3 and len(pcd) == 6 and len({s.trial_id for s in specs}) == 9
+    assert {s.seed for s in base} == {s.seed for s in pcd} == {0, 1, 2}
+    assert all(s.alpha == 0 and s.masker is None for s in base)
+    assert [s.trial_id for s in expand(load_config(write(tmp_path, GOOD)))] == [s.trial_id for s in specs]
+
+
+@pytest.mark.parametrize("old, new, field, words", [
+    ("alpha: [0.5, 1.0]", "alpha: [-1]", "grid.alpha", ["-1", ">= 0"]),
+    ("method: [base, pcd]", "method: [pdc]", "grid.method", ["pdc", "did you mean 'pcd'"]),
+    ("tasks: [pick_cube]", "tasks: [pick_cub]", "tasks", ["pick_cub", "did you mean 'pick_cube'"]),
+    ("episodes: 3", "episodes: 0", "episodes", ["0"]),
+])
+def test_bad_configs_name_the_file_field_and_value(tmp_path, old, new, field, words):
+    with pytest.raises(ConfigError) as err:
+        load_config(write(tmp_path, GOOD.replace(old, new)))
+    msg = str(err.value)
+    assert "sweep.yaml" in msg and f"'{field}" in msg
+    for w in words:
+        assert w in msg
+
+
+def test_missing_checkpoint_and_unknown_keys_are_rejected(tmp_path):
+    with pytest.raises(ConfigError, match="no checkpoint at"):
+        load_config(write(tmp_path, GOOD.replace(str(CHECKPOINT), "/nonexistent/ckpt")))
+    with pytest.raises(ConfigError, match="episdoes"):
+        load_config(write(tmp_path, GOOD + "episdoes: 4\n"))
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_config(write(tmp_path, "name: [unclosed"))
+
+
+def test_shipped_configs_validate():
+    for path in (ROOT / "configs").glob("*.yaml"):
+        assert expand(load_config(path))
+
+
+def test_store_writes_each_trial_exactly_once(tmp_path):
+    store = ResultStore(tmp_path / "s.sqlite")
+    a, b = spec(), spec(seed=1, episode=1)
+    assert store.register("t", [a, b]) == 2
+    assert store.register("t", [a, b]) == 0
+    assert store.start(a.trial_id, "w1") == 1
+    assert store.finish(a.trial_id, {"success_any": True}) is True
+    assert store.finish(a.trial_id, {"success_any": False}) is False  # a duplicate never overwrites
+    store.fail(a.trial_id, "late error", final=True)  # nor does a late failure
+    assert store.todo([a.trial_id, b.trial_id], max_attempts=3) == [b.trial_id]
+    [(got_spec, got)] = store.results()
+    assert got_spec == a and got == {"success_any": True}
+
+
+def test_killed_driver_leaves_nothing_half_done(tmp_path):
+    store = ResultStore(tmp_path / "s.sqlite")
+    a = spec()
+    store.register("t", [a])
+    store.start(a.trial_id, "w1")  # the driver dies here
+    store.close()
+    again = ResultStore(tmp_path / "s.sqlite")
+    assert again.release_running() == 1
+    assert again.todo([a.trial_id], max_attempts=3) == [a.trial_id]
+
+
+def test_failed_trials_retry_until_max_attempts(tmp_path):
+    store = ResultStore(tmp_path / "s.sqlite")
+    a = spec()
+    store.register("t", [a])
+    for _ in range(2):
+        store.start(a.trial_id, "w")
+        store.fail(a.trial_id, "boom", final=True)
+    assert store.todo([a.trial_id], max_attempts=3) == [a.trial_id]
+    store.start(a.trial_id, "w")
+    store.fail(a.trial_id, "boom", final=True)
+    assert store.todo([a.trial_id], max_attempts=3) == []
+
+
+def test_readers_open_the_store_read_only(tmp_path):
+    store = ResultStore(tmp_path / "s.sqlite")
+    store.register("t", [spec()])
+    reader = ResultStore(tmp_path / "s.sqlite", readonly=True)
+    assert reader.counts()["pending"] == 1
+    with pytest.raises(sqlite3.OperationalError):
+        reader.register("t", [spec(seed=9)])
+    with pytest.raises(FileNotFoundError):
+        ResultStore(tmp_path / "missing.sqlite", readonly=True)

@@ -1,0 +1,83 @@
+"""The autoregressive token policy behind the black-box contract, plus the per-step session that
+PCD's dim-by-dim decode drives (original and masked observations in one batch of 2)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from workers.policies.ar.configuration import ARPolicyConfig
+from workers.policies.ar.modeling import ARPolicyNet
+from workers.policies.base import CheckpointError, read_checkpoint
+from workers.policies.tokenizer import tokenize
+from workers.simulators.base import Observation
+
+FAMILY = "ar"
+CAMERA = "base_camera"
+
+
+def action_to_tokens(actions: np.ndarray, num_bins: int) -> np.ndarray:
+    """Uniform bins over [-1, 1]: bin i covers [-1 + 2i/n, -1 + 2(i+1)/n)."""
+    idx = np.floor((np.clip(actions, -1, 1) + 1) / 2 * num_bins).astype(np.int64)
+    return np.clip(idx, 0, num_bins - 1)
+
+
+def tokens_to_values(tokens: np.ndarray, num_bins: int) -> np.ndarray:
+    return -1 + (np.asarray(tokens) + 0.5) * 2 / num_bins
+
+
+class ARPolicy:
+    """Example:
+        policy = ARPolicy.from_checkpoint("checkpoints/ar_pick_cube")
+        probs = policy.action_distribution([obs], "pick up the red cube")   # [1, 7, 256]
+    """
+
+    family = FAMILY
+
+    def __init__(self, net: ARPolicyNet):
+        self.net = net.eval()
+        self.cfg = net.cfg
+        self.num_dims, self.num_bins = self.cfg.num_dims, self.cfg.num_bins
+
+    @classmethod
+    def from_checkpoint(cls, directory: str | Path) -> "ARPolicy":
+        meta, state = read_checkpoint(directory, FAMILY)
+        net = ARPolicyNet(ARPolicyConfig.from_dict(meta["config"]))
+        try:
+            net.load_state_dict(state, strict=True)
+        except RuntimeError as err:
+            raise CheckpointError(f"checkpoint {directory} does not fit ARPolicyNet: {err}") from err
+        return cls(net)
+
+    @torch.no_grad()
+    def encode(self, obs_batch: list[Observation], instruction: str) -> torch.Tensor:
+        images = torch.from_numpy(np.stack([o.images[CAMERA] for o in obs_batch]))
+        proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))
+        words = torch.from_numpy(tokenize(instruction, self.cfg.vocab_size, self.cfg.max_words))
+        return self.net.encode(images, proprio, words[None].expand(len(obs_batch), -1))
+
+    def session(self, obs_batch: list[Observation], instruction: str):
+        """next_logits(prefix[B, d]) -> logits[B, bins]; the images are encoded once per step."""
+        context = self.encode(obs_batch, instruction)
+
+        @torch.no_grad()
+        def next_logits(prefix: np.ndarray) -> np.ndarray:
+            return self.net.next_logits(context, torch.from_numpy(prefix)).double().numpy()
+
+        return next_logits
+
+    def action_distribution(self, obs_batch: list[Observation], instruction: str) -> np.ndarray:
+        next_logits = self.session(obs_batch, instruction)
+        prefix = np.zeros((len(obs_batch), 0), dtype=np.int64)
+        probs = []
+        for _ in range(self.num_dims):
+            logits = next_logits(prefix)
+            p = np.exp(logits - logits.max(-1, keepdims=True))
+            probs.append(p / p.sum(-1, keepdims=True))
+            prefix = np.concatenate([prefix, logits.argmax(-1)[:, None]], axis=1)
+        return np.stack(probs, axis=1)
+
+    def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray:
+        return tokens_to_values(tokens, self.num_bins).astype(np.float32)

@@ -1,0 +1,104 @@
+"""`pcd train --family ar`: behaviour cloning of the token policy on recorded demonstrations.
+
+Reproducible: fixed seed for weights, batches and augmentation; one thread count. Cross-entropy on
+Gaussian-smoothed bin targets (sigma in bins), +-shift pixels of random translation.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from workers.policies.ar.configuration import ARPolicyConfig
+from workers.policies.ar.modeling import ARPolicyNet
+from workers.policies.ar.policy import FAMILY, action_to_tokens
+from workers.policies.base import write_checkpoint
+from workers.policies.tokenizer import tokenize
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    demos: str
+    out: str
+    steps: int = 4000
+    batch_size: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    seed: int = 0
+    threads: int = 2
+    sigma_bins: float = 2.0
+    shift: int = 4
+    log_every: int = 200
+
+
+def load_demos(directory: str | Path) -> dict[str, np.ndarray]:
+    files = sorted(Path(directory).glob("episode_*.npz"))
+    files = [f for f in files if not f.name.endswith(".tmp.npz")]
+    if not files:
+        raise FileNotFoundError(f"no demonstrations (episode_*.npz) in {directory}; run `pcd record` first")
+    parts = {"images": [], "proprio": [], "actions": [], "words": []}
+    for f in files:
+        with np.load(f) as d:
+            n = len(d["actions"])
+            parts["images"].append(d["images"])
+            parts["proprio"].append(d["proprio"])
+            parts["actions"].append(d["actions"])
+            parts["words"].append(np.repeat(tokenize(str(d["instruction"]))[None], n, axis=0))
+    out = {k: np.concatenate(v) for k, v in parts.items()}
+    out["episodes"] = np.int64(len(files))
+    return out
+
+
+def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:
+    bins = torch.arange(num_bins, dtype=torch.float32)
+    w = torch.exp(-0.5 * ((bins - tokens[..., None].float()) / sigma) ** 2)
+    return w / w.sum(-1, keepdim=True)
+
+
+def random_shift(images: torch.Tensor, shift: int, gen: torch.Generator) -> torch.Tensor:
+    if shift == 0:
+        return images
+    b, h, w, _ = images.shape
+    padded = F.pad(images.permute(0, 3, 1, 2).float(), (shift,) * 4, mode="replicate")
+    offs = torch.randint(0, 2 * shift + 1, (b, 2), generator=gen)
+    out = torch.stack([padded[i, :, y:y + h, x:x + w] for i, (y, x) in enumerate(offs.tolist())])
+    return out.permute(0, 2, 3, 1).round().to(torch.uint8)
+
+
+def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    data = load_demos(cfg.demos)
+    model_cfg = model_cfg or ARPolicyConfig(image_size=data["images"].shape[1], proprio_dim=data["proprio"].shape[1])
+    net = ARPolicyNet(model_cfg)
+    images = torch.from_numpy(data["images"])
+    proprio = torch.from_numpy(data["proprio"].astype(np.float32))
+    words = torch.from_numpy(data["words"])
+    tokens = torch.from_numpy(action_to_tokens(data["actions"], model_cfg.num_bins))
+    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps, pct_start=max(0.05, 2 / cfg.steps))
+    start, losses = time.time(), []
+    for step in range(1, cfg.steps + 1):
+        idx = torch.randint(0, len(tokens), (cfg.batch_size,), generator=gen)
+        ctx = net.encode(random_shift(images[idx], cfg.shift, gen), proprio[idx], words[idx])
+        logits = net.teacher_forced_logits(ctx, tokens[idx])
+        target = soft_targets(tokens[idx], model_cfg.num_bins, cfg.sigma_bins)
+        loss = -(target * F.log_softmax(logits, -1)).sum(-1).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        losses.append(loss.item())
+        if step % cfg.log_every == 0 or step == cfg.steps:
+            print(f"[train] step {step}/{cfg.steps} loss {np.mean(losses[-cfg.log_every:]):.4f} "
+                  f"{time.time() - start:.0f}s", flush=True)
+    summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(tokens),
+               "final_loss": float(np.mean(losses[-cfg.log_every:])), "train_seconds": time.time() - start}
+    write_checkpoint(cfg.out, FAMILY, model_cfg.to_dict(), net.state_dict(), summary)
+    return summary

@@ -1,0 +1,48 @@
+"""Explicit registries: a dict filled by a decorator, loud on duplicates, helpful on misses.
+
+>>> inpainters = Registry("inpainter")
+>>> @inpainters.register("telea")
+... def telea(): ...
+>>> inpainters.get("tela")
+Traceback (most recent call last):
+...
+KeyError: "unknown inpainter 'tela'; did you mean 'telea'? (choices: telea)"
+"""
+
+from __future__ import annotations
+
+import difflib
+from typing import Callable, Generic, TypeVar
+
+T = TypeVar("T")
+
+
+class Registry(Generic[T]):
+    def __init__(self, kind: str):
+        self.kind = kind
+        self._items: dict[str, T] = {}
+
+    def register(self, name: str) -> Callable[[T], T]:
+        def add(item: T) -> T:
+            if name in self._items:
+                raise ValueError(f"{self.kind} '{name}' is registered twice")
+            self._items[name] = item
+            return item
+
+        return add
+
+    def unknown_message(self, name: str) -> str:
+        close = difflib.get_close_matches(name, self._items, n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        return f"unknown {self.kind} '{name}'{hint} (choices: {', '.join(sorted(self._items))})"
+
+    def get(self, name: str) -> T:
+        if name not in self._items:
+            raise KeyError(self.unknown_message(name))
+        return self._items[name]
+
+    def names(self) -> list[str]:
+        return sorted(self._items)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._items

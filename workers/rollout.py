@@ -1,0 +1,81 @@
+"""The episode loop, written against the three small contracts (simulator, masker, agent).
+
+    result = rollout(sim, agent, masker, EpisodeSpec(seed=3, decoder=TokenContrastConfig(alpha=1.0)))
+
+``agent.act(obs, masked_obs | None, instruction, decoder) -> (action, info)``; ``masker`` may be None
+(the base method). A step whose mask failed gets the base action (the paper's rule) and is counted.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    seed: int
+    decoder: object  # TokenContrastConfig | KDEConfig
+    use_masker: bool = True
+    stop_on_success: bool = False  # False: run the full horizon so final-step success means something
+
+
+@dataclass
+class EpisodeResult:
+    success_any: bool
+    success_final: bool
+    first_success_step: int | None
+    steps: int
+    mask_failures: int
+    timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
+    changed_dims: int = 0  # action dims where PCD's token differed from the base greedy token
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class _Timer:
+    def __init__(self):
+        self.totals: dict[str, float] = {}
+
+    def add(self, key: str, ms: float) -> None:
+        self.totals[key] = self.totals.get(key, 0.0) + ms
+
+    def means(self, steps: int) -> dict[str, float]:
+        return {k: round(v / max(steps, 1), 3) for k, v in self.totals.items()}
+
+
+def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
+    timer = _Timer()
+    t0 = time.perf_counter()
+    obs = sim.reset(spec.seed)
+    timer.add("reset_ms", 1e3 * (time.perf_counter() - t0))
+    use_masker = spec.use_masker and masker is not None
+    if use_masker:
+        masker.reset(obs, sim.instruction, sim.task_objects)
+    success_any, first, failures, changed, steps = False, None, 0, 0, 0
+    success = False
+    for t in range(sim.max_steps):
+        masked = None
+        if use_masker:
+            t1 = time.perf_counter()
+            res = masker.mask(obs)
+            timer.add("mask_ms", 1e3 * (time.perf_counter() - t1))
+            failures += not res.ok
+            masked = res.masked if res.ok else None
+        action, info = agent.act(obs, masked, sim.instruction, spec.decoder)
+        timer.add("policy_ms", info.get("policy_ms", 0.0))
+        changed += info.get("changed_dims", 0)
+        t2 = time.perf_counter()
+        obs, success, done = sim.step(np.asarray(action))
+        timer.add("env_ms", 1e3 * (time.perf_counter() - t2))
+        steps = t + 1
+        if success and not success_any:
+            success_any, first = True, t
+        if done or (success and spec.stop_on_success):
+            break
+    return EpisodeResult(success_any=success_any, success_final=bool(success), first_success_step=first,
+                         steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
+                         changed_dims=changed)

@@ -1,0 +1,43 @@
+"""The simulator contract: reset(seed) -> obs, step(action) -> (obs, success, done)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+
+@dataclass
+class Observation:
+    """What one control step sees.
+
+    ``images``: camera name -> uint8 [H, W, 3]. ``proprio``: the robot's own state (never object poses).
+    ``segmentation``: camera name -> int [H, W] simulator ids; for oracle maskers and mask scoring only,
+    never given to a policy. ``object_ids``: task-object name -> segmentation ids.
+    ``robot_ids``: segmentation ids of the robot's links (the robot is never masked).
+    """
+
+    images: dict[str, np.ndarray]
+    proprio: np.ndarray
+    step: int
+    segmentation: dict[str, np.ndarray] = field(default_factory=dict)
+    object_ids: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    robot_ids: tuple[int, ...] = ()
+
+    def with_images(self, images: dict[str, np.ndarray]) -> "Observation":
+        return Observation(images=images, proprio=self.proprio, step=self.step,
+                           segmentation=self.segmentation, object_ids=self.object_ids,
+                           robot_ids=self.robot_ids)
+
+
+class Simulator(Protocol):
+    instruction: str
+    task_objects: tuple[str, ...]
+    max_steps: int
+
+    def reset(self, seed: int) -> Observation: ...
+
+    def step(self, action: np.ndarray) -> tuple[Observation, bool, bool]: ...
+
+    def close(self) -> None: ...

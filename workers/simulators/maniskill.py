@@ -1,0 +1,94 @@
+"""ManiSkill3 simulator worker: one CPU env per process, the small simulator contract on top."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workers.simulators.base import Observation
+from workers.simulators.tasks import TaskInfo, load_tasks
+
+CONTROL_MODE = "pd_ee_delta_pose"
+CAMERA = "base_camera"
+
+
+def _np(x) -> np.ndarray:
+    return x.detach().cpu().numpy() if hasattr(x, "detach") else np.asarray(x)
+
+
+class ManiSkillSimulator:
+    """``reset(seed) -> Observation``, ``step(action) -> (Observation, success, done)``.
+
+    Example (needs the rendering environment, see README):
+        sim = ManiSkillSimulator("pick_cube")
+        obs = sim.reset(seed=0)
+        obs, success, done = sim.step(np.zeros(7))
+    """
+
+    def __init__(self, task: str, image_size: int = 128):
+        import gymnasium as gym
+        import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
+
+        self.task: TaskInfo = load_tasks().get(task)
+        self.instruction = self.task.instruction
+        self.task_objects = self.task.task_objects
+        self.max_steps = self.task.max_steps
+        self.env = gym.make(
+            self.task.env_id, obs_mode="rgb+segmentation", render_mode="rgb_array",
+            sim_backend="cpu", render_backend="cpu", control_mode=CONTROL_MODE, num_envs=1,
+            sensor_configs=dict(width=image_size, height=image_size),
+            max_episode_steps=self.task.max_steps,
+        )
+        self.unwrapped = self.env.unwrapped
+        self._object_ids, self._robot_ids = self._segmentation_ids()
+        self._t = 0
+
+    def _segmentation_ids(self) -> tuple[dict[str, tuple[int, ...]], tuple[int, ...]]:
+        from mani_skill.utils.structs import Link
+
+        seg_map = self.unwrapped.segmentation_id_map
+        by_name: dict[str, list[int]] = {}
+        robot: list[int] = []
+        for sid, obj in seg_map.items():
+            by_name.setdefault(obj.name, []).append(int(sid))
+            if isinstance(obj, Link):
+                robot.append(int(sid))
+        objects = {}
+        for noun, actor in self.task.objects.items():
+            if actor not in by_name:
+                raise KeyError(f"task {self.task.name}: actor '{actor}' for '{noun}' is not in the scene")
+            objects[noun] = tuple(by_name[actor])
+        return objects, tuple(sorted(robot))
+
+    def _observation(self, raw) -> Observation:
+        cam = raw["sensor_data"][CAMERA]
+        tcp = _np(self.unwrapped.agent.tcp.pose.p)[0]
+        qpos = _np(raw["agent"]["qpos"])[0]
+        proprio = np.concatenate([tcp, [qpos[-2] + qpos[-1]], [self._t / self.max_steps]]).astype(np.float32)
+        return Observation(
+            images={CAMERA: _np(cam["rgb"])[0].astype(np.uint8)},
+            proprio=proprio,
+            step=self._t,
+            segmentation={CAMERA: _np(cam["segmentation"])[0, ..., 0].astype(np.int32)},
+            object_ids=self._object_ids,
+            robot_ids=self._robot_ids,
+        )
+
+    def reset(self, seed: int) -> Observation:
+        self._t = 0
+        raw, _ = self.env.reset(seed=int(seed))
+        return self._observation(raw)
+
+    def step(self, action: np.ndarray) -> tuple[Observation, bool, bool]:
+        """``done`` is the time limit only; whether to stop at success is the caller's choice."""
+        action = np.asarray(action, dtype=np.float32).reshape(1, -1)
+        raw, _, terminated, truncated, info = self.env.step(action)
+        self._t += 1
+        success = bool(_np(info["success"]).reshape(-1)[0])
+        done = self._t >= self.max_steps or bool(_np(truncated).reshape(-1)[0])
+        return self._observation(raw), success, done
+
+    def expert(self):
+        return self.task.expert(self)
+
+    def close(self) -> None:
+        self.env.close()

@@ -1,0 +1,78 @@
+"""Record scripted-expert demonstrations, one compressed .npz per successful episode.
+
+Episodes run the full horizon (the policy must also learn to hold on after success, or final-step
+success means nothing). Resumable: an episode whose file exists is skipped, and files appear atomically (write, then
+rename), so a killed recorder never leaves a half-written demo. Executed actions get a little
+Gaussian noise (DART-style) while the *label* stays the expert's clean action, so the data shows
+how to recover from small errors.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+DEMO_SEED_OFFSET = 100_000  # demo seeds never overlap evaluation seeds (0 .. 99_999)
+
+
+@dataclass(frozen=True)
+class RecordConfig:
+    task: str
+    out_dir: str
+    episodes: int
+    noise: float = 0.1
+    image_size: int = 128
+
+
+def episode_path(out_dir: str | Path, index: int) -> Path:
+    return Path(out_dir) / f"episode_{index:06d}.npz"
+
+
+def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None:
+    rng = np.random.default_rng(seed)
+    obs = sim.reset(seed)
+    act = sim.expert()
+    frames, proprio, actions = [], [], []
+    for t in range(sim.max_steps):
+        label = act(obs, t)
+        frames.append(obs.images["base_camera"])
+        proprio.append(obs.proprio)
+        actions.append(label)
+        executed = label.copy()
+        executed[:3] = np.clip(executed[:3] + rng.normal(0, noise, 3), -1, 1)
+        obs, success, done = sim.step(executed)
+        if done:  # demos run the full horizon: the expert keeps holding the cube after success
+            break
+    if not success:  # kept only if the task is still solved at the last step
+        return None
+    return dict(images=np.stack(frames), proprio=np.stack(proprio), actions=np.stack(actions),
+                seed=np.int64(seed), instruction=np.str_(sim.instruction))
+
+
+def record(cfg: RecordConfig, worker: int = 0, num_workers: int = 1) -> tuple[int, int]:
+    """Record episodes ``worker, worker + num_workers, ...``; returns (recorded, failed)."""
+    from workers.simulators.maniskill import ManiSkillSimulator
+
+    out = Path(cfg.out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    todo = [i for i in range(worker, cfg.episodes, num_workers) if not episode_path(out, i).exists()]
+    if not todo:
+        return 0, 0
+    sim = ManiSkillSimulator(cfg.task, image_size=cfg.image_size)
+    recorded = failed = 0
+    try:
+        for i in todo:
+            demo = record_episode(sim, DEMO_SEED_OFFSET + i, cfg.noise)
+            if demo is None:
+                failed += 1
+                continue
+            tmp = episode_path(out, i).with_suffix(".tmp.npz")
+            np.savez_compressed(tmp, **demo)
+            os.replace(tmp, episode_path(out, i))
+            recorded += 1
+    finally:
+        sim.close()
+    return recorded, failed
