@@ -16,8 +16,8 @@ CALL_TIMEOUT_S = 60.0
 
 class PolicyReplicaImpl:
     def __init__(self, family: str, checkpoint: str, threads: int = 1):
-        from workers.policies import load_policy
         from workers.pcd.plugin import PCDTokenAgent
+        from workers.policies import load_policy
         from workers.runtime import set_threads
 
         set_threads(threads)

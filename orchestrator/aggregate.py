@@ -48,6 +48,12 @@ class CellSummary:
     step_ms: float
 
 
+def _per_step_mean(rows: list[dict], key: str) -> float:
+    """Step-weighted mean of a per-episode mean timing."""
+    steps = sum(r["steps"] for r in rows)
+    return sum(r["timings_ms"].get(key, 0.0) * r["steps"] for r in rows) / max(steps, 1)
+
+
 def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
     cells: dict[tuple, list[dict]] = defaultdict(list)
     for spec, res in results:
@@ -56,14 +62,14 @@ def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
     for cell, rows in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
         n = len(rows)
         steps = sum(r["steps"] for r in rows)
-        mean = lambda key: sum(r["timings_ms"].get(key, 0.0) * r["steps"] for r in rows) / max(steps, 1)  # noqa: E731
+        per_step = {k: _per_step_mean(rows, k) for k in ("policy_ms", "mask_ms", "env_ms")}
         out.append(CellSummary(
             *cell,
             any_step=wilson(sum(r["success_any"] for r in rows), n),
             final_step=wilson(sum(r["success_final"] for r in rows), n),
             mask_failure_rate=sum(r["mask_failures"] for r in rows) / max(steps, 1),
-            policy_ms=mean("policy_ms"),
-            step_ms=sum(mean(k) for k in ("policy_ms", "mask_ms", "env_ms")),
+            policy_ms=per_step["policy_ms"],
+            step_ms=sum(per_step.values()),
         ))
     return out
 

@@ -17,6 +17,8 @@ def _cmd_sweep(args) -> int:
     cfg = load_config(args.config)
     if args.store:
         cfg = cfg.model_copy(update={"store": str(Path(args.store).resolve())})
+    if args.no_wandb:
+        cfg = cfg.model_copy(update={"tracking": cfg.tracking.model_copy(update={"wandb": "off"})})
     if args.dry_run:
         print(dry_run(cfg))
         return 0
@@ -63,6 +65,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("config")
     s.add_argument("--dry-run", action="store_true", help="print the grid and a sample of trials; run nothing")
     s.add_argument("--store", help="override the config's SQLite store path")
+    s.add_argument("--no-wandb", action="store_true", help="log nothing to Weights & Biases")
     s.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("status", help="progress and table of any store")

@@ -90,7 +90,7 @@ class Resources(BaseModel):
 
 class Tracking(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-    wandb: Literal["off", "offline", "online"] = "off"
+    wandb: Literal["auto", "off", "offline", "online"] = "auto"
     project: str = "pcd"
 
 
@@ -112,7 +112,7 @@ class SweepConfig(BaseModel):
     def _tasks(cls, v):
         return [_choice(t, KNOWN_TASKS, "task") for t in v]
 
-    def resolve(self, base: Path) -> "SweepConfig":
+    def resolve(self, base: Path) -> SweepConfig:
         """Relative store and checkpoint paths are relative to the project root."""
         def fix(p: str) -> str:
             return p if Path(p).is_absolute() else str((base / p).resolve())

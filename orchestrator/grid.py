@@ -8,14 +8,14 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from orchestrator.config import SweepConfig
 from orchestrator.spec import TrialSpec
 
 
-@lru_cache(maxsize=None)
+@cache
 def weights_sha(checkpoint: str) -> str:
     from workers.policies.base import WEIGHTS_FILE
 

@@ -100,7 +100,7 @@ class Scheduler:
             return []
         ready, _ = ray.wait(list(self.state.in_flight), num_returns=1, timeout=1.0)
         now = time.monotonic()
-        for ref, (trial_id, slot, started) in list(self.state.in_flight.items()):
+        for ref, (_, slot, started) in list(self.state.in_flight.items()):
             if ref not in ready and now - started > self.trial_timeout_s:
                 ray.kill(slot.actor, no_restart=True)  # a hung worker is a dead worker
         return ready

@@ -40,7 +40,7 @@ class TrialSpec:
         return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
 
     @classmethod
-    def from_json(cls, text: str) -> "TrialSpec":
+    def from_json(cls, text: str) -> TrialSpec:
         return cls(**json.loads(text))
 
     def decoder(self):

@@ -55,6 +55,7 @@ def start_services(cfg: SweepConfig):
 def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
     from orchestrator.progress import Progress
     from orchestrator.scheduler import Scheduler
+    from orchestrator.tracking import Tracker
 
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(cfg.store)
@@ -70,12 +71,20 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
         started = time.time()
         init_ray(cfg)
         progress = Progress(len(todo), out)
+        tracker = Tracker(cfg.tracking.wandb, cfg.tracking.project, cfg.name, cfg.model_dump(),
+                          Path(cfg.store).parent)
+
+        def on_event(kind: str, trial_id: str, info: dict) -> None:
+            progress.event(kind, trial_id, info)
+            if kind == "ok":
+                tracker.trial(specs[trial_id], info)
+
         try:
             _, _, make_worker = start_services(cfg)
             sched = Scheduler(store, specs, make_worker, num_workers=cfg.resources.simulators,
                               max_attempts=cfg.resources.max_attempts,
                               recycle_after=cfg.resources.recycle_after,
-                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=progress.event)
+                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=on_event)
             state = sched.run(todo)
             status = 1 if state.failed else 0
         except KeyboardInterrupt:
@@ -86,7 +95,10 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
             ray.shutdown()
         print(f"ran {len(todo)} trials in {time.time() - started:.0f}s", file=out)
     results = [(s, r) for s, r in store.results() if s.trial_id in specs]
-    print(format_table(summarise(results)), file=out)
+    cells = summarise(results)
+    if todo:
+        tracker.finish(cells)
+    print(format_table(cells), file=out)
     for trial_id, attempts, error in store.failures(cfg.name):
         if trial_id in specs:
             print(f"  trial {trial_id} (attempts {attempts}): {error.splitlines()[-1] if error else ''}", file=out)

@@ -12,7 +12,8 @@ KeyError: "unknown inpainter 'tela'; did you mean 'telea'? (choices: telea)"
 from __future__ import annotations
 
 import difflib
-from typing import Callable, Generic, TypeVar
+from collections.abc import Callable
+from typing import Generic, TypeVar
 
 T = TypeVar("T")
 

@@ -46,11 +46,11 @@ class TokenContrastConfig:
             raise ValueError(f"plausibility must lie in [0, 1), got {self.plausibility!r}")
 
     @classmethod
-    def reference(cls, alpha: float = 0.8) -> "TokenContrastConfig":
+    def reference(cls, alpha: float = 0.8) -> TokenContrastConfig:
         """The authors' OpenVLA decoding: raw logits, masked decode on its own tokens, no cutoff."""
         return cls(alpha=alpha, masked_prefix="own", plausibility=0.0, safe=False)
 
-    def with_alpha(self, alpha: float) -> "TokenContrastConfig":
+    def with_alpha(self, alpha: float) -> TokenContrastConfig:
         return replace(self, alpha=alpha)
 
 
@@ -82,14 +82,14 @@ class KDEConfig:
             raise ValueError("eps and min_bandwidth must be > 0")
 
     @classmethod
-    def reference_octo(cls, alpha: float = 1.0) -> "KDEConfig":
+    def reference_octo(cls, alpha: float = 1.0) -> KDEConfig:
         """Octo defaults from the authors' code: N=24 samples, bandwidth factor 2.0, keep 0.5."""
         return cls(alpha=alpha, bandwidth_factor=2.0, keep_threshold=0.5, safe=False)
 
     @classmethod
-    def reference_pi0(cls, alpha: float = 0.2) -> "KDEConfig":
+    def reference_pi0(cls, alpha: float = 0.2) -> KDEConfig:
         """π0 defaults from the authors' code: N=24 samples, bandwidth factor 1.0, keep 0.5."""
         return cls(alpha=alpha, bandwidth_factor=1.0, keep_threshold=0.5, safe=False)
 
-    def with_alpha(self, alpha: float) -> "KDEConfig":
+    def with_alpha(self, alpha: float) -> KDEConfig:
         return replace(self, alpha=alpha)

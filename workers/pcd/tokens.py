@@ -6,7 +6,7 @@ base distribution. Greedy argmax, as the reference does.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

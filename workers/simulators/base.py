@@ -25,7 +25,7 @@ class Observation:
     object_ids: dict[str, tuple[int, ...]] = field(default_factory=dict)
     robot_ids: tuple[int, ...] = ()
 
-    def with_images(self, images: dict[str, np.ndarray]) -> "Observation":
+    def with_images(self, images: dict[str, np.ndarray]) -> Observation:
         return Observation(images=images, proprio=self.proprio, step=self.step,
                            segmentation=self.segmentation, object_ids=self.object_ids,
                            robot_ids=self.robot_ids)

@@ -33,7 +33,7 @@ class ARPolicyConfig:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, data: dict) -> "ARPolicyConfig":
+    def from_dict(cls, data: dict) -> ARPolicyConfig:
         unknown = set(data) - set(cls.__dataclass_fields__)
         if unknown:
             raise ValueError(f"unknown ARPolicyConfig fields {sorted(unknown)}")

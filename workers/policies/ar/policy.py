@@ -42,7 +42,7 @@ class ARPolicy:
         self.num_dims, self.num_bins = self.cfg.num_dims, self.cfg.num_bins
 
     @classmethod
-    def from_checkpoint(cls, directory: str | Path) -> "ARPolicy":
+    def from_checkpoint(cls, directory: str | Path) -> ARPolicy:
         meta, state = read_checkpoint(directory, FAMILY)
         net = ARPolicyNet(ARPolicyConfig.from_dict(meta["config"]))
         try:

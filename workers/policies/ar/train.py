@@ -82,7 +82,8 @@ def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:
     words = torch.from_numpy(data["words"])
     tokens = torch.from_numpy(action_to_tokens(data["actions"], model_cfg.num_bins))
     opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps, pct_start=max(0.05, 2 / cfg.steps))
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
+                                                pct_start=max(0.05, 2 / cfg.steps))
     start, losses = time.time(), []
     for step in range(1, cfg.steps + 1):
         idx = torch.randint(0, len(tokens), (cfg.batch_size,), generator=gen)

@@ -6,8 +6,8 @@ Modules are listed here explicitly (no import magic): add yours to ``_TASK_MODUL
 from __future__ import annotations
 
 import importlib
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from workers.registry import Registry
 

@@ -1,0 +1,104 @@
+"""Weights & Biases tracking: one run per sweep, one row per finished trial, per-cell summaries.
+
+Mode ``auto`` (the default) logs online when an API key is configured (WANDB_API_KEY or a wandb
+login in ~/.netrc) and offline otherwise: the run lands under ``<store dir>/wandb/offline-run-*``
+and ``wandb sync`` uploads it later. ``off`` (or ``pcd sweep --no-wandb``) logs nothing.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from orchestrator.aggregate import CellSummary
+from orchestrator.spec import TrialSpec
+
+
+def resolve_mode(mode: str) -> str:
+    if mode != "auto":
+        return mode
+    if os.environ.get("WANDB_MODE") in ("offline", "disabled", "online"):
+        return {"disabled": "off"}.get(os.environ["WANDB_MODE"], os.environ["WANDB_MODE"])
+    netrc = Path.home() / ".netrc"
+    has_key = bool(os.environ.get("WANDB_API_KEY")) or (netrc.is_file() and "api.wandb.ai" in netrc.read_text())
+    return "online" if has_key else "offline"
+
+
+class Tracker:
+    """No-op when mode is ``off``; otherwise a wandb run named after the sweep."""
+
+    def __init__(self, mode: str, project: str, sweep_name: str, config: dict, directory: Path):
+        self.mode = resolve_mode(mode)
+        self.run = None
+        self.rows: list[list] = []
+        if self.mode == "off":
+            return
+        import wandb
+
+        directory.mkdir(parents=True, exist_ok=True)
+        self.run = wandb.init(project=project, name=sweep_name, group=sweep_name, config=config,
+                              mode=self.mode, dir=str(directory), reinit="create_new",
+                              settings=wandb.Settings(console="off", silent=True, x_disable_stats=True))
+
+    COLUMNS = ["trial_id", "task", "policy", "method", "alpha", "masker", "inpainter", "seed",
+               "success_any", "success_final", "first_success_step", "steps", "mask_failures", "policy_ms"]
+
+    def trial(self, spec: TrialSpec, result: dict) -> None:
+        if self.run is None:
+            return
+        row = [spec.trial_id, spec.task, spec.policy, spec.method, spec.alpha, spec.masker, spec.inpainter,
+               spec.seed, bool(result["success_any"]), bool(result["success_final"]),
+               result["first_success_step"], result["steps"], result["mask_failures"],
+               result["timings_ms"].get("policy_ms", 0.0)]
+        self.rows.append(row)
+        self.run.log({"trials_done": len(self.rows), "success_any": float(result["success_any"])})
+
+    def finish(self, cells: list[CellSummary]) -> None:
+        if self.run is None:
+            return
+        import wandb
+
+        self.run.log({"trials": wandb.Table(columns=self.COLUMNS, data=self.rows)})
+        for c in cells:
+            key = f"{c.task}/{c.policy}/{c.method}"
+            if c.method != "base":
+                key += f"/a{c.alpha:g}/{c.masker}/{c.inpainter}"
+            self.run.summary[f"{key}/success_any"] = c.any_step.rate
+            self.run.summary[f"{key}/success_final"] = c.final_step.rate
+            self.run.summary[f"{key}/n"] = c.any_step.n
+        self.run.finish()
+        self.run = None
+
+
+def read_offline_records(wandb_file: str | Path) -> list:
+    """Parse an offline run's ``run-*.wandb`` file (a LevelDB-style log of protobuf Records).
+
+    Used by the tests to read back what was logged, and handy to inspect a run before ``wandb sync``.
+    Layout: a 7-byte header (":W&B", magic 0xBEE1, version), then 32 KiB blocks of chunks, each
+    with a 7-byte header (crc32c, length, type: 1 full, 2 first, 3 middle, 4 last).
+    """
+    import struct
+
+    from wandb.proto import wandb_internal_pb2
+
+    data = Path(wandb_file).read_bytes()
+    if data[:4] != b":W&B":
+        raise ValueError(f"{wandb_file} is not a wandb run log")
+    block, pos, pending, out = 32768, 7, b"", []
+    while pos + 7 <= len(data):
+        if block - pos % block < 7:  # the block's tail is zero padding
+            pos += block - pos % block
+            continue
+        _, length, kind = struct.unpack("<IHB", data[pos:pos + 7])
+        chunk = data[pos + 7:pos + 7 + length]
+        pos += 7 + length
+        if kind in (1, 4):
+            record = wandb_internal_pb2.Record()
+            record.ParseFromString(pending + chunk if kind == 4 else chunk)
+            out.append(record)
+            pending = b""
+        elif kind in (2, 3):
+            pending += chunk
+        elif kind == 0 and length == 0:
+            pos += block - pos % block
+    return out

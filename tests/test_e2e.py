@@ -1,0 +1,62 @@
+"""End to end through the `pcd` CLI in a subprocess: real ManiSkill episodes, the shipped policy,
+GT masks, PCD decoding, a local Ray cluster, SQLite; then a re-run that has nothing left to do."""
+
+import sqlite3
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from tests.conftest import CHECKPOINT, ROOT
+
+pytestmark = [pytest.mark.e2e, pytest.mark.sim, pytest.mark.ray]
+
+
+def pcd(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "orchestrator.cli", *args], cwd=ROOT, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
+    cfg = tmp_path / "tiny.yaml"
+    store = tmp_path / "tiny.sqlite"
+    cfg.write_text(textwrap.dedent(f"""
+        name: tiny
+        store: {store}
+        tasks: [pick_cube]
+        policies: {{ar_pick_cube: {CHECKPOINT}}}
+        grid: {{method: [base, pcd], alpha: [1.0], masker: [gt], inpainter: [telea]}}
+        episodes: 2
+    """))
+    first = pcd("sweep", str(cfg))
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert "4 new, 0 already finished, 4 to run" in first.stdout
+    table = first.stdout.split("ran 4 trials")[1].split("\n", 1)[1]
+    rows = [line for line in table.splitlines() if line.startswith("| pick_cube")]
+    assert [r.split("|")[3].strip() for r in rows] == ["base", "pcd"]
+    assert all(r.count("/2)") == 2 for r in rows), rows  # any-step and final-step, 2 episodes each
+    rows = sqlite3.connect(store).execute("SELECT status, attempts, result FROM trials").fetchall()
+    assert len(rows) == 4 and all(r[0] == "ok" and r[1] == 1 for r in rows)
+    assert all('"steps": 50' in r[2] for r in rows), "episodes run the full horizon"
+
+    second = pcd("sweep", str(cfg))
+    assert second.returncode == 0
+    assert "0 new, 4 already finished, 0 to run" in second.stdout
+    assert "ran " not in second.stdout  # nothing started: no Ray, no simulator
+    assert table.strip() == second.stdout.split(f"0 to run) -> {store}")[1].strip()
+
+    status = pcd("status", str(store))
+    assert status.returncode == 0 and "4 trials: ok 4" in status.stdout
+
+
+def test_malformed_config_exits_2_naming_the_field_and_starts_nothing(tmp_path):
+    cfg = tmp_path / "bad.yaml"
+    store = tmp_path / "bad.sqlite"
+    cfg.write_text(f"name: bad\nstore: {store}\ntasks: [pick_cube]\npolicies: {{p: {CHECKPOINT}}}\n"
+                   "grid: {alpha: [-0.5], inpainter: [tela]}\nepisodes: 1\n")
+    res = pcd("sweep", str(cfg))
+    assert res.returncode == 2
+    assert "field 'grid.alpha.0'" in res.stderr and "-0.5" in res.stderr
+    assert "did you mean 'telea'" in res.stderr
+    assert not store.exists()
