@@ -10,8 +10,14 @@ from __future__ import annotations
 import os
 
 import ray
+from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
 
 CALL_TIMEOUT_S = 60.0
+
+
+class RetryableTrialError(RuntimeError):
+    """The trial broke because a service did (a replica died or restarted, a call timed out), not
+    because of the trial itself: the scheduler runs it again."""
 
 
 class PolicyReplicaImpl:
@@ -45,6 +51,8 @@ class MaskerServiceImpl:
         self.sessions[key] = masker
 
     def mask(self, key: str, obs):
+        if key not in self.sessions:
+            raise RetryableTrialError(f"masker session {key} is gone (the service restarted)")
         return self.sessions[key].mask(obs)
 
     def close(self, key: str) -> None:
@@ -106,6 +114,12 @@ class SimulatorWorkerImpl:
         try:
             result = rollout(self._sim(spec.task), RemoteAgent(self.policies[spec.policy]), masker,
                              EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None))
+        except (RayActorError, GetTimeoutError) as err:
+            raise RetryableTrialError(f"a service failed mid-trial: {type(err).__name__}: {err}") from err
+        except RayTaskError as err:
+            if isinstance(err.cause, RetryableTrialError):
+                raise RetryableTrialError(str(err.cause)) from err
+            raise
         finally:
             if masker is not None:
                 masker.close()

@@ -6,6 +6,9 @@
     policies: {ar_pick_cube: checkpoints/ar_pick_cube}
     grid: {method: [base, pcd], alpha: [0.5, 1.0], masker: [gt], inpainter: [telea]}
     episodes: 4
+
+Instead of ``grid``, ``subgrids: [{...}, {...}]`` declares several comparisons in one study; their
+trials are unioned and shared trials (same content, same id) run once.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from pathlib import Path
 from typing import Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from orchestrator.spec import DECODER_PRESETS, METHODS
 from workers.runtime import PROJECT_ROOT
@@ -101,11 +104,22 @@ class SweepConfig(BaseModel):
     store: str
     tasks: list[str] = Field(min_length=1)
     policies: dict[str, str] = Field(min_length=1)
-    grid: Grid = Field(default_factory=Grid)
+    grid: Grid | None = None
+    subgrids: list[Grid] | None = Field(default=None, min_length=1)  # a study's several comparisons
     episodes: int = Field(ge=1)
     seed_base: int = Field(default=0, ge=0)
     resources: Resources = Field(default_factory=Resources)
     tracking: Tracking = Field(default_factory=Tracking)
+
+    @model_validator(mode="after")
+    def _one_grid_form(self):
+        if self.grid is not None and self.subgrids is not None:
+            raise ValueError("give either 'grid' or 'subgrids', not both")
+        return self
+
+    @property
+    def grids(self) -> list[Grid]:
+        return self.subgrids or [self.grid or Grid()]
 
     @field_validator("tasks")
     @classmethod

@@ -23,8 +23,14 @@ def weights_sha(checkpoint: str) -> str:
 
 
 def expand(cfg: SweepConfig) -> list[TrialSpec]:
-    g = cfg.grid
     specs: dict[str, TrialSpec] = {}
+    for g in cfg.grids:
+        for spec in _expand_grid(cfg, g):
+            specs.setdefault(spec.trial_id, spec)
+    return list(specs.values())
+
+
+def _expand_grid(cfg: SweepConfig, g):
     for task, (policy, ckpt), method, preset in itertools.product(
             cfg.tasks, cfg.policies.items(), g.method, g.decoder_preset):
         variants = [(0.0, None, None)] if method == "base" else list(
@@ -34,12 +40,12 @@ def expand(cfg: SweepConfig) -> list[TrialSpec]:
                              masker=masker, inpainter=inpainter,
                              decoder_preset=preset if method == "pcd" else "default",
                              episode=episode, seed=cfg.seed_base + episode)
-            specs.setdefault(spec.trial_id, spec)
-    return list(specs.values())
+            yield spec
 
 
 def axis_sizes(cfg: SweepConfig) -> dict[str, int]:
-    g = cfg.grid
-    return {"task": len(cfg.tasks), "policy": len(cfg.policies), "method": len(g.method),
-            "alpha": len(g.alpha), "masker": len(g.masker), "inpainter": len(g.inpainter),
-            "decoder_preset": len(g.decoder_preset), "episodes": cfg.episodes}
+    """Distinct values per axis over all sub-grids."""
+    union = lambda field: len({v for g in cfg.grids for v in getattr(g, field)})  # noqa: E731
+    return {"task": len(cfg.tasks), "policy": len(cfg.policies), "sub-grids": len(cfg.grids),
+            **{f: union(f) for f in ("method", "alpha", "masker", "inpainter", "decoder_preset")},
+            "episodes": cfg.episodes}

@@ -109,8 +109,9 @@ class Scheduler:
         trial_id, slot, _ = self.state.in_flight.pop(ref)
         try:
             result = ray.get(ref, timeout=30)
-        except RayTaskError as err:  # the trial raised: deterministic, record it and move on
-            self._give_up_or_retry(trial_id, f"{type(err.cause).__name__}: {err.cause}", retry=False)
+        except RayTaskError as err:  # the trial raised: deterministic unless a service broke under it
+            retry = type(err.cause).__name__ == "RetryableTrialError"
+            self._give_up_or_retry(trial_id, f"{type(err.cause).__name__}: {err.cause}", retry=retry)
             self._release(slot, dead=False)
             return
         except (RayActorError, GetTimeoutError) as err:  # the worker died or hung: retry elsewhere

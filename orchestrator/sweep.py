@@ -41,9 +41,13 @@ def start_services(cfg: SweepConfig):
     from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker
 
     r = cfg.resources
-    policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1}, name=None)
-                .remote("ar", ckpt, 1) for name, ckpt in cfg.policies.items()}
-    masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1}).remote(1)
+    # Replicas restart when they die; a stateless policy call is simply retried against the new one.
+    policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1},
+                                            max_restarts=-1, max_task_retries=-1).remote("ar", ckpt, 1)
+                for name, ckpt in cfg.policies.items()}
+    # The masker restarts too, but its per-episode sessions are lost: those trials are re-run.
+    masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1},
+                                   max_restarts=-1, max_task_retries=0).remote(1)
 
     def make_worker(name: str):
         return SimulatorWorker.options(num_cpus=r.simulator_cpus, resources={"simulator": 1},

@@ -126,3 +126,12 @@ def test_readers_open_the_store_read_only(tmp_path):
         reader.register("t", [spec(seed=9)])
     with pytest.raises(FileNotFoundError):
         ResultStore(tmp_path / "missing.sqlite", readonly=True)
+
+
+def test_subgrids_union_and_share_trials(tmp_path):
+    body = GOOD.replace("grid: {method: [base, pcd], alpha: [0.5, 1.0]}",
+                        "subgrids:\n  - {method: [base, pcd], alpha: [1.0]}\n  - {method: [pcd], alpha: [0.5, 1.0]}")
+    specs = expand(load_config(write(tmp_path, body)))
+    assert len(specs) == 9  # base 3 + pcd a=1.0 3 (shared by both sub-grids) + pcd a=0.5 3
+    with pytest.raises(ConfigError, match="not both"):
+        load_config(write(tmp_path, body + "grid: {method: [base]}\n"))

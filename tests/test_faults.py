@@ -1,0 +1,145 @@
+"""Faults with the real services: each run must store every trial exactly once, and its aggregate
+must equal an uninterrupted run's (episodes are deterministic given their seed)."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import threading
+import time
+
+import pytest
+import ray
+
+from orchestrator.config import SweepConfig
+from orchestrator.grid import expand
+from orchestrator.scheduler import Scheduler
+from orchestrator.store import ResultStore
+from orchestrator.sweep import start_services
+from tests.conftest import CHECKPOINT, ROOT
+
+pytestmark = [pytest.mark.sim, pytest.mark.ray]
+KEYS = ("success_any", "success_final", "first_success_step", "steps", "mask_failures")
+
+
+def config(store):
+    return SweepConfig.model_validate(dict(
+        name="faults", store=str(store), tasks=["pick_cube"], policies={"ar": str(CHECKPOINT)},
+        grid={"method": ["base", "pcd"], "alpha": [1.0]}, episodes=2,
+        resources={"simulators": 1, "max_attempts": 3}))
+
+
+def run(store_path, chaos=None):
+    cfg = config(store_path)
+    specs = {s.trial_id: s for s in expand(cfg)}
+    store = ResultStore(store_path)
+    store.register(cfg.name, list(specs.values()))
+    policies, masker, make_worker = start_services(cfg)
+    events = []
+    sched = Scheduler(store, specs, make_worker, num_workers=1, max_attempts=3, recycle_after=100,
+                      trial_timeout_s=300, on_event=lambda kind, tid, info: events.append(kind))
+    thread = threading.Thread(target=chaos, args=(sched, policies, masker), daemon=True) if chaos else None
+    try:
+        if thread:
+            thread.start()
+        sched.run(list(specs))
+    finally:
+        for actor in [*policies.values(), masker]:
+            ray.kill(actor, no_restart=True)
+    rows = store.db.execute("SELECT trial_id, status, result FROM trials").fetchall()
+    assert len(rows) == len(specs) == 4 and all(r[1] == "ok" for r in rows), rows
+    return {tid: {k: r[k] for k in KEYS} for tid, r in ((s.trial_id, res) for s, res in store.results())}, events
+
+
+def when_second_trial_is_running(sched, seconds=1.0, method=None):
+    """Block until a trial after the first (the env already built) has run for ``seconds``."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        for _ref, (tid, slot, started) in list(sched.state.in_flight.items()):
+            right_kind = method is None or sched.specs[tid].method == method
+            if sched.state.done and right_kind and time.monotonic() - started > seconds:
+                return slot
+        time.sleep(0.05)
+    raise AssertionError("no trial reached the fault point")
+
+
+@pytest.fixture(scope="module")
+def baseline(ray_local, tmp_path_factory):
+    results, events = run(tmp_path_factory.mktemp("base") / "s.sqlite")
+    assert "retry" not in events
+    return results
+
+
+def test_killing_a_simulator_worker_mid_episode(ray_local, baseline, tmp_path):
+    def chaos(sched, policies, masker):
+        ray.kill(when_second_trial_is_running(sched).actor, no_restart=True)
+
+    results, events = run(tmp_path / "s.sqlite", chaos)
+    assert "retry" in events and results == baseline
+
+
+def test_killing_the_policy_replica(ray_local, baseline, tmp_path):
+    def chaos(sched, policies, masker):
+        when_second_trial_is_running(sched)
+        ray.kill(policies["ar"], no_restart=False)  # Ray restarts it; in-flight calls are retried
+
+    results, _ = run(tmp_path / "s.sqlite", chaos)
+    assert results == baseline
+
+
+def test_killing_the_masker(ray_local, baseline, tmp_path):
+    def chaos(sched, policies, masker):
+        when_second_trial_is_running(sched, method="pcd")
+        ray.kill(masker, no_restart=False)  # its per-episode session is lost: that trial re-runs
+
+    results, events = run(tmp_path / "s.sqlite", chaos)
+    assert "retry" in events and results == baseline
+
+
+@pytest.mark.e2e
+def test_sigkill_of_the_driver_then_resume(baseline, tmp_path):
+    store = tmp_path / "s.sqlite"
+    cfg = tmp_path / "faults.yaml"
+    cfg.write_text(textwrap.dedent(f"""
+        name: faults
+        store: {store}
+        tasks: [pick_cube]
+        policies: {{ar: {CHECKPOINT}}}
+        grid: {{method: [base, pcd], alpha: [1.0]}}
+        episodes: 2
+        tracking: {{wandb: "off"}}
+    """))
+    cmd = [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]
+    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if store.exists():
+            done = sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
+            if done >= 1:
+                break
+        time.sleep(0.2)
+    os.killpg(driver.pid, signal.SIGKILL)  # the driver and every Ray process it started
+    driver.wait()
+    resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    assert "0 new" in resumed.stdout
+    db = sqlite3.connect(store)
+    rows = db.execute("SELECT status FROM trials").fetchall()
+    assert rows == [("ok",)] * 4
+    got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
+    assert got == baseline
+
+
+@pytest.mark.e2e
+def test_removing_a_node_mid_sweep(baseline, tmp_path):
+    import json
+
+    res = subprocess.run([sys.executable, str(ROOT / "tests" / "cluster_fault_driver.py"), str(tmp_path / "s.sqlite")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["statuses"] == ["ok"] * 4 and "retry" in out["events"]
+    assert out["results"] == baseline

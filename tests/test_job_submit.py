@@ -1,0 +1,61 @@
+"""`ray job submit` of a sweep against a local head on loopback (the README's cluster recipe)."""
+
+import json
+import os
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import CHECKPOINT, ROOT
+
+pytestmark = [pytest.mark.e2e, pytest.mark.sim, pytest.mark.ray]
+RAY = str(Path(sys.executable).parent / "ray")
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_sweep_runs_as_a_ray_job(tmp_path):
+    gcs, dash = free_port(), free_port()
+    env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
+    head = subprocess.Popen(
+        [RAY, "start", "--head", "--block", f"--port={gcs}", "--node-ip-address=127.0.0.1",
+         "--dashboard-host=127.0.0.1", f"--dashboard-port={dash}", "--num-cpus=2", "--disable-usage-stats",
+         f"--temp-dir={tmp_path / 'ray'}", "--resources", json.dumps({"simulator": 1, "policy": 1, "masker": 1})],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        cfg, store = tmp_path / "job.yaml", tmp_path / "job.sqlite"
+        cfg.write_text(textwrap.dedent(f"""
+            name: job
+            store: {store}
+            tasks: [pick_cube]
+            policies: {{ar_pick_cube: {CHECKPOINT}}}
+            grid: {{method: [base, pcd], alpha: [1.0]}}
+            episodes: 1
+        """))
+        submit = [RAY, "job", "submit", "--address", f"http://127.0.0.1:{dash}", "--working-dir", str(ROOT),
+                  "--runtime-env-json", json.dumps({"excludes": [".venv", ".cache", "runs", ".git"]}),
+                  "--", "python", "-m", "orchestrator.cli", "sweep", str(cfg), "--no-wandb"]
+        deadline = time.time() + 90
+        while True:  # the dashboard's job API comes up a few seconds after the head
+            res = subprocess.run(submit, env=env, capture_output=True, text=True, timeout=600)
+            if res.returncode == 0 or time.time() > deadline or "Connection" not in res.stderr + res.stdout:
+                break
+            time.sleep(3)
+        assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+        assert "succeeded" in res.stdout and "2 to run" in res.stdout
+        rows = sqlite3.connect(store).execute("SELECT status FROM trials").fetchall()
+        assert rows == [("ok",), ("ok",)]
+    finally:
+        os.killpg(head.pid, signal.SIGTERM)
+        head.wait(timeout=60)
