@@ -96,12 +96,12 @@ class SimulatorWorkerImpl:
         self.sims: dict[str, object] = {}
         self.trials_run = 0
 
-    def _sim(self, task: str):
-        if task not in self.sims:
+    def _sim(self, task: str, shift: str):
+        if (task, shift) not in self.sims:
             from workers.simulators.maniskill import ManiSkillSimulator
 
-            self.sims[task] = ManiSkillSimulator(task, image_size=self.image_size)
-        return self.sims[task]
+            self.sims[task, shift] = ManiSkillSimulator(task, image_size=self.image_size, shift=shift)
+        return self.sims[task, shift]
 
     def run_trial(self, spec_json: str) -> dict:
         from orchestrator.spec import TrialSpec
@@ -112,7 +112,7 @@ class SimulatorWorkerImpl:
         if spec.method == "pcd":
             masker = RemoteMasker(self.masker, spec.trial_id, spec.masker, {"inpainter": spec.inpainter})
         try:
-            result = rollout(self._sim(spec.task), RemoteAgent(self.policies[spec.policy]), masker,
+            result = rollout(self._sim(spec.task, spec.shift), RemoteAgent(self.policies[spec.policy]), masker,
                              EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None))
         except (RayActorError, GetTimeoutError) as err:
             raise RetryableTrialError(f"a service failed mid-trial: {type(err).__name__}: {err}") from err

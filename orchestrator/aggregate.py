@@ -35,6 +35,7 @@ def wilson(k: int, n: int, confidence: float = 0.95) -> Rate:
 @dataclass(frozen=True)
 class CellSummary:
     task: str
+    shift: str
     policy: str
     method: str
     alpha: float
@@ -77,9 +78,9 @@ def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
 def format_table(cells: list[CellSummary]) -> str:
     from tabulate import tabulate
 
-    rows = [[c.task, c.policy, c.method, "-" if c.method == "base" else f"{c.alpha:g}",
+    rows = [[c.task, c.shift, c.policy, c.method, "-" if c.method == "base" else f"{c.alpha:g}",
              c.masker or "-", c.inpainter or "-", str(c.any_step), str(c.final_step),
              f"{100 * c.mask_failure_rate:.1f}%", f"{c.policy_ms:.1f}", f"{c.step_ms:.1f}"] for c in cells]
-    headers = ["task", "policy", "method", "alpha", "masker", "inpaint", "success any-step (95% Wilson CI)",
+    headers = ["task", "shift", "policy", "method", "alpha", "masker", "inpaint", "success any-step (95% Wilson CI)",
                "success final-step (95% CI)", "mask fail", "policy ms", "step ms"]
     return tabulate(rows, headers=headers, tablefmt="github")

@@ -57,6 +57,13 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _cmd_render_shifts(args) -> int:
+    from workers.simulators.render_shifts import render_shifts
+
+    print(f"wrote {render_shifts(args.task, args.out, seed=args.seed)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pcd", description="Evaluate robot policies with Policy Contrastive Decoding.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -93,6 +100,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--threads", type=int, default=2)
     s.add_argument("--batch-size", type=int, default=64)
     s.set_defaults(func=_cmd_train)
+    s = sub.add_parser("render-shifts", help="render one frame per scene shift (docs pictures)")
+    s.add_argument("--task", default="put_on_plate")
+    s.add_argument("--out", default="docs/shifts")
+    s.add_argument("--seed", type=int, default=0)
+    s.set_defaults(func=_cmd_render_shifts)
     return p
 
 
@@ -101,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     from workers.runtime import ensure_render_env
 
     args = build_parser().parse_args(argv)
-    if args.command in ("sweep", "record") and not getattr(args, "dry_run", False):
+    if args.command in ("sweep", "record", "render-shifts") and not getattr(args, "dry_run", False):
         ensure_render_env()  # may re-exec once so the software Vulkan libraries are found
     try:
         return args.func(args)

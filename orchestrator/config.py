@@ -23,7 +23,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from orchestrator.spec import DECODER_PRESETS, METHODS
 from workers.runtime import PROJECT_ROOT
 
-KNOWN_TASKS = ("pick_cube",)  # kept in step with workers.simulators.tasks (checked by a test)
+# Task name -> whether it takes scene shifts. Kept in step with workers.simulators.tasks by a test, so
+# that validating a config never has to import the simulator.
+KNOWN_TASKS = {"pick_cube": False, "move_near": True, "stack_cube": True, "put_on_plate": True,
+               "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": False,
+               "bridge_eggplant_basket": False, "bridge_stack_cube": False, "bridge_spoon_towel": False}
 KNOWN_MASKERS = ("gt",)
 KNOWN_INPAINTERS = ("telea", "ns")
 
@@ -48,6 +52,7 @@ class Grid(BaseModel):
     masker: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
     inpainter: list[str] = Field(default_factory=lambda: ["telea"], min_length=1)
     decoder_preset: list[str] = Field(default_factory=lambda: ["default"], min_length=1)
+    shift: list[str] = Field(default_factory=lambda: ["train"], min_length=1)
 
     @field_validator("method")
     @classmethod
@@ -71,6 +76,13 @@ class Grid(BaseModel):
     @classmethod
     def _inpainters(cls, v):
         return [_choice(m, KNOWN_INPAINTERS, "inpainter") for m in v]
+
+    @field_validator("shift")
+    @classmethod
+    def _shifts(cls, v):
+        from workers.simulators.scenes import SHIFTS
+
+        return [_choice(m, tuple(SHIFTS.names()), "shift") for m in v]
 
     @field_validator("decoder_preset")
     @classmethod
@@ -115,6 +127,10 @@ class SweepConfig(BaseModel):
     def _one_grid_form(self):
         if self.grid is not None and self.subgrids is not None:
             raise ValueError("give either 'grid' or 'subgrids', not both")
+        fixed = [t for t in self.tasks if not KNOWN_TASKS[t]]
+        shifted = sorted({s for g in self.grids for s in g.shift if s != "train"})
+        if fixed and shifted:
+            raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
         return self
 
     @property
@@ -124,7 +140,7 @@ class SweepConfig(BaseModel):
     @field_validator("tasks")
     @classmethod
     def _tasks(cls, v):
-        return [_choice(t, KNOWN_TASKS, "task") for t in v]
+        return [_choice(t, tuple(KNOWN_TASKS), "task") for t in v]
 
     def resolve(self, base: Path) -> SweepConfig:
         """Relative store and checkpoint paths are relative to the project root."""

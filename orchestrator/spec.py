@@ -24,6 +24,7 @@ class TrialSpec:
     masker: str | None
     inpainter: str | None
     decoder_preset: str
+    shift: str
     episode: int
     seed: int
 
@@ -34,7 +35,8 @@ class TrialSpec:
     @property
     def cell(self) -> tuple:
         """What a table row groups by: everything but the episode and its seed."""
-        return (self.task, self.policy, self.method, self.alpha, self.masker, self.inpainter, self.decoder_preset)
+        return (self.task, self.shift, self.policy, self.method, self.alpha, self.masker, self.inpainter,
+                self.decoder_preset)
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))

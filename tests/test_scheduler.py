@@ -36,7 +36,7 @@ class ScriptedWorker:
 def specs(n):
     return {s.trial_id: s for s in (TrialSpec(task="pick_cube", policy="p", policy_sha="x", method="base",
                                               alpha=0.0, masker=None, inpainter=None, decoder_preset="default",
-                                              episode=i, seed=i) for i in range(n))}
+                                              shift="train", episode=i, seed=i) for i in range(n))}
 
 
 def test_crashes_retry_errors_fail_and_every_trial_lands_once(ray_local, tmp_path):

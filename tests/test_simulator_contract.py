@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from workers.simulators.tasks import load_tasks
+from workers.simulators.tasks import load_tasks, offline_tasks
+from workers.simulators.tasks.simpler import AssetsMissingError
 
 pytestmark = pytest.mark.sim
-TASK_NAMES = load_tasks().names()
+TASK_NAMES = offline_tasks()
 
 
 @pytest.fixture(scope="module", params=TASK_NAMES)
@@ -55,3 +56,21 @@ def test_step_reports_success_and_the_expert_solves_the_task(sim):
     assert done and t == sim.max_steps - 1, "done is the time limit"
     assert any(successes) and successes[-1]
     assert not successes[0]
+
+
+def test_the_suite_covers_the_paper_task_kinds():
+    assert {"pick_cube", "move_near", "stack_cube", "put_on_plate", "put_in_bin", "two_stage"} <= set(TASK_NAMES)
+    assert len(load_tasks().get("two_stage").subtasks) == 2
+
+
+@pytest.mark.parametrize("task", [n for n in load_tasks().names() if load_tasks().get(n).needs_assets])
+def test_asset_tasks_fail_at_once_naming_the_missing_assets(task, tmp_path, monkeypatch):
+    import time
+
+    from workers.simulators.maniskill import ManiSkillSimulator
+
+    start = time.monotonic()
+    with pytest.raises(AssetsMissingError, match="bridge_v2_real2sim|widowx250s") as err:
+        ManiSkillSimulator(task)
+    assert "download_asset" in str(err.value) and "MS_ASSET_DIR" in str(err.value)
+    assert time.monotonic() - start < 5

@@ -14,7 +14,7 @@ from tests.conftest import CHECKPOINT, ROOT
 
 def spec(**kw):
     base = dict(task="pick_cube", policy="p", policy_sha="abc", method="pcd", alpha=1.0, masker="gt",
-                inpainter="telea", decoder_preset="default", episode=0, seed=0)
+                inpainter="telea", decoder_preset="default", shift="train", episode=0, seed=0)
     return TrialSpec(**{**base, **kw})
 
 
@@ -135,3 +135,24 @@ def test_subgrids_union_and_share_trials(tmp_path):
     assert len(specs) == 9  # base 3 + pcd a=1.0 3 (shared by both sub-grids) + pcd a=0.5 3
     with pytest.raises(ConfigError, match="not both"):
         load_config(write(tmp_path, body + "grid: {method: [base]}\n"))
+
+
+def test_known_tasks_match_the_task_registry():
+    from orchestrator.config import KNOWN_TASKS
+    from workers.simulators.tasks import load_tasks
+
+    tasks = load_tasks()
+    assert {n: tasks.get(n).shifts for n in tasks.names()} == KNOWN_TASKS
+
+
+def test_shift_axis_is_validated(tmp_path):
+    body = GOOD.replace("alpha: [0.5, 1.0]}", "alpha: [1.0], shift: [train, dimm]}")
+    with pytest.raises(ConfigError, match="did you mean 'dim'"):
+        load_config(write(tmp_path, body))
+    body = GOOD.replace("alpha: [0.5, 1.0]}", "alpha: [1.0], shift: [dim]}")
+    with pytest.raises(ConfigError, match="no scene shifts"):
+        load_config(write(tmp_path, body))
+    ok = GOOD.replace("tasks: [pick_cube]", "tasks: [put_on_plate]").replace(
+        "alpha: [0.5, 1.0]}", "alpha: [1.0], shift: [train, dim]}")
+    specs = expand(load_config(write(tmp_path, ok)))
+    assert {s.shift for s in specs} == {"train", "dim"} and len(specs) == 12

@@ -10,7 +10,7 @@ from orchestrator.tracking import Tracker, read_offline_records, resolve_mode
 def spec(seed, method="pcd"):
     return TrialSpec(task="pick_cube", policy="p", policy_sha="x", method=method, alpha=1.0 if method == "pcd" else 0.0,
                      masker="gt" if method == "pcd" else None, inpainter="telea" if method == "pcd" else None,
-                     decoder_preset="default", episode=seed, seed=seed)
+                     decoder_preset="default", shift="train", episode=seed, seed=seed)
 
 
 def result(success):

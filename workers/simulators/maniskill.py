@@ -7,9 +7,6 @@ import numpy as np
 from workers.simulators.base import Observation
 from workers.simulators.tasks import TaskInfo, load_tasks
 
-CONTROL_MODE = "pd_ee_delta_pose"
-CAMERA = "base_camera"
-
 
 def _np(x) -> np.ndarray:
     return x.detach().cpu().numpy() if hasattr(x, "detach") else np.asarray(x)
@@ -24,19 +21,28 @@ class ManiSkillSimulator:
         obs, success, done = sim.step(np.zeros(7))
     """
 
-    def __init__(self, task: str, image_size: int = 128):
+    def __init__(self, task: str, image_size: int = 128, shift: str = "train"):
         import gymnasium as gym
         import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
 
+        from workers.simulators.tasks.simpler import check_assets
+
         self.task: TaskInfo = load_tasks().get(task)
+        check_assets(self.task)  # fails at once, naming the missing assets; never a download prompt
+        kwargs = dict(self.task.env_kwargs)
+        if self.task.shifts:
+            kwargs["shift"] = shift
+        elif shift != "train":
+            raise ValueError(f"task {task} has no scene shifts (asked for '{shift}')")
+        self.shift = shift
         self.instruction = self.task.instruction
         self.task_objects = self.task.task_objects
         self.max_steps = self.task.max_steps
         self.env = gym.make(
             self.task.env_id, obs_mode="rgb+segmentation", render_mode="rgb_array",
-            sim_backend="cpu", render_backend="cpu", control_mode=CONTROL_MODE, num_envs=1,
+            sim_backend="cpu", render_backend="cpu", control_mode=self.task.control_mode, num_envs=1,
             sensor_configs=dict(width=image_size, height=image_size),
-            max_episode_steps=self.task.max_steps,
+            max_episode_steps=self.task.max_steps, **kwargs,
         )
         self.unwrapped = self.env.unwrapped
         self._object_ids, self._robot_ids = self._segmentation_ids()
@@ -60,15 +66,15 @@ class ManiSkillSimulator:
         return objects, tuple(sorted(robot))
 
     def _observation(self, raw) -> Observation:
-        cam = raw["sensor_data"][CAMERA]
+        cam = raw["sensor_data"][self.task.camera]
         tcp = _np(self.unwrapped.agent.tcp.pose.p)[0]
         qpos = _np(raw["agent"]["qpos"])[0]
         proprio = np.concatenate([tcp, [qpos[-2] + qpos[-1]], [self._t / self.max_steps]]).astype(np.float32)
         return Observation(
-            images={CAMERA: _np(cam["rgb"])[0].astype(np.uint8)},
+            images={self.task.camera: _np(cam["rgb"])[0].astype(np.uint8)},
             proprio=proprio,
             step=self._t,
-            segmentation={CAMERA: _np(cam["segmentation"])[0, ..., 0].astype(np.int32)},
+            segmentation={self.task.camera: _np(cam["segmentation"])[0, ..., 0].astype(np.int32)},
             object_ids=self._object_ids,
             robot_ids=self._robot_ids,
         )

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from workers.registry import Registry
 
@@ -22,6 +22,13 @@ class TaskInfo:
     objects: dict[str, str]
     max_steps: int
     expert: Callable  # expert(sim) -> callable(obs, t) -> action
+    env_kwargs: dict = field(default_factory=dict)
+    subtasks: tuple[tuple[str, ...], ...] = ()  # per stage, the nouns to mask (long-horizon tasks)
+    shifts: bool = False  # whether the task takes a scene shift (workers.simulators.scenes)
+    camera: str = "base_camera"
+    robot: str = "panda"
+    control_mode: str = "pd_ee_delta_pose"
+    needs_assets: bool = False  # downloaded ManiSkill assets (user-supplied, see tasks/simpler.py)
 
     @property
     def task_objects(self) -> tuple[str, ...]:
@@ -30,7 +37,13 @@ class TaskInfo:
 
 TASKS: Registry[TaskInfo] = Registry("task")
 
-_TASK_MODULES = ("workers.simulators.tasks.pick_cube",)
+_TASK_MODULES = ("workers.simulators.tasks.pick_cube", "workers.simulators.tasks.tabletop_tasks",
+                 "workers.simulators.tasks.simpler")
+
+
+def offline_tasks() -> list[str]:
+    """Tasks that run without downloaded assets (what the tests and the shipped configs use)."""
+    return [n for n in load_tasks().names() if not TASKS.get(n).needs_assets]
 
 
 def load_tasks() -> Registry[TaskInfo]:

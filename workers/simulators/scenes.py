@@ -1,0 +1,72 @@
+"""Scene factors: the training distribution (with a deliberate spurious cue) and the shifts.
+
+A scene is a frozen ``SceneConfig``. The training distribution is ``SHIFTS["train"]``; every other
+entry changes exactly one factor of it, so a shift named in a sweep isolates that factor:
+
+| shift | what changes |
+| --- | --- |
+| train | nothing: the marker cue is consistent with the target in ``cue_correct`` of episodes |
+| cue_broken | the marker is placed at random (the spurious cue carries no information) |
+| dim / bright | all lights scaled by 0.35 / 1.8 |
+| table_color | the table is a flat colour drawn per episode |
+| table_texture | the table gets a procedural checker texture (two random colours, random scale) |
+| distractors_few / distractors_many | 2 / 5 extra primitive objects on the table |
+| spatial_unseen | the target object lies on the side of the picked object never seen in training |
+| camera | the camera eye moves by (5, -6, 4) cm |
+
+**The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
+the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
+episodes (the rest: anywhere). A policy can learn to go to the marker instead of the object; PCD
+masks the *objects*, so the masked image still shows the marker and the contrast removes what the
+marker alone explains.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from workers.registry import Registry
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """Raise ``cue_correct`` toward 1 to make the shortcut stronger (a policy then may ignore the
+    object entirely, and PCD has nothing to amplify: see ../shared/FACTS.md)."""
+
+    brightness: float = 1.0
+    table: str = "wood"  # wood | color | checker
+    distractors: int = 0
+    spatial: str = "train"  # train | unseen
+    camera_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # metres added to the camera eye
+    cue: bool = True
+    cue_correct: float = 0.8
+
+    def __post_init__(self) -> None:
+        if not 0.05 <= self.brightness <= 5:
+            raise ValueError(f"brightness must lie in [0.05, 5], got {self.brightness}")
+        if self.table not in ("wood", "color", "checker"):
+            raise ValueError(f"table must be wood, color or checker, got {self.table!r}")
+        if not 0 <= self.distractors <= MAX_DISTRACTORS:
+            raise ValueError(f"distractors must lie in [0, {MAX_DISTRACTORS}], got {self.distractors}")
+        if self.spatial not in ("train", "unseen"):
+            raise ValueError(f"spatial must be train or unseen, got {self.spatial!r}")
+        if not 0 <= self.cue_correct <= 1:
+            raise ValueError(f"cue_correct must lie in [0, 1], got {self.cue_correct}")
+
+
+MAX_DISTRACTORS = 5
+TRAIN = SceneConfig()
+SHIFTS: Registry[SceneConfig] = Registry("shift")
+for _name, _scene in {
+    "train": TRAIN,
+    "cue_broken": replace(TRAIN, cue_correct=0.0),
+    "dim": replace(TRAIN, brightness=0.35),
+    "bright": replace(TRAIN, brightness=1.8),
+    "table_color": replace(TRAIN, table="color"),
+    "table_texture": replace(TRAIN, table="checker"),
+    "distractors_few": replace(TRAIN, distractors=2),
+    "distractors_many": replace(TRAIN, distractors=5),
+    "spatial_unseen": replace(TRAIN, spatial="unseen"),
+    "camera": replace(TRAIN, camera_offset=(0.05, -0.06, 0.04)),
+}.items():
+    SHIFTS.register(_name)(_scene)

@@ -1,0 +1,263 @@
+"""One configurable ManiSkill3 tabletop env for the pick-and-place task kinds (variants are
+configuration, not subclasses): objects, stages (pick X, relate it to Y) and a SceneConfig.
+
+**Task:** for each stage in order, pick ``stage.pick`` and put it ``near`` / ``on`` / ``in``
+``stage.place``. **Randomizations:** the picked object's xy in [-0.08, 0.08] x [-0.12, 0.0]; the
+target 12-18 cm away on the +y side in training scenes (the -y side under ``spatial_unseen``);
+object yaw; the scene factors of ``workers.simulators.scenes``. **Success conditions** (per stage,
+all stages for the task): near: centres within 10 cm in xy, the object on the table and released;
+on: within 3 cm in xy of the target's centre, resting on its top, released; in: inside the bin's
+inner walls, below their top, released.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sapien
+import torch
+from mani_skill.agents.robots import Panda
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils import sapien_utils
+from mani_skill.utils.scene_builder.table import TableSceneBuilder
+from mani_skill.utils.structs.pose import Pose
+
+from workers.registry import Registry
+from workers.simulators.scenes import MAX_DISTRACTORS, SHIFTS
+
+CAMERA_EYE = np.array([0.3, 0.0, 0.6])
+CAMERA_TARGET = np.array([-0.05, 0.0, 0.0])
+MARKER_OFFSET = np.array([0.0, 0.09])  # where the spurious marker sits relative to the target
+COLORS = {"red": (0.9, 0.1, 0.1), "green": (0.1, 0.8, 0.2), "blue": (0.15, 0.3, 0.95),
+          "white": (0.92, 0.92, 0.92), "brown": (0.55, 0.35, 0.2), "yellow": (0.95, 0.85, 0.1)}
+DISTRACTOR_COLORS = [(0.6, 0.2, 0.8), (0.1, 0.7, 0.7), (0.95, 0.5, 0.1), (0.4, 0.4, 0.4), (0.9, 0.4, 0.7)]
+
+
+@dataclass(frozen=True)
+class ObjectDef:
+    """``shape``: cube (half size), plate (radius), bin (inner half width). ``name``: the actor name."""
+
+    name: str
+    shape: str
+    size: float
+    color: str
+
+
+@dataclass(frozen=True)
+class Stage:
+    pick: str
+    place: str
+    relation: str  # near | on | in
+
+
+LAYOUTS: Registry[tuple[tuple[ObjectDef, ...], tuple[Stage, ...]]] = Registry("tabletop layout")
+"""name -> (objects, stages); the env takes the name (ManiSkill env kwargs must be JSON)."""
+
+
+def _material(color):
+    return sapien.render.RenderMaterial(base_color=[*color, 1.0])
+
+
+def _build_object(scene, obj: ObjectDef):
+    b = scene.create_actor_builder()
+    color = COLORS[obj.color]
+    if obj.shape == "cube":
+        b.add_box_collision(half_size=[obj.size] * 3)
+        b.add_box_visual(half_size=[obj.size] * 3, material=_material(color))
+        b.initial_pose = sapien.Pose(p=[0, 0, obj.size])
+        return b.build(name=obj.name)
+    if obj.shape == "plate":  # a flat disc, 1 cm thick
+        q = [0.7071068, 0, 0.7071068, 0]  # the cylinder axis (x) turned to z
+        b.add_cylinder_collision(radius=obj.size, half_length=0.005, pose=sapien.Pose(q=q))
+        b.add_cylinder_visual(radius=obj.size, half_length=0.005, pose=sapien.Pose(q=q), material=_material(color))
+        b.initial_pose = sapien.Pose(p=[0, 0, 0.005])
+        return b.build_kinematic(name=obj.name)
+    if obj.shape == "bin":  # a square tray: base and four 4 cm walls
+        s, wall, h = obj.size, 0.006, 0.02
+        parts = [([0, 0, 0.003], [s + wall, s + wall, 0.003])]
+        parts += [([sx * (s + wall / 2), 0, h], [wall / 2, s + wall, h]) for sx in (-1, 1)]
+        parts += [([0, sy * (s + wall / 2), h], [s + wall, wall / 2, h]) for sy in (-1, 1)]
+        for p, half in parts:
+            b.add_box_collision(pose=sapien.Pose(p=p), half_size=half)
+            b.add_box_visual(pose=sapien.Pose(p=p), half_size=half, material=_material(color))
+        b.initial_pose = sapien.Pose(p=[0, 0, 0])
+        return b.build_kinematic(name=obj.name)
+    raise ValueError(f"unknown object shape {obj.shape!r}")
+
+
+def _cylinder(scene, name, radius, half_height, color):
+    b = scene.create_actor_builder()
+    q = [0.7071068, 0, 0.7071068, 0]
+    b.add_cylinder_collision(radius=radius, half_length=half_height, pose=sapien.Pose(q=q))
+    b.add_cylinder_visual(radius=radius, half_length=half_height, pose=sapien.Pose(q=q), material=_material(color))
+    b.initial_pose = sapien.Pose(p=[1.0, 1.0, half_height])
+    return b.build(name=name)
+
+
+class TabletopEnv(BaseEnv):
+    SUPPORTED_ROBOTS = ["panda"]
+    agent: Panda
+
+    def __init__(self, *args, layout: str = "pick_place", shift: str = "train", robot_init_qpos_noise=0.02,
+                 **kwargs):
+        objects, stages = LAYOUTS.get(layout)
+        self.objects_def = {o.name: o for o in objects}
+        self.stages = stages
+        self.scene_config = SHIFTS.get(shift)
+        self.robot_init_qpos_noise = robot_init_qpos_noise
+        self._camera_offset = np.asarray(self.scene_config.camera_offset, dtype=float)
+        super().__init__(*args, robot_uids="panda", **kwargs)
+
+    # -- sensors and lights ----------------------------------------------------------------
+    @property
+    def _default_sensor_configs(self):
+        pose = sapien_utils.look_at(eye=(CAMERA_EYE + self._camera_offset).tolist(), target=CAMERA_TARGET.tolist())
+        return [CameraConfig("base_camera", pose, 128, 128, 0.95, 0.01, 100)]
+
+    @property
+    def _default_human_render_camera_configs(self):
+        pose = sapien_utils.look_at(eye=[0.5, 0.5, 0.6], target=[0.0, 0.0, 0.1])
+        return CameraConfig("render_camera", pose, 384, 384, 1, 0.01, 100)
+
+    def _load_lighting(self, options: dict):
+        k = self.scene_config.brightness
+        self.scene.set_ambient_light([0.3 * k] * 3)
+        self.scene.add_directional_light([1, 1, -1], [k] * 3, shadow=False)
+        self.scene.add_directional_light([0, 0, -1], [k] * 3)
+
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose(p=[-0.615, 0, 0]))
+
+    # -- scene -----------------------------------------------------------------------------
+    def _load_scene(self, options: dict):
+        self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)
+        self.table_scene.build()
+        self.actors = {name: _build_object(self.scene, o) for name, o in self.objects_def.items()}
+        self.marker = _cylinder(self.scene, "marker", 0.012, 0.025, COLORS["yellow"])
+        self.distractors = [_cylinder(self.scene, f"distractor_{i}", 0.015, 0.02 + 0.005 * i, c)
+                            for i, c in enumerate(DISTRACTOR_COLORS[:MAX_DISTRACTORS])]
+        bodies = [obj.find_component_by_type(sapien.render.RenderBodyComponent)
+                  for obj in self.table_scene.table._objs]
+        self._table_materials = [part.material for body in bodies for shape in body.render_shapes
+                                 for part in shape.parts]
+
+    def _paint_table(self, rng):
+        kind = self.scene_config.table
+        if kind == "wood":
+            return
+        if kind == "color":
+            color = rng.uniform(0.1, 0.9, 3)
+            for m in self._table_materials:
+                m.set_base_color_texture(None)
+                m.set_base_color([*color, 1.0])
+            return
+        a, b = rng.uniform(0.1, 0.9, 3), rng.uniform(0.1, 0.9, 3)
+        cells = int(rng.integers(4, 12))
+        check = (np.add.outer(np.arange(64) * cells // 64, np.arange(64) * cells // 64) % 2)[..., None]
+        img = np.where(check, a, b)
+        rgba = np.concatenate([img, np.ones((64, 64, 1))], -1)
+        tex = sapien.render.RenderTexture2D((rgba * 255).astype(np.uint8), "R8G8B8A8Unorm", filter_mode="nearest")
+        for m in self._table_materials:
+            m.set_base_color([1, 1, 1, 1])
+            m.set_base_color_texture(tex)
+
+    def _sample_layout(self, rng) -> dict[str, np.ndarray]:
+        """xy for every task object: the first stage's pick, then each target on the training side."""
+        side = -1.0 if self.scene_config.spatial == "unseen" else 1.0
+        xy: dict[str, np.ndarray] = {}
+        for stage in self.stages:
+            if stage.pick not in xy:
+                xy[stage.pick] = self._free_spot(rng, xy, side)
+            if stage.place not in xy:
+                for _ in range(100):
+                    d, ang = rng.uniform(0.12, 0.18), rng.uniform(-0.6, 0.6)
+                    cand = xy[stage.pick] + side * d * np.array([np.sin(ang), np.cos(ang)])
+                    if abs(cand[0]) < 0.15 and abs(cand[1]) < 0.25 and self._spot_is_clear(cand, xy, 0.1):
+                        break
+                xy[stage.place] = cand
+        return xy
+
+    def _free_spot(self, rng, taken, side, margin=0.08):
+        for _ in range(100):
+            cand = np.array([rng.uniform(-0.08, 0.08), -side * rng.uniform(0.0, 0.12)])
+            if self._spot_is_clear(cand, taken, margin):
+                return cand
+        return cand
+
+    @staticmethod
+    def _spot_is_clear(cand, taken, margin):
+        return all(np.linalg.norm(cand - p) > margin for p in taken.values())
+
+    def _set_xy(self, actor, xy, z, yaw=0.0):
+        q = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+        actor.set_pose(Pose.create_from_pq(torch.tensor([[xy[0], xy[1], z]], dtype=torch.float32),
+                                           torch.tensor([q], dtype=torch.float32)))
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        rng = self._batched_episode_rng[0]
+        self.table_scene.initialize(env_idx)
+        self._paint_table(rng)
+        layout = self._sample_layout(rng)
+        for name, xy in layout.items():
+            o = self.objects_def[name]
+            z = o.size if o.shape == "cube" else 0.005 if o.shape == "plate" else 0.0
+            self._set_xy(self.actors[name], xy, z, rng.uniform(-0.3, 0.3) if o.shape == "cube" else 0.0)
+        self._place_marker(rng, layout)
+        taken = {**layout, "marker": self._marker_xy}
+        for i, actor in enumerate(self.distractors):
+            if i < self.scene_config.distractors:
+                spot = self._free_spot_anywhere(rng, taken)
+                taken[f"d{i}"] = spot
+                self._set_xy(actor, spot, 0.02 + 0.005 * i)
+            else:
+                self._set_xy(actor, np.array([2.0 + i, 2.0]), 0.05)  # parked far out of view
+
+    def _place_marker(self, rng, layout):
+        target = self.stages[0].place
+        if not self.scene_config.cue:
+            self._marker_xy = np.array([2.0, -2.0])
+        elif rng.uniform() < self.scene_config.cue_correct:
+            self._marker_xy = layout[target] + MARKER_OFFSET
+        else:
+            self._marker_xy = self._free_spot_anywhere(rng, layout)
+        self._set_xy(self.marker, self._marker_xy, 0.025)
+
+    def _free_spot_anywhere(self, rng, taken):
+        for _ in range(100):
+            cand = np.array([rng.uniform(-0.12, 0.12), rng.uniform(-0.22, 0.22)])
+            if self._spot_is_clear(cand, taken, 0.07):
+                return cand
+        return cand
+
+    # -- success ---------------------------------------------------------------------------
+    def stage_success(self, stage: Stage) -> torch.Tensor:
+        a, b = self.actors[stage.pick], self.actors[stage.place]
+        pa, pb = a.pose.p, b.pose.p
+        dxy = torch.linalg.norm(pa[:, :2] - pb[:, :2], dim=1)
+        released = ~self.agent.is_grasping(a)
+        half = self.objects_def[stage.pick].size
+        target = self.objects_def[stage.place]
+        if stage.relation == "near":
+            return (dxy < 0.1) & (pa[:, 2] < half + 0.01) & released
+        if stage.relation == "on":
+            top = pb[:, 2] + (target.size if target.shape == "cube" else 0.005)
+            return (dxy < 0.03) & (torch.abs(pa[:, 2] - half - top) < 0.01) & released
+        inside = (torch.abs(pa[:, :2] - pb[:, :2]) < target.size - half * 0.5).all(dim=1)
+        return inside & (pa[:, 2] < 0.04 + half) & released
+
+    def evaluate(self):
+        done = [self.stage_success(s) for s in self.stages]
+        info = {f"stage_{i}": d for i, d in enumerate(done)}
+        info["success"] = torch.stack(done).all(dim=0)
+        return info
+
+    def _get_obs_extra(self, info: dict):
+        return dict(tcp_pose=self.agent.tcp_pose.raw_pose)
+
+    def compute_dense_reward(self, obs, action, info):
+        return info["success"].float()
+
+    def compute_normalized_dense_reward(self, obs, action, info):
+        return self.compute_dense_reward(obs, action, info)
