@@ -21,7 +21,7 @@ def main() -> None:
     ensure_render_env()
     set_threads(1)
 
-    from workers.maskers.gt import GTMasker
+    from workers.maskers import Track2Mask
     from workers.pcd import TokenContrastConfig
     from workers.pcd.plugin import PCDTokenAgent
     from workers.pcd.tokens import decode_autoregressive
@@ -31,7 +31,7 @@ def main() -> None:
     sim = ManiSkillSimulator("pick_cube")
     frames = [sim.reset(seed) for seed in range(8)]
     policy = load_policy("ar", args.checkpoint)
-    agent, masker = PCDTokenAgent(policy), GTMasker()
+    agent, masker = PCDTokenAgent(policy), Track2Mask()
     base_cfg, pcd_cfg = TokenContrastConfig(alpha=0.0), TokenContrastConfig(alpha=1.0)
     instr = sim.instruction
 

@@ -69,7 +69,7 @@ def bench_stub(n: int, tmp: Path) -> None:
 
 def bench_real(n: int, tmp: Path) -> None:
     from orchestrator.sweep import init_ray, start_services
-    from workers.maskers.gt import GTMasker
+    from workers.maskers import Track2Mask
     from workers.pcd.plugin import PCDTokenAgent
     from workers.policies import load_policy
     from workers.rollout import EpisodeSpec, rollout
@@ -83,7 +83,7 @@ def bench_real(n: int, tmp: Path) -> None:
     sim, agent = ManiSkillSimulator("pick_cube"), PCDTokenAgent(load_policy("ar", CKPT))
     t1 = time.perf_counter()
     for s in specs.values():
-        rollout(sim, agent, GTMasker() if s.method == "pcd" else None,
+        rollout(sim, agent, Track2Mask() if s.method == "pcd" else None,
                 EpisodeSpec(seed=s.seed, decoder=s.decoder(), use_masker=s.method == "pcd"))
     t2 = time.perf_counter()
     sim.close()

@@ -8,7 +8,8 @@ policies:
 grid:
   method: [base, pcd]
   alpha: [0.5, 1.0]
-  masker: [gt]
+  annotator: [gt]
+  tracker: [gt]
   inpainter: [telea]
 episodes: 6
 seed_base: 0

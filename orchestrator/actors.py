@@ -8,7 +8,9 @@ whole episodes, calling the other two. Every remote wait has a timeout.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
+import numpy as np
 import ray
 from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
 
@@ -87,12 +89,15 @@ class RemoteMasker:
 
 
 class SimulatorWorkerImpl:
-    def __init__(self, policies: dict, masker, image_size: int = 128):
+    def __init__(self, policies: dict, masker, image_size: int = 128, artifacts: str | None = None,
+                 masker_options: dict | None = None):
         from workers.runtime import ensure_render_env, set_threads
 
         ensure_render_env(reexec=False)
         set_threads(1)
         self.policies, self.masker, self.image_size = policies, masker, image_size
+        self.artifacts = artifacts  # a folder: episode frames are saved there as <trial id>.npz
+        self.masker_options = masker_options or {}
         self.sims: dict[str, object] = {}
         self.trials_run = 0
 
@@ -110,10 +115,11 @@ class SimulatorWorkerImpl:
         spec = TrialSpec.from_json(spec_json)
         masker = None
         if spec.method == "pcd":
-            masker = RemoteMasker(self.masker, spec.trial_id, spec.masker, {"inpainter": spec.inpainter})
+            masker = RemoteMasker(self.masker, spec.trial_id, "track2mask", spec.masker_options(self.masker_options))
         try:
             result = rollout(self._sim(spec.task, spec.shift), RemoteAgent(self.policies[spec.policy]), masker,
-                             EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None))
+                             EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None,
+                                         keep_frames=self.artifacts is not None))
         except (RayActorError, GetTimeoutError) as err:
             raise RetryableTrialError(f"a service failed mid-trial: {type(err).__name__}: {err}") from err
         except RayTaskError as err:
@@ -124,6 +130,8 @@ class SimulatorWorkerImpl:
             if masker is not None:
                 masker.close()
         self.trials_run += 1
+        if result.frames is not None:
+            save_frames(Path(self.artifacts) / f"{spec.trial_id}.npz", result.frames)
         out = result.to_dict()
         out["worker_pid"] = os.getpid()
         return out
@@ -135,6 +143,15 @@ class SimulatorWorkerImpl:
         for sim in self.sims.values():
             sim.close()
         ray.actor.exit_actor()
+
+
+def save_frames(path: Path, frames: dict) -> None:
+    """``<camera>/<original|mask|masked>`` arrays in one compressed npz, written atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    flat = {f"{cam}/{kind}": arr for cam, kinds in frames.items() for kind, arr in kinds.items()}
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, **flat)
+    os.replace(tmp, path)
 
 
 PolicyReplica = ray.remote(PolicyReplicaImpl)

@@ -39,8 +39,11 @@ class CellSummary:
     policy: str
     method: str
     alpha: float
-    masker: str | None
+    annotator: str | None
+    tracker: str | None
     inpainter: str | None
+    beta: float
+    strategy: str | None
     decoder_preset: str
     any_step: Rate
     final_step: Rate
@@ -64,23 +67,57 @@ def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
         n = len(rows)
         steps = sum(r["steps"] for r in rows)
         per_step = {k: _per_step_mean(rows, k) for k in ("policy_ms", "mask_ms", "env_ms")}
-        out.append(CellSummary(
-            *cell,
-            any_step=wilson(sum(r["success_any"] for r in rows), n),
-            final_step=wilson(sum(r["success_final"] for r in rows), n),
-            mask_failure_rate=sum(r["mask_failures"] for r in rows) / max(steps, 1),
-            policy_ms=per_step["policy_ms"],
-            step_ms=sum(per_step.values()),
-        ))
+        out.append(
+            CellSummary(
+                *cell,
+                any_step=wilson(sum(r["success_any"] for r in rows), n),
+                final_step=wilson(sum(r["success_final"] for r in rows), n),
+                mask_failure_rate=sum(r["mask_failures"] for r in rows) / max(steps, 1),
+                policy_ms=per_step["policy_ms"],
+                step_ms=sum(per_step.values()),
+            )
+        )
     return out
 
 
 def format_table(cells: list[CellSummary]) -> str:
     from tabulate import tabulate
 
-    rows = [[c.task, c.shift, c.policy, c.method, "-" if c.method == "base" else f"{c.alpha:g}",
-             c.masker or "-", c.inpainter or "-", str(c.any_step), str(c.final_step),
-             f"{100 * c.mask_failure_rate:.1f}%", f"{c.policy_ms:.1f}", f"{c.step_ms:.1f}"] for c in cells]
-    headers = ["task", "shift", "policy", "method", "alpha", "masker", "inpaint", "success any-step (95% Wilson CI)",
-               "success final-step (95% CI)", "mask fail", "policy ms", "step ms"]
+    rows = [
+        [
+            c.task,
+            c.shift,
+            c.policy,
+            c.method,
+            "-" if c.method == "base" else f"{c.alpha:g}",
+            c.annotator or "-",
+            c.tracker or "-",
+            c.inpainter or "-",
+            "-" if c.method == "base" else f"{c.beta:g}",
+            c.strategy or "-",
+            str(c.any_step),
+            str(c.final_step),
+            f"{100 * c.mask_failure_rate:.1f}%",
+            f"{c.policy_ms:.1f}",
+            f"{c.step_ms:.1f}",
+        ]
+        for c in cells
+    ]
+    headers = [
+        "task",
+        "shift",
+        "policy",
+        "method",
+        "alpha",
+        "annotator",
+        "tracker",
+        "inpaint",
+        "beta",
+        "strategy",
+        "success any-step (95% Wilson CI)",
+        "success final-step (95% CI)",
+        "mask fail",
+        "policy ms",
+        "step ms",
+    ]
     return tabulate(rows, headers=headers, tablefmt="github")

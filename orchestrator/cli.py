@@ -37,11 +37,12 @@ def _cmd_record(args) -> int:
 
     from workers.simulators.recorder import RecordConfig, record
 
-    cfg = RecordConfig(task=args.task, out_dir=args.out, episodes=args.episodes, noise=args.noise)
+    out = args.out or f".cache/demos/{args.task}" + ("" if args.shift == "train" else f"_{args.shift}")
+    cfg = RecordConfig(task=args.task, out_dir=out, episodes=args.episodes, noise=args.noise, shift=args.shift)
     with ProcessPoolExecutor(args.workers) as pool:
         done = list(pool.map(record, [cfg] * args.workers, range(args.workers), [args.workers] * args.workers))
     recorded, failed = sum(d[0] for d in done), sum(d[1] for d in done)
-    print(f"recorded {recorded} new demonstrations ({failed} expert failures skipped) in {args.out}")
+    print(f"recorded {recorded} new demonstrations ({failed} expert failures skipped) in {out}")
     return 0
 
 
@@ -86,7 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("record", help="record scripted-expert demonstrations (resumable)")
     s.add_argument("--task", default="pick_cube")
     s.add_argument("--episodes", type=int, default=400)
-    s.add_argument("--out", default=".cache/demos/pick_cube")
+    s.add_argument("--out", help="default: .cache/demos/<task>[_<shift>]")
+    s.add_argument("--shift", default="train", help="scene shift (tabletop tasks); demos come from 'train'")
     s.add_argument("--workers", type=int, default=2)
     s.add_argument("--noise", type=float, default=0.1)
     s.set_defaults(func=_cmd_record)

@@ -28,8 +28,6 @@ from workers.runtime import PROJECT_ROOT
 KNOWN_TASKS = {"pick_cube": False, "move_near": True, "stack_cube": True, "put_on_plate": True,
                "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": False,
                "bridge_eggplant_basket": False, "bridge_stack_cube": False, "bridge_spoon_towel": False}
-KNOWN_MASKERS = ("gt",)
-KNOWN_INPAINTERS = ("telea", "ns")
 
 
 class ConfigError(ValueError):
@@ -49,8 +47,11 @@ class Grid(BaseModel):
 
     method: list[str] = Field(default_factory=lambda: ["base", "pcd"], min_length=1)
     alpha: list[float] = Field(default_factory=lambda: [1.0], min_length=1)
-    masker: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
+    annotator: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
+    tracker: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
     inpainter: list[str] = Field(default_factory=lambda: ["telea"], min_length=1)
+    beta: list[float] = Field(default_factory=lambda: [0.0], min_length=1)
+    strategy: list[str] = Field(default_factory=lambda: ["all"], min_length=1)
     decoder_preset: list[str] = Field(default_factory=lambda: ["default"], min_length=1)
     shift: list[str] = Field(default_factory=lambda: ["train"], min_length=1)
 
@@ -67,15 +68,41 @@ class Grid(BaseModel):
                 raise ValueError(f"alpha must be >= 0 (0 is the base policy), got {a}")
         return v
 
-    @field_validator("masker")
+    @field_validator("annotator")
     @classmethod
-    def _maskers(cls, v):
-        return [_choice(m, KNOWN_MASKERS, "masker") for m in v]
+    def _annotators(cls, v):
+        from workers.maskers import ANNOTATORS
+
+        return [_choice(m, tuple(ANNOTATORS.names()), "annotator") for m in v]
+
+    @field_validator("tracker")
+    @classmethod
+    def _trackers(cls, v):
+        from workers.maskers import TRACKERS
+
+        return [_choice(m, tuple(TRACKERS.names()), "tracker") for m in v]
 
     @field_validator("inpainter")
     @classmethod
     def _inpainters(cls, v):
-        return [_choice(m, KNOWN_INPAINTERS, "inpainter") for m in v]
+        from workers.maskers import INPAINTERS
+
+        return [_choice(m, tuple(INPAINTERS.names()), "inpainter") for m in v]
+
+    @field_validator("beta")
+    @classmethod
+    def _betas(cls, v):
+        for b in v:
+            if not 0 <= b < 1:
+                raise ValueError(f"beta must lie in [0, 1), got {b}")
+        return v
+
+    @field_validator("strategy")
+    @classmethod
+    def _strategies(cls, v):
+        from workers.maskers import STRATEGIES
+
+        return [_choice(m, STRATEGIES, "strategy") for m in v]
 
     @field_validator("shift")
     @classmethod
@@ -121,6 +148,10 @@ class SweepConfig(BaseModel):
     episodes: int = Field(ge=1)
     seed_base: int = Field(default=0, ge=0)
     resources: Resources = Field(default_factory=Resources)
+    save_frames: bool = False  # original / mask / masked frames per episode, in <store>.artifacts/
+    # Per-stage options for Track2Mask, e.g. {tracker_options: {checkpoint: /models/sam2.1_hiera_tiny.pt},
+    # inpainter_options: {lama_path: /models/big-lama.pt}}. Paths here are not part of trial ids.
+    masker_options: dict[str, dict] = Field(default_factory=dict)
     tracking: Tracking = Field(default_factory=Tracking)
 
     @model_validator(mode="after")
@@ -162,6 +193,25 @@ def _format(err: ValidationError, path: Path) -> str:
     return "\n".join(lines)
 
 
+def _check_masker_needs(cfg: SweepConfig, path: Path) -> None:
+    """Stages that need a user's weights must be given an existing file before anything runs."""
+    opts = cfg.masker_options
+    unknown = set(opts) - {"annotator_options", "tracker_options", "inpainter_options"}
+    if unknown:
+        raise ConfigError(f"{path}: field 'masker_options': unknown keys {sorted(unknown)} "
+                          "(choices: annotator_options, tracker_options, inpainter_options)")
+    needs = {("tracker", "sam2"): ("tracker_options", "checkpoint"),
+             ("inpainter", "lama"): ("inpainter_options", "lama_path"),
+             ("annotator", "grounding_dino"): ("annotator_options", "grounding_dino_path")}
+    for g in cfg.grids:
+        for (axis, name), (group, key) in needs.items():
+            if name in getattr(g, axis):
+                file = opts.get(group, {}).get(key)
+                if not file or not Path(file).exists():
+                    raise ConfigError(f"{path}: {axis} '{name}' needs masker_options.{group}.{key} pointing at "
+                                      f"local weights (got {file!r}); nothing is downloaded")
+
+
 def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
     path = Path(path)
     if not path.is_file():
@@ -176,6 +226,7 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
         cfg = SweepConfig.model_validate(raw).resolve(root)
     except ValidationError as err:
         raise ConfigError(_format(err, path)) from err
+    _check_masker_needs(cfg, path)
     for name, ckpt in cfg.policies.items():
         if not ((Path(ckpt) / "config.json").is_file() and (Path(ckpt) / "model.safetensors").is_file()):
             raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "

@@ -32,20 +32,55 @@ def expand(cfg: SweepConfig) -> list[TrialSpec]:
 
 def _expand_grid(cfg: SweepConfig, g):
     for task, shift, (policy, ckpt), method, preset in itertools.product(
-            cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset):
-        variants = [(0.0, None, None)] if method == "base" else list(
-            itertools.product(g.alpha, g.masker, g.inpainter))
-        for (alpha, masker, inpainter), episode in itertools.product(variants, range(cfg.episodes)):
-            spec = TrialSpec(task=task, policy=policy, policy_sha=weights_sha(ckpt), method=method, alpha=float(alpha),
-                             masker=masker, inpainter=inpainter,
-                             decoder_preset=preset if method == "pcd" else "default", shift=shift,
-                             episode=episode, seed=cfg.seed_base + episode)
+        cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset
+    ):
+        variants = (
+            [(0.0, None, None, None, 0.0, None)]
+            if method == "base"
+            else list(itertools.product(g.alpha, g.annotator, g.tracker, g.inpainter, g.beta, g.strategy))
+        )
+        for (alpha, annotator, tracker, inpainter, beta, strategy), episode in itertools.product(
+            variants, range(cfg.episodes)
+        ):
+            spec = TrialSpec(
+                task=task,
+                policy=policy,
+                policy_sha=weights_sha(ckpt),
+                method=method,
+                alpha=float(alpha),
+                annotator=annotator,
+                tracker=tracker,
+                inpainter=inpainter,
+                beta=float(beta),
+                strategy=strategy,
+                decoder_preset=preset if method == "pcd" else "default",
+                shift=shift,
+                episode=episode,
+                seed=cfg.seed_base + episode,
+            )
             yield spec
 
 
 def axis_sizes(cfg: SweepConfig) -> dict[str, int]:
     """Distinct values per axis over all sub-grids."""
     union = lambda field: len({v for g in cfg.grids for v in getattr(g, field)})  # noqa: E731
-    return {"task": len(cfg.tasks), "policy": len(cfg.policies), "sub-grids": len(cfg.grids),
-            **{f: union(f) for f in ("shift", "method", "alpha", "masker", "inpainter", "decoder_preset")},
-            "episodes": cfg.episodes}
+    return {
+        "task": len(cfg.tasks),
+        "policy": len(cfg.policies),
+        "sub-grids": len(cfg.grids),
+        **{
+            f: union(f)
+            for f in (
+                "shift",
+                "method",
+                "alpha",
+                "annotator",
+                "tracker",
+                "inpainter",
+                "beta",
+                "strategy",
+                "decoder_preset",
+            )
+        },
+        "episodes": cfg.episodes,
+    }

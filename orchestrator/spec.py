@@ -21,8 +21,11 @@ class TrialSpec:
     policy_sha: str  # content hash of the weights: ids stay stable wherever the checkout lives
     method: str
     alpha: float
-    masker: str | None
+    annotator: str | None  # None for the base method (no masking)
+    tracker: str | None
     inpainter: str | None
+    beta: float
+    strategy: str | None
     decoder_preset: str
     shift: str
     episode: int
@@ -35,8 +38,8 @@ class TrialSpec:
     @property
     def cell(self) -> tuple:
         """What a table row groups by: everything but the episode and its seed."""
-        return (self.task, self.shift, self.policy, self.method, self.alpha, self.masker, self.inpainter,
-                self.decoder_preset)
+        return (self.task, self.shift, self.policy, self.method, self.alpha, self.annotator, self.tracker,
+                self.inpainter, self.beta, self.strategy, self.decoder_preset)
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
@@ -44,6 +47,11 @@ class TrialSpec:
     @classmethod
     def from_json(cls, text: str) -> TrialSpec:
         return cls(**json.loads(text))
+
+    def masker_options(self, extra: dict | None = None) -> dict:
+        """Track2MaskConfig fields for this trial (seeded by the trial's seed)."""
+        return {"annotator": self.annotator, "tracker": self.tracker, "inpainter": self.inpainter,
+                "beta": self.beta, "strategy": self.strategy, "seed": self.seed, **(extra or {})}
 
     def decoder(self):
         from workers.pcd import TokenContrastConfig

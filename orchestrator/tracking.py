@@ -36,20 +36,61 @@ class Tracker:
         import wandb
 
         directory.mkdir(parents=True, exist_ok=True)
-        self.run = wandb.init(project=project, name=sweep_name, group=sweep_name, config=config,
-                              mode=self.mode, dir=str(directory), reinit="create_new",
-                              settings=wandb.Settings(console="off", silent=True, x_disable_stats=True))
+        self.run = wandb.init(
+            project=project,
+            name=sweep_name,
+            group=sweep_name,
+            config=config,
+            mode=self.mode,
+            dir=str(directory),
+            reinit="create_new",
+            settings=wandb.Settings(console="off", silent=True, x_disable_stats=True),
+        )
 
-    COLUMNS = ["trial_id", "task", "policy", "method", "alpha", "masker", "inpainter", "seed",
-               "success_any", "success_final", "first_success_step", "steps", "mask_failures", "policy_ms"]
+    COLUMNS = [
+        "trial_id",
+        "task",
+        "shift",
+        "policy",
+        "method",
+        "alpha",
+        "annotator",
+        "tracker",
+        "inpainter",
+        "beta",
+        "strategy",
+        "seed",
+        "success_any",
+        "success_final",
+        "first_success_step",
+        "steps",
+        "mask_failures",
+        "policy_ms",
+    ]
 
     def trial(self, spec: TrialSpec, result: dict) -> None:
         if self.run is None:
             return
-        row = [spec.trial_id, spec.task, spec.policy, spec.method, spec.alpha, spec.masker, spec.inpainter,
-               spec.seed, bool(result["success_any"]), bool(result["success_final"]),
-               result["first_success_step"], result["steps"], result["mask_failures"],
-               result["timings_ms"].get("policy_ms", 0.0)]
+        row = [
+            spec.trial_id,
+            spec.task,
+            spec.shift,
+            spec.policy,
+            spec.method,
+            spec.alpha,
+            spec.annotator,
+            spec.tracker,
+            spec.inpainter,
+            spec.beta,
+            spec.strategy,
+            spec.seed,
+            bool(result["success_any"]),
+            bool(result["success_final"]),
+            result["first_success_step"],
+            result["steps"],
+            result["mask_failures"],
+            result["timings_ms"].get("policy_ms", 0.0),
+        ]
         self.rows.append(row)
         self.run.log({"trials_done": len(self.rows), "success_any": float(result["success_any"])})
 
@@ -60,9 +101,9 @@ class Tracker:
 
         self.run.log({"trials": wandb.Table(columns=self.COLUMNS, data=self.rows)})
         for c in cells:
-            key = f"{c.task}/{c.policy}/{c.method}"
+            key = f"{c.task}/{c.shift}/{c.policy}/{c.method}"
             if c.method != "base":
-                key += f"/a{c.alpha:g}/{c.masker}/{c.inpainter}"
+                key += f"/a{c.alpha:g}/{c.annotator}/{c.tracker}/{c.inpainter}/b{c.beta:g}/{c.strategy}"
             self.run.summary[f"{key}/success_any"] = c.any_step.rate
             self.run.summary[f"{key}/success_final"] = c.final_step.rate
             self.run.summary[f"{key}/n"] = c.any_step.n
@@ -89,8 +130,8 @@ def read_offline_records(wandb_file: str | Path) -> list:
         if block - pos % block < 7:  # the block's tail is zero padding
             pos += block - pos % block
             continue
-        _, length, kind = struct.unpack("<IHB", data[pos:pos + 7])
-        chunk = data[pos + 7:pos + 7 + length]
+        _, length, kind = struct.unpack("<IHB", data[pos : pos + 7])
+        chunk = data[pos + 7 : pos + 7 + length]
         pos += 7 + length
         if kind in (1, 4):
             record = wandb_internal_pb2.Record()

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import textwrap
 
+import numpy as np
 import pytest
 
 from tests.conftest import CHECKPOINT, ROOT
@@ -26,8 +27,9 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
         store: {store}
         tasks: [pick_cube]
         policies: {{ar_pick_cube: {CHECKPOINT}}}
-        grid: {{method: [base, pcd], alpha: [1.0], masker: [gt], inpainter: [telea]}}
+        grid: {{method: [base, pcd], alpha: [1.0], annotator: [gt], tracker: [gt], inpainter: [telea]}}
         episodes: 2
+        save_frames: true
     """))
     first = pcd("sweep", str(cfg))
     assert first.returncode == 0, first.stderr[-3000:]
@@ -39,6 +41,13 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     rows = sqlite3.connect(store).execute("SELECT status, attempts, result FROM trials").fetchall()
     assert len(rows) == 4 and all(r[0] == "ok" and r[1] == 1 for r in rows)
     assert all('"steps": 50' in r[2] for r in rows), "episodes run the full horizon"
+    frames = sorted((tmp_path / "tiny.artifacts").glob("*.npz"))
+    assert len(frames) == 4
+    kinds = [set(np.load(f).files) for f in frames]
+    assert {"base_camera/original"} in kinds
+    assert {"base_camera/original", "base_camera/mask", "base_camera/masked"} in kinds
+    with np.load(next(f for f, k in zip(frames, kinds, strict=True) if len(k) == 3)) as d:
+        assert d["base_camera/masked"].shape == (50, 128, 128, 3) and d["base_camera/mask"][0].any()
 
     second = pcd("sweep", str(cfg))
     assert second.returncode == 0

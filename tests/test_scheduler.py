@@ -35,7 +35,8 @@ class ScriptedWorker:
 
 def specs(n):
     return {s.trial_id: s for s in (TrialSpec(task="pick_cube", policy="p", policy_sha="x", method="base",
-                                              alpha=0.0, masker=None, inpainter=None, decoder_preset="default",
+                                              alpha=0.0, annotator=None, tracker=None, inpainter=None,
+                                              beta=0.0, strategy=None, decoder_preset="default",
                                               shift="train", episode=i, seed=i) for i in range(n))}
 
 

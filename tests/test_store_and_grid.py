@@ -13,8 +13,22 @@ from tests.conftest import CHECKPOINT, ROOT
 
 
 def spec(**kw):
-    base = dict(task="pick_cube", policy="p", policy_sha="abc", method="pcd", alpha=1.0, masker="gt",
-                inpainter="telea", decoder_preset="default", shift="train", episode=0, seed=0)
+    base = dict(
+        task="pick_cube",
+        policy="p",
+        policy_sha="abc",
+        method="pcd",
+        alpha=1.0,
+        annotator="gt",
+        tracker="gt",
+        inpainter="telea",
+        beta=0.0,
+        strategy="all",
+        decoder_preset="default",
+        shift="train",
+        episode=0,
+        seed=0,
+    )
     return TrialSpec(**{**base, **kw})
 
 
@@ -46,16 +60,19 @@ def test_grid_collapses_base_and_pairs_seeds(tmp_path):
     pcd = [s for s in specs if s.method == "pcd"]
     assert len(base) == 3 and len(pcd) == 6 and len({s.trial_id for s in specs}) == 9
     assert {s.seed for s in base} == {s.seed for s in pcd} == {0, 1, 2}
-    assert all(s.alpha == 0 and s.masker is None for s in base)
+    assert all(s.alpha == 0 and s.annotator is None for s in base)
     assert [s.trial_id for s in expand(load_config(write(tmp_path, GOOD)))] == [s.trial_id for s in specs]
 
 
-@pytest.mark.parametrize("old, new, field, words", [
-    ("alpha: [0.5, 1.0]", "alpha: [-1]", "grid.alpha", ["-1", ">= 0"]),
-    ("method: [base, pcd]", "method: [pdc]", "grid.method", ["pdc", "did you mean 'pcd'"]),
-    ("tasks: [pick_cube]", "tasks: [pick_cub]", "tasks", ["pick_cub", "did you mean 'pick_cube'"]),
-    ("episodes: 3", "episodes: 0", "episodes", ["0"]),
-])
+@pytest.mark.parametrize(
+    "old, new, field, words",
+    [
+        ("alpha: [0.5, 1.0]", "alpha: [-1]", "grid.alpha", ["-1", ">= 0"]),
+        ("method: [base, pcd]", "method: [pdc]", "grid.method", ["pdc", "did you mean 'pcd'"]),
+        ("tasks: [pick_cube]", "tasks: [pick_cub]", "tasks", ["pick_cub", "did you mean 'pick_cube'"]),
+        ("episodes: 3", "episodes: 0", "episodes", ["0"]),
+    ],
+)
 def test_bad_configs_name_the_file_field_and_value(tmp_path, old, new, field, words):
     with pytest.raises(ConfigError) as err:
         load_config(write(tmp_path, GOOD.replace(old, new)))
@@ -129,8 +146,10 @@ def test_readers_open_the_store_read_only(tmp_path):
 
 
 def test_subgrids_union_and_share_trials(tmp_path):
-    body = GOOD.replace("grid: {method: [base, pcd], alpha: [0.5, 1.0]}",
-                        "subgrids:\n  - {method: [base, pcd], alpha: [1.0]}\n  - {method: [pcd], alpha: [0.5, 1.0]}")
+    body = GOOD.replace(
+        "grid: {method: [base, pcd], alpha: [0.5, 1.0]}",
+        "subgrids:\n  - {method: [base, pcd], alpha: [1.0]}\n  - {method: [pcd], alpha: [0.5, 1.0]}",
+    )
     specs = expand(load_config(write(tmp_path, body)))
     assert len(specs) == 9  # base 3 + pcd a=1.0 3 (shared by both sub-grids) + pcd a=0.5 3
     with pytest.raises(ConfigError, match="not both"):
@@ -153,6 +172,7 @@ def test_shift_axis_is_validated(tmp_path):
     with pytest.raises(ConfigError, match="no scene shifts"):
         load_config(write(tmp_path, body))
     ok = GOOD.replace("tasks: [pick_cube]", "tasks: [put_on_plate]").replace(
-        "alpha: [0.5, 1.0]}", "alpha: [1.0], shift: [train, dim]}")
+        "alpha: [0.5, 1.0]}", "alpha: [1.0], shift: [train, dim]}"
+    )
     specs = expand(load_config(write(tmp_path, ok)))
     assert {s.shift for s in specs} == {"train", "dim"} and len(specs) == 12

@@ -9,7 +9,9 @@ from orchestrator.tracking import Tracker, read_offline_records, resolve_mode
 
 def spec(seed, method="pcd"):
     return TrialSpec(task="pick_cube", policy="p", policy_sha="x", method=method, alpha=1.0 if method == "pcd" else 0.0,
-                     masker="gt" if method == "pcd" else None, inpainter="telea" if method == "pcd" else None,
+                     annotator="gt" if method == "pcd" else None, tracker="gt" if method == "pcd" else None,
+                     inpainter="telea" if method == "pcd" else None, beta=0.0,
+                     strategy="all" if method == "pcd" else None,
                      decoder_preset="default", shift="train", episode=seed, seed=seed)
 
 
@@ -36,8 +38,8 @@ def test_offline_run_logs_trials_table_and_summaries(tmp_path, monkeypatch):
         if r.WhichOneof("record_type") == "summary":
             for u in r.summary.update:
                 summary[u.key or "/".join(u.nested_key)] = json.loads(u.value_json)
-    assert summary["pick_cube/p/pcd/a1/gt/telea/success_any"] == 0.5
-    assert summary["pick_cube/p/base/success_final"] == 1.0
+    assert summary["pick_cube/train/p/pcd/a1/gt/gt/telea/b0/all/success_any"] == 0.5
+    assert summary["pick_cube/train/p/base/success_final"] == 1.0
     [table] = list(tmp_path.glob("wandb/offline-run-*/files/media/table/trials_*.table.json"))
     data = json.loads(table.read_text())
     assert data["columns"][:4] == ["trial_id", "task", "policy", "method"] and len(data["data"]) == 3

@@ -20,6 +20,7 @@ class EpisodeSpec:
     decoder: object  # TokenContrastConfig | KDEConfig
     use_masker: bool = True
     stop_on_success: bool = False  # False: run the full horizon so final-step success means something
+    keep_frames: bool = False  # keep original / mask / masked frames per step (for the episode viewer)
 
 
 @dataclass
@@ -31,9 +32,13 @@ class EpisodeResult:
     mask_failures: int
     timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
     changed_dims: int = 0  # action dims where PCD's token differed from the base greedy token
+    frames: dict | None = None  # with keep_frames: camera -> {"original", "mask", "masked"} arrays [T, ...]
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The stored result (frames travel separately: they go to the artifact folder)."""
+        out = asdict(self)
+        out.pop("frames")
+        return out
 
 
 class _Timer:
@@ -57,14 +62,17 @@ def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
         masker.reset(obs, sim.instruction, sim.task_objects)
     success_any, first, failures, changed, steps = False, None, 0, 0, 0
     success = False
+    frames = _FrameLog() if spec.keep_frames else None
     for t in range(sim.max_steps):
-        masked = None
+        masked, res = None, None
         if use_masker:
             t1 = time.perf_counter()
             res = masker.mask(obs)
             timer.add("mask_ms", 1e3 * (time.perf_counter() - t1))
             failures += not res.ok
             masked = res.masked if res.ok else None
+        if frames is not None:
+            frames.add(obs, res)
         action, info = agent.act(obs, masked, sim.instruction, spec.decoder)
         timer.add("policy_ms", info.get("policy_ms", 0.0))
         changed += info.get("changed_dims", 0)
@@ -78,4 +86,24 @@ def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
             break
     return EpisodeResult(success_any=success_any, success_final=bool(success), first_success_step=first,
                          steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
-                         changed_dims=changed)
+                         changed_dims=changed, frames=frames.arrays() if frames is not None else None)
+
+
+class _FrameLog:
+    def __init__(self):
+        self.steps: list[tuple] = []
+
+    def add(self, obs, res) -> None:
+        self.steps.append((obs.images, None if res is None else res.masks,
+                           None if res is None else res.masked.images))
+
+    def arrays(self) -> dict:
+        out = {}
+        for cam in self.steps[0][0]:
+            original = np.stack([s[0][cam] for s in self.steps])
+            entry = {"original": original}
+            if self.steps[0][1] is not None:
+                entry["mask"] = np.stack([s[1][cam] for s in self.steps])
+                entry["masked"] = np.stack([s[2][cam] for s in self.steps])
+            out[cam] = entry
+        return out

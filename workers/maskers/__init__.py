@@ -1,6 +1,15 @@
-"""Masker stages. Each module registers itself in MASKERS; the list below is the whole set."""
+"""Masker stages (annotators, trackers, inpainters, post-processing) and the Track2Mask pipeline.
 
-from workers.maskers import gt  # noqa: F401  (registers "gt")
+Each module registers its units; the imports below are the whole set (no import magic).
+"""
+
+from workers.maskers import track2mask  # noqa: F401  (registers "track2mask")
+from workers.maskers.annotators import ANNOTATORS
 from workers.maskers.base import MASKERS, MaskResult
+from workers.maskers.inpainters import INPAINTERS
+from workers.maskers.post import STRATEGIES
+from workers.maskers.track2mask import Track2Mask, Track2MaskConfig
+from workers.maskers.trackers import TRACKERS
 
-__all__ = ["MASKERS", "MaskResult"]
+__all__ = ["ANNOTATORS", "INPAINTERS", "MASKERS", "STRATEGIES", "TRACKERS", "MaskResult", "Track2Mask",
+           "Track2MaskConfig"]

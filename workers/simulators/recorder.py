@@ -1,5 +1,20 @@
 """Record scripted-expert demonstrations, one compressed .npz per successful episode.
 
+**Format** (numpy's own ``.npz``: readable with numpy alone, zip-compressed, and one file per
+episode, so parallel recorders need no shared writer and a rename makes each file appear whole):
+
+| key | dtype, shape | what |
+| --- | --- | --- |
+| images | uint8 [T, H, W, 3] | the policy camera's RGB |
+| masks | bool [T, K, H, W] | ground-truth mask of each task object (``mask_names`` order) |
+| mask_names | str [K] | task-object nouns, as in the instruction |
+| proprio | float32 [T, 5] | TCP xyz, gripper width, t / max_steps |
+| actions | float32 [T, 7] | the expert's clean action (label) |
+| seed | int64 | the reset seed |
+| instruction | str | the language instruction |
+| task, shift | str | task name, scene shift name |
+| scene | str | the SceneConfig as JSON (every scene factor) |
+
 Episodes run the full horizon (the policy must also learn to hold on after success, or final-step
 success means nothing). Resumable: an episode whose file exists is skipped, and files appear atomically (write, then
 rename), so a killed recorder never leaves a half-written demo. Executed actions get a little
@@ -25,6 +40,7 @@ class RecordConfig:
     episodes: int
     noise: float = 0.1
     image_size: int = 128
+    shift: str = "train"
 
 
 def episode_path(out_dir: str | Path, index: int) -> Path:
@@ -35,10 +51,13 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
     rng = np.random.default_rng(seed)
     obs = sim.reset(seed)
     act = sim.expert()
-    frames, proprio, actions = [], [], []
+    frames, proprio, actions, masks = [], [], [], []
+    cam = sim.task.camera
+    nouns = list(sim.task_objects)
     for t in range(sim.max_steps):
         label = act(obs, t)
-        frames.append(obs.images["base_camera"])
+        frames.append(obs.images[cam])
+        masks.append(np.stack([np.isin(obs.segmentation[cam], obs.object_ids[n]) for n in nouns]))
         proprio.append(obs.proprio)
         actions.append(label)
         executed = label.copy()
@@ -48,12 +67,24 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
             break
     if not success:  # kept only if the task is still solved at the last step
         return None
-    return dict(images=np.stack(frames), proprio=np.stack(proprio), actions=np.stack(actions),
-                seed=np.int64(seed), instruction=np.str_(sim.instruction))
+    return dict(images=np.stack(frames), masks=np.stack(masks), mask_names=np.array(nouns),
+                proprio=np.stack(proprio), actions=np.stack(actions), seed=np.int64(seed),
+                instruction=np.str_(sim.instruction), task=np.str_(sim.task.name), shift=np.str_(sim.shift),
+                scene=np.str_(scene_json(sim)))
+
+
+def scene_json(sim) -> str:
+    import json
+    from dataclasses import asdict
+
+    scene = getattr(sim.unwrapped, "scene_config", None)
+    return json.dumps(asdict(scene) if scene is not None else {"shift": "none (fixed scene)"}, sort_keys=True)
 
 
 def record(cfg: RecordConfig, worker: int = 0, num_workers: int = 1) -> tuple[int, int]:
     """Record episodes ``worker, worker + num_workers, ...``; returns (recorded, failed)."""
+    from tqdm import tqdm
+
     from workers.simulators.maniskill import ManiSkillSimulator
 
     out = Path(cfg.out_dir)
@@ -61,10 +92,10 @@ def record(cfg: RecordConfig, worker: int = 0, num_workers: int = 1) -> tuple[in
     todo = [i for i in range(worker, cfg.episodes, num_workers) if not episode_path(out, i).exists()]
     if not todo:
         return 0, 0
-    sim = ManiSkillSimulator(cfg.task, image_size=cfg.image_size)
+    sim = ManiSkillSimulator(cfg.task, image_size=cfg.image_size, shift=cfg.shift)
     recorded = failed = 0
     try:
-        for i in todo:
+        for i in tqdm(todo, desc=f"record {cfg.task} [{worker}]", position=worker, mininterval=2.0):
             demo = record_episode(sim, DEMO_SEED_OFFSET + i, cfg.noise)
             if demo is None:
                 failed += 1

@@ -1,0 +1,111 @@
+"""Track2Mask: objects from the instruction -> first-frame annotation -> tracking -> post-processing
+-> inpainting, one registered unit per stage, composed by config.
+
+    masker = Track2Mask(Track2MaskConfig(annotator="box", tracker="opencv", inpainter="telea"))
+    masker.reset(first_obs, "put the red cube on the white plate", ("red cube", "white plate"))
+    result = masker.mask(obs)      # MaskResult(masked, masks, ok, timings)
+
+Failure handling: an object the annotator cannot find on frame 0 is dropped from the track; if
+none is found, every step reports ``ok=False`` (PCD then uses the base action) and the episode
+carries on (counted, never a crash). An empty mask on a later frame is flagged the same way.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from workers.maskers.annotators import ANNOTATORS
+from workers.maskers.base import MASKERS, MaskResult
+from workers.maskers.inpainters import INPAINTERS
+from workers.maskers.post import BETA_SCHEMES, StrategyState, dilate, exclude_fraction
+from workers.maskers.trackers import TRACKERS
+from workers.simulators.base import Observation
+
+
+@dataclass(frozen=True)
+class Track2MaskConfig:
+    """``annotator_options`` / ``tracker_options`` / ``inpainter_options`` go to that stage's
+    factory (e.g. ``tracker_options={"checkpoint": "/models/sam2.1_hiera_tiny.pt"}``)."""
+
+    annotator: str = "gt"
+    tracker: str = "gt"
+    inpainter: str = "telea"
+    dilation: int = 5
+    beta: float = 0.0
+    beta_scheme: str = "cut"
+    strategy: str = "all"
+    seed: int = 0
+    annotator_options: dict = field(default_factory=dict)
+    tracker_options: dict = field(default_factory=dict)
+    inpainter_options: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        ANNOTATORS.get(self.annotator)
+        TRACKERS.get(self.tracker)
+        INPAINTERS.get(self.inpainter)
+        if not 0.0 <= self.beta < 1.0:
+            raise ValueError(f"beta must lie in [0, 1), got {self.beta}")
+        if self.beta_scheme not in BETA_SCHEMES:
+            raise ValueError(f"beta_scheme must be one of {BETA_SCHEMES}, got {self.beta_scheme!r}")
+        if self.dilation < 0:
+            raise ValueError(f"dilation must be >= 0, got {self.dilation}")
+
+
+class Track2Mask:
+    def __init__(self, cfg: Track2MaskConfig = Track2MaskConfig()):
+        self.cfg = cfg
+        self.tracker = TRACKERS.get(cfg.tracker)(**cfg.tracker_options)
+        self.inpaint = INPAINTERS.get(cfg.inpainter)(**cfg.inpainter_options)
+        self.annotate = ANNOTATORS.get(cfg.annotator)
+
+    def reset(self, first_obs: Observation, instruction: str, objects: tuple[str, ...],
+              subtasks: tuple[tuple[str, ...], ...] = ()) -> None:
+        t0 = time.perf_counter()
+        self.camera = next(iter(first_obs.images))
+        self.rng = np.random.default_rng(self.cfg.seed)
+        self.direction = float(self.rng.uniform(0, 2 * np.pi))
+        found = self.annotate(first_obs, self.camera, objects, self.rng, **self.cfg.annotator_options)
+        self.found = {noun: ann for noun, ann in found.items() if ann is not None}
+        self.missing = tuple(n for n in objects if n not in self.found)
+        self.strategy = StrategyState(self.cfg.strategy, tuple(objects), subtasks)
+        if self.found:
+            self.tracker.reset(first_obs, self.camera, self.found)
+        self.reset_ms = 1e3 * (time.perf_counter() - t0)
+
+    def object_masks(self, obs: Observation) -> dict[str, np.ndarray]:
+        return self.tracker.track(obs) if self.found else {}
+
+    def combine(self, obs: Observation, masks: dict[str, np.ndarray]) -> np.ndarray:
+        h, w = obs.images[self.camera].shape[:2]
+        self.strategy.update(float(obs.proprio[3]))
+        out = np.zeros((h, w), bool)
+        for noun in self.strategy.active():
+            if noun in masks:
+                m = exclude_fraction(masks[noun], self.cfg.beta, self.cfg.beta_scheme, self.direction, self.rng)
+                out |= dilate(m, self.cfg.dilation)
+        if obs.robot_ids and self.camera in obs.segmentation:
+            out &= ~np.isin(obs.segmentation[self.camera], obs.robot_ids)  # the robot is never masked
+        return out
+
+    def mask(self, obs: Observation) -> MaskResult:
+        t0 = time.perf_counter()
+        masks = self.object_masks(obs)
+        t1 = time.perf_counter()
+        mask = self.combine(obs, masks)
+        t2 = time.perf_counter()
+        ok = bool(mask.any())
+        image = obs.images[self.camera]
+        masked = self.inpaint(image, mask) if ok else image
+        t3 = time.perf_counter()
+        timings = {"track_ms": 1e3 * (t1 - t0), "post_ms": 1e3 * (t2 - t1), "inpaint_ms": 1e3 * (t3 - t2)}
+        if obs.step == 0:
+            timings["annotate_ms"] = self.reset_ms
+        return MaskResult(obs.with_images({**obs.images, self.camera: masked}), {self.camera: mask}, ok, timings)
+
+
+@MASKERS.register("track2mask")
+def build_track2mask(**options) -> Track2Mask:
+    return Track2Mask(Track2MaskConfig(**options))
