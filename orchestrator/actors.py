@@ -25,11 +25,13 @@ class RetryableTrialError(RuntimeError):
 class PolicyReplicaImpl:
     def __init__(self, family: str, checkpoint: str, threads: int = 1):
         from workers.pcd.plugin import PCDTokenAgent
+        from workers.pcd.sample_agent import PCDSampleAgent
         from workers.policies import load_policy
         from workers.runtime import set_threads
 
         set_threads(threads)
-        self.agent = PCDTokenAgent(load_policy(family, checkpoint))
+        agent = PCDTokenAgent if family == "ar" else PCDSampleAgent
+        self.agent = agent(load_policy(family, checkpoint))
 
     def act(self, obs, masked_obs, instruction, decoder):
         return self.agent.act(obs, masked_obs, instruction, decoder)
@@ -114,7 +116,7 @@ class SimulatorWorkerImpl:
 
         spec = TrialSpec.from_json(spec_json)
         masker = None
-        if spec.method == "pcd":
+        if spec.uses_masker:
             masker = RemoteMasker(self.masker, spec.trial_id, "track2mask", spec.masker_options(self.masker_options))
         try:
             result = rollout(self._sim(spec.task, spec.shift), RemoteAgent(self.policies[spec.policy]), masker,

@@ -39,6 +39,8 @@ class CellSummary:
     policy: str
     method: str
     alpha: float
+    cfg_weight: float
+    cfg_start: int
     annotator: str | None
     tracker: str | None
     inpainter: str | None
@@ -80,6 +82,10 @@ def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
     return out
 
 
+def _knob(c: CellSummary) -> str:
+    return {"base": "-", "pcd": f"{c.alpha:g}"}.get(c.method, f"w={c.cfg_weight:g} k={c.cfg_start}")
+
+
 def format_table(cells: list[CellSummary]) -> str:
     from tabulate import tabulate
 
@@ -89,7 +95,7 @@ def format_table(cells: list[CellSummary]) -> str:
             c.shift,
             c.policy,
             c.method,
-            "-" if c.method == "base" else f"{c.alpha:g}",
+            _knob(c),
             c.annotator or "-",
             c.tracker or "-",
             c.inpainter or "-",
@@ -108,7 +114,7 @@ def format_table(cells: list[CellSummary]) -> str:
         "shift",
         "policy",
         "method",
-        "alpha",
+        "alpha / cfg",
         "annotator",
         "tracker",
         "inpaint",

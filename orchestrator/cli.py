@@ -47,13 +47,18 @@ def _cmd_record(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from workers.policies.ar.train import TrainConfig, train
+    from workers.policies.ar.train import TrainConfig
+    from workers.policies.ar.train import train as train_ar
+    from workers.policies.diffusion.train import train as train_diffusion
 
-    if args.family != "ar":
-        raise SystemExit(f"pcd train: unknown family '{args.family}' (choices: ar)")
-    summary = train(TrainConfig(demos=args.demos, out=args.out, steps=args.steps, seed=args.seed,
+    trainers = {"ar": train_ar, "diffusion": train_diffusion}
+    if args.family not in trainers:
+        raise KeyError(f"unknown policy family '{args.family}' (choices: {', '.join(trainers)})")
+    train = trainers[args.family]
+    out = args.out or f"checkpoints/{args.family}_pick_cube"
+    summary = train(TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed,
                                 threads=args.threads, batch_size=args.batch_size))
-    print(f"wrote {args.out}: {summary['episodes']} episodes, {summary['frames']} frames, "
+    print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
     return 0
 
@@ -96,7 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("train", help="train a policy on recorded demonstrations")
     s.add_argument("--family", default="ar")
     s.add_argument("--demos", default=".cache/demos/pick_cube")
-    s.add_argument("--out", default="checkpoints/ar_pick_cube")
+    s.add_argument("--out", help="default: checkpoints/<family>_pick_cube")
     s.add_argument("--steps", type=int, default=4000)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--threads", type=int, default=2)

@@ -14,6 +14,7 @@ trials are unioned and shared trials (same content, same id) run once.
 from __future__ import annotations
 
 import difflib
+import functools
 from pathlib import Path
 from typing import Literal
 
@@ -54,6 +55,30 @@ class Grid(BaseModel):
     strategy: list[str] = Field(default_factory=lambda: ["all"], min_length=1)
     decoder_preset: list[str] = Field(default_factory=lambda: ["default"], min_length=1)
     shift: list[str] = Field(default_factory=lambda: ["train"], min_length=1)
+    cfg_weight: list[float] = Field(default_factory=lambda: [1.5], min_length=1)
+    cfg_start: list[int] = Field(default_factory=lambda: [0], min_length=1)
+    num_samples: list[int] = Field(default_factory=lambda: [24], min_length=1)
+
+    @field_validator("cfg_weight")
+    @classmethod
+    def _cfg_weights(cls, v):
+        if any(not w > 0 for w in v):
+            raise ValueError(f"cfg_weight must be > 0 (1 = no guidance), got {v}")
+        return v
+
+    @field_validator("cfg_start")
+    @classmethod
+    def _cfg_starts(cls, v):
+        if any(k < 0 for k in v):
+            raise ValueError(f"cfg_start must be >= 0, got {v}")
+        return v
+
+    @field_validator("num_samples")
+    @classmethod
+    def _num_samples(cls, v):
+        if any(n < 2 for n in v):
+            raise ValueError(f"num_samples must be >= 2 (KDE-PM needs a spread), got {v}")
+        return v
 
     @field_validator("method")
     @classmethod
@@ -173,6 +198,13 @@ class SweepConfig(BaseModel):
     def _tasks(cls, v):
         return [_choice(t, tuple(KNOWN_TASKS), "task") for t in v]
 
+    def family(self, policy: str) -> str:
+        return _checkpoint_family(self.policies[policy])
+
+    @property
+    def artifacts_dir(self) -> Path:
+        return Path(self.store).with_suffix(".artifacts")
+
     def resolve(self, base: Path) -> SweepConfig:
         """Relative store and checkpoint paths are relative to the project root."""
         def fix(p: str) -> str:
@@ -191,6 +223,23 @@ def _format(err: ValidationError, path: Path) -> str:
         shown = "" if isinstance(value, dict) else f" (got {value!r})"
         lines.append(f"  field '{field}': {msg}{shown}")
     return "\n".join(lines)
+
+
+@functools.cache
+def _checkpoint_family(checkpoint: str) -> str:
+    import json
+
+    return json.loads((Path(checkpoint) / "config.json").read_text()).get("family", "?")
+
+
+def _check_methods(cfg: SweepConfig, path: Path) -> None:
+    for name in cfg.policies:
+        family = cfg.family(name)
+        if family not in ("ar", "diffusion"):
+            raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json")
+        if family == "ar" and any("cfg" in g.method for g in cfg.grids):
+            raise ConfigError(f"{path}: field 'grid.method': 'cfg' needs a diffusion or flow policy, but "
+                              f"'{name}' is an autoregressive token policy (family 'ar'); use base or pcd")
 
 
 def _check_masker_needs(cfg: SweepConfig, path: Path) -> None:
@@ -231,4 +280,5 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
         if not ((Path(ckpt) / "config.json").is_file() and (Path(ckpt) / "model.safetensors").is_file()):
             raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "
                               f"(expected config.json + model.safetensors from `pcd train`)")
+    _check_methods(cfg, path)
     return cfg

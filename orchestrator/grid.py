@@ -1,7 +1,9 @@
 """Grid expansion: a validated sweep config -> the list of trial specs, in a stable order.
 
-The base method ignores alpha, masker and inpainter, so its cells collapse to one per
-(task, policy, decoder preset); duplicates are removed by trial id.
+Each method uses only the axes that mean something for it, so cells never multiply by axes a
+method ignores: ``base`` has no masking and alpha 0; ``pcd`` varies alpha and the masking axes;
+``cfg`` (diffusion / flow only) varies the guidance weight and start step and the masking axes.
+``num_samples`` applies to sample-based families only. Duplicates are removed by trial id.
 """
 
 from __future__ import annotations
@@ -11,8 +13,11 @@ import itertools
 from functools import cache
 from pathlib import Path
 
-from orchestrator.config import SweepConfig
+from orchestrator.config import Grid, SweepConfig
 from orchestrator.spec import TrialSpec
+
+MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")
+NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strategy=None)
 
 
 @cache
@@ -30,57 +35,37 @@ def expand(cfg: SweepConfig) -> list[TrialSpec]:
     return list(specs.values())
 
 
-def _expand_grid(cfg: SweepConfig, g):
+def _product(**axes) -> list[dict]:
+    return [dict(zip(axes, values, strict=True)) for values in itertools.product(*axes.values())]
+
+
+def _method_variants(g: Grid, method: str, sampled: bool) -> list[dict]:
+    masking = _product(**{a: getattr(g, a) for a in MASKING_AXES})
+    samples = _product(num_samples=g.num_samples if sampled else [0])
+    if method == "base":
+        knobs = [dict(alpha=0.0, cfg_weight=0.0, cfg_start=0, **NO_MASKING)]
+    elif method == "pcd":
+        knobs = [dict(alpha=a, cfg_weight=0.0, cfg_start=0, **m) for a in g.alpha for m in masking]
+    else:  # cfg
+        knobs = [dict(alpha=0.0, cfg_weight=w, cfg_start=k, **m)
+                 for w in g.cfg_weight for k in g.cfg_start for m in masking]
+    return [{**k, **s} for k in knobs for s in samples]
+
+
+def _expand_grid(cfg: SweepConfig, g: Grid):
     for task, shift, (policy, ckpt), method, preset in itertools.product(
-        cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset
-    ):
-        variants = (
-            [(0.0, None, None, None, 0.0, None)]
-            if method == "base"
-            else list(itertools.product(g.alpha, g.annotator, g.tracker, g.inpainter, g.beta, g.strategy))
-        )
-        for (alpha, annotator, tracker, inpainter, beta, strategy), episode in itertools.product(
-            variants, range(cfg.episodes)
-        ):
-            spec = TrialSpec(
-                task=task,
-                policy=policy,
-                policy_sha=weights_sha(ckpt),
-                method=method,
-                alpha=float(alpha),
-                annotator=annotator,
-                tracker=tracker,
-                inpainter=inpainter,
-                beta=float(beta),
-                strategy=strategy,
-                decoder_preset=preset if method == "pcd" else "default",
-                shift=shift,
-                episode=episode,
-                seed=cfg.seed_base + episode,
-            )
-            yield spec
+            cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset):
+        family = cfg.family(policy)
+        for knobs, episode in itertools.product(_method_variants(g, method, family != "ar"), range(cfg.episodes)):
+            yield TrialSpec(task=task, policy=policy, family=family, policy_sha=weights_sha(ckpt), method=method,
+                            decoder_preset=preset if method == "pcd" else "default", shift=shift,
+                            episode=episode, seed=cfg.seed_base + episode,
+                            **{**knobs, "alpha": float(knobs["alpha"]), "beta": float(knobs["beta"])})
 
 
 def axis_sizes(cfg: SweepConfig) -> dict[str, int]:
     """Distinct values per axis over all sub-grids."""
-    union = lambda field: len({v for g in cfg.grids for v in getattr(g, field)})  # noqa: E731
-    return {
-        "task": len(cfg.tasks),
-        "policy": len(cfg.policies),
-        "sub-grids": len(cfg.grids),
-        **{
-            f: union(f)
-            for f in (
-                "shift",
-                "method",
-                "alpha",
-                "annotator",
-                "tracker",
-                "inpainter",
-                "beta",
-                "strategy",
-                "decoder_preset",
-            )
-        },
-        "episodes": cfg.episodes,
-    }
+    axes = ("shift", "method", "alpha", *MASKING_AXES, "cfg_weight", "cfg_start", "num_samples", "decoder_preset")
+    union = {a: len({v for g in cfg.grids for v in getattr(g, a)}) for a in axes}
+    return {"task": len(cfg.tasks), "policy": len(cfg.policies), "sub-grids": len(cfg.grids), **union,
+            "episodes": cfg.episodes}

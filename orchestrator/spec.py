@@ -10,7 +10,7 @@ import hashlib
 import json
 from dataclasses import asdict, dataclass
 
-METHODS = ("base", "pcd")
+METHODS = ("base", "pcd", "cfg")
 DECODER_PRESETS = ("default", "reference")
 
 
@@ -18,6 +18,7 @@ DECODER_PRESETS = ("default", "reference")
 class TrialSpec:
     task: str
     policy: str
+    family: str  # ar | diffusion (from the checkpoint)
     policy_sha: str  # content hash of the weights: ids stay stable wherever the checkout lives
     method: str
     alpha: float
@@ -27,6 +28,9 @@ class TrialSpec:
     beta: float
     strategy: str | None
     decoder_preset: str
+    cfg_weight: float  # guidance weight (method cfg only)
+    cfg_start: int  # first sampling step that is guided (method cfg only)
+    num_samples: int  # N samples per image (sample-based families; 0 for token policies)
     shift: str
     episode: int
     seed: int
@@ -38,8 +42,8 @@ class TrialSpec:
     @property
     def cell(self) -> tuple:
         """What a table row groups by: everything but the episode and its seed."""
-        return (self.task, self.shift, self.policy, self.method, self.alpha, self.annotator, self.tracker,
-                self.inpainter, self.beta, self.strategy, self.decoder_preset)
+        return (self.task, self.shift, self.policy, self.method, self.alpha, self.cfg_weight, self.cfg_start,
+                self.annotator, self.tracker, self.inpainter, self.beta, self.strategy, self.decoder_preset)
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
@@ -53,10 +57,20 @@ class TrialSpec:
         return {"annotator": self.annotator, "tracker": self.tracker, "inpainter": self.inpainter,
                 "beta": self.beta, "strategy": self.strategy, "seed": self.seed, **(extra or {})}
 
+    @property
+    def uses_masker(self) -> bool:
+        return self.method in ("pcd", "cfg")
+
     def decoder(self):
-        from workers.pcd import TokenContrastConfig
+        """The decoding config the policy replica applies: token contrast or sample decoding."""
+        from workers.pcd import KDEConfig, TokenContrastConfig
+        from workers.pcd.sample_agent import SampleDecoding
 
         alpha = self.alpha if self.method == "pcd" else 0.0
-        if self.decoder_preset == "reference":
-            return TokenContrastConfig.reference(alpha=alpha)
-        return TokenContrastConfig(alpha=alpha)
+        if self.family == "ar":
+            if self.decoder_preset == "reference":
+                return TokenContrastConfig.reference(alpha=alpha)
+            return TokenContrastConfig(alpha=alpha)
+        kde = KDEConfig.reference_octo(alpha=alpha) if self.decoder_preset == "reference" else KDEConfig(alpha=alpha)
+        return SampleDecoding(kde=kde, num_samples=self.num_samples, seed=self.seed,
+                              cfg_weight=self.cfg_weight if self.method == "cfg" else 0.0, cfg_start=self.cfg_start)

@@ -43,7 +43,7 @@ def start_services(cfg: SweepConfig):
     r = cfg.resources
     # Replicas restart when they die; a stateless policy call is simply retried against the new one.
     policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1},
-                                            max_restarts=-1, max_task_retries=-1).remote("ar", ckpt, 1)
+                                            max_restarts=-1, max_task_retries=-1).remote(cfg.family(name), ckpt, 1)
                 for name, ckpt in cfg.policies.items()}
     # The masker restarts too, but its per-episode sessions are lost: those trials are re-run.
     masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1},

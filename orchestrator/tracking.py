@@ -103,7 +103,8 @@ class Tracker:
         for c in cells:
             key = f"{c.task}/{c.shift}/{c.policy}/{c.method}"
             if c.method != "base":
-                key += f"/a{c.alpha:g}/{c.annotator}/{c.tracker}/{c.inpainter}/b{c.beta:g}/{c.strategy}"
+                key += f"/a{c.alpha:g}" if c.method == "pcd" else f"/w{c.cfg_weight:g}k{c.cfg_start}"
+                key += f"/{c.annotator}/{c.tracker}/{c.inpainter}/b{c.beta:g}/{c.strategy}"
             self.run.summary[f"{key}/success_any"] = c.any_step.rate
             self.run.summary[f"{key}/success_final"] = c.final_step.rate
             self.run.summary[f"{key}/n"] = c.any_step.n

@@ -35,8 +35,9 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     assert first.returncode == 0, first.stderr[-3000:]
     assert "4 new, 0 already finished, 4 to run" in first.stdout
     table = first.stdout.split("ran 4 trials")[1].split("\n", 1)[1]
+    header = [c.strip() for c in table.splitlines()[0].split("|")]
     rows = [line for line in table.splitlines() if line.startswith("| pick_cube")]
-    assert [r.split("|")[3].strip() for r in rows] == ["base", "pcd"]
+    assert [r.split("|")[header.index("method")].strip() for r in rows] == ["base", "pcd"]
     assert all(r.count("/2)") == 2 for r in rows), rows  # any-step and final-step, 2 episodes each
     rows = sqlite3.connect(store).execute("SELECT status, attempts, result FROM trials").fetchall()
     assert len(rows) == 4 and all(r[0] == "ok" and r[1] == 1 for r in rows)
@@ -66,6 +67,26 @@ def test_malformed_config_exits_2_naming_the_field_and_starts_nothing(tmp_path):
                    "grid: {alpha: [-0.5], inpainter: [tela]}\nepisodes: 1\n")
     res = pcd("sweep", str(cfg))
     assert res.returncode == 2
-    assert "field 'grid.alpha.0'" in res.stderr and "-0.5" in res.stderr
+    assert "field 'grid.alpha'" in res.stderr and "-0.5" in res.stderr
     assert "did you mean 'telea'" in res.stderr
     assert not store.exists()
+
+
+def test_track2mask_stages_run_in_a_sweep(tmp_path):
+    cfg, store = tmp_path / "stages.yaml", tmp_path / "stages.sqlite"
+    cfg.write_text(textwrap.dedent(f"""
+        name: stages
+        store: {store}
+        tasks: [move_near]
+        policies: {{ar_pick_cube: {CHECKPOINT}}}
+        grid: {{method: [pcd], alpha: [0.5], annotator: [box, color_detector], tracker: [opencv],
+                inpainter: [ns], beta: [0.4], strategy: [first_then_second], shift: [distractors_few]}}
+        episodes: 1
+    """))
+    res = pcd("sweep", str(cfg))
+    assert res.returncode == 0, res.stderr[-3000:]
+    rows = sqlite3.connect(store).execute("SELECT spec, result FROM trials WHERE status='ok'").fetchall()
+    assert len(rows) == 2
+    for spec, result in rows:
+        assert '"tracker":"opencv"' in spec and '"shift":"distractors_few"' in spec
+        assert '"mask_ms"' in result and '"steps": 60' in result

@@ -80,3 +80,51 @@ def test_agent_base_equals_greedy_distribution_argmax(random_checkpoint):
     same, info = agent.act(o, o, "pick up the red cube", TokenContrastConfig(alpha=1.0))
     np.testing.assert_array_equal(same, base)  # masked == original: PCD changes nothing
     assert info["changed_dims"] == 0
+
+
+# -- diffusion family (random weights the test builds: code paths, not skill) ---------------------
+from workers.pcd import KDEConfig  # noqa: E402
+from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding  # noqa: E402
+from workers.policies.diffusion.configuration import DiffusionPolicyConfig  # noqa: E402
+from workers.policies.diffusion.modeling import DiffusionPolicyNet  # noqa: E402
+
+SMALL_DIFF = DiffusionPolicyConfig(image_size=32, channels=8, keypoints=8, width=32, train_steps=20, sample_steps=4)
+
+
+@pytest.fixture
+def diffusion_checkpoint(tmp_path):
+    torch.manual_seed(0)
+    net = DiffusionPolicyNet(SMALL_DIFF)
+    write_checkpoint(tmp_path, "diffusion", SMALL_DIFF.to_dict(), net.state_dict(), {"note": "random weights (test)"})
+    return tmp_path
+
+
+def test_diffusion_samples_are_batched_paired_and_seeded(diffusion_checkpoint):
+    policy = load_policy("diffusion", str(diffusion_checkpoint))
+    o, m = obs(0), obs(1)
+    x = policy.sample_actions([o, m, o], "pick up the red cube", n=6, seed=3)
+    assert x.shape == (3, 6, 4, 7) and np.all(np.isfinite(x))
+    np.testing.assert_allclose(x[0], x[2], atol=1e-5)  # same image, same noise -> same samples
+    np.testing.assert_allclose(x, policy.sample_actions([o, m, o], "pick up the red cube", n=6, seed=3), atol=1e-6)
+    assert not np.allclose(x, policy.sample_actions([o, m, o], "pick up the red cube", n=6, seed=4))
+    # guidance weight 1 is no guidance at all
+    g1 = policy.sample_guided(o, m, "pick up the red cube", n=6, seed=3, guidance=1.0, start=0)
+    np.testing.assert_allclose(g1, x[0], atol=1e-5)
+    g2 = policy.sample_guided(o, m, "pick up the red cube", n=6, seed=3, guidance=2.0, start=0)
+    assert not np.allclose(g2, x[0])
+
+
+def test_sample_agent_alpha_zero_is_the_base_and_pcd_uses_both_images(diffusion_checkpoint):
+    agent = PCDSampleAgent(load_policy("diffusion", str(diffusion_checkpoint)))
+    o, m = obs(0), obs(1)
+    base, _ = agent.act(o, None, "pick up the red cube", SampleDecoding(kde=KDEConfig(alpha=0.0), num_samples=8))
+    same, _ = agent.act(o, m, "pick up the red cube", SampleDecoding(kde=KDEConfig(alpha=0.0), num_samples=8))
+    np.testing.assert_array_equal(base, same)
+    pcd, info = agent.act(o, m, "pick up the red cube", SampleDecoding(kde=KDEConfig(alpha=2.0), num_samples=8))
+    assert pcd.shape == (7,) and np.all(np.abs(pcd) <= 1) and info["policy_ms"] > 0
+    cfg, _ = agent.act(o, m, "pick up the red cube", SampleDecoding(num_samples=8, cfg_weight=3.0))
+    assert cfg.shape == (7,)
+    with pytest.raises(ValueError, match="num_samples"):
+        SampleDecoding(num_samples=1)
+    with pytest.raises(CheckpointError, match="family 'diffusion'"):
+        load_policy("ar", str(diffusion_checkpoint))

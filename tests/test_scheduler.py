@@ -36,7 +36,8 @@ class ScriptedWorker:
 def specs(n):
     return {s.trial_id: s for s in (TrialSpec(task="pick_cube", policy="p", policy_sha="x", method="base",
                                               alpha=0.0, annotator=None, tracker=None, inpainter=None,
-                                              beta=0.0, strategy=None, decoder_preset="default",
+                                              beta=0.0, strategy=None, decoder_preset="default", family="ar",
+                                              cfg_weight=0.0, cfg_start=0, num_samples=0,
                                               shift="train", episode=i, seed=i) for i in range(n))}
 
 
@@ -59,3 +60,26 @@ def test_crashes_retry_errors_fail_and_every_trial_lands_once(ray_local, tmp_pat
     assert len(store.results()) == 5 and sorted(e for k, e in events if k == "ok") == [0, 1, 3, 4, 5]
     # a second scheduler over the finished trials has nothing to do
     assert store.todo([by_ep[i] for i in (0, 1, 3, 4, 5)], max_attempts=3) == []
+
+
+def test_masker_service_actor_keeps_one_session_per_trial(ray_local):
+    import numpy as np
+
+    from orchestrator.actors import MaskerService
+    from tests.test_masker import toy_obs
+
+    service = MaskerService.options(num_cpus=0.25, resources={"masker": 1}).remote(1)
+    opts = {"annotator": "box", "tracker": "opencv", "inpainter": "telea", "beta": 0.0, "strategy": "all", "seed": 0}
+    ray.get(service.reset.remote("t1", "track2mask", opts, toy_obs(), "pick up the red cube", ("red cube",)),
+            timeout=60)
+    ray.get(service.reset.remote("t2", "track2mask", {**opts, "annotator": "gt"}, toy_obs(),
+                                 "pick up the green cube", ("green cube",)), timeout=60)
+    r1 = ray.get(service.mask.remote("t1", toy_obs(1)), timeout=60)
+    r2 = ray.get(service.mask.remote("t2", toy_obs(1)), timeout=60)
+    assert r1.ok and r1.masks["cam"][12, 12] and not r1.masks["cam"][33, 33]
+    assert r2.ok and r2.masks["cam"][33, 33] and not r2.masks["cam"][12, 12]
+    assert set(r1.timings) >= {"track_ms", "inpaint_ms"} and isinstance(r1.masked.images["cam"], np.ndarray)
+    ray.get(service.close.remote("t1"), timeout=60)
+    with pytest.raises(ray.exceptions.RayTaskError, match="session t1 is gone"):
+        ray.get(service.mask.remote("t1", toy_obs(2)), timeout=60)
+    ray.kill(service)

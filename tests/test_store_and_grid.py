@@ -28,6 +28,10 @@ def spec(**kw):
         shift="train",
         episode=0,
         seed=0,
+        family="ar",
+        cfg_weight=0.0,
+        cfg_start=0,
+        num_samples=0,
     )
     return TrialSpec(**{**base, **kw})
 
@@ -176,3 +180,9 @@ def test_shift_axis_is_validated(tmp_path):
     )
     specs = expand(load_config(write(tmp_path, ok)))
     assert {s.shift for s in specs} == {"train", "dim"} and len(specs) == 12
+
+
+def test_cfg_needs_a_sample_based_policy(tmp_path):
+    body = GOOD.replace("method: [base, pcd]", "method: [base, cfg]")
+    with pytest.raises(ConfigError, match="'cfg' needs a diffusion or flow policy"):
+        load_config(write(tmp_path, body))

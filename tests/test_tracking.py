@@ -12,7 +12,8 @@ def spec(seed, method="pcd"):
                      annotator="gt" if method == "pcd" else None, tracker="gt" if method == "pcd" else None,
                      inpainter="telea" if method == "pcd" else None, beta=0.0,
                      strategy="all" if method == "pcd" else None,
-                     decoder_preset="default", shift="train", episode=seed, seed=seed)
+                     decoder_preset="default", shift="train", episode=seed, seed=seed, family="ar",
+                     cfg_weight=0.0, cfg_start=0, num_samples=0)
 
 
 def result(success):
@@ -42,7 +43,7 @@ def test_offline_run_logs_trials_table_and_summaries(tmp_path, monkeypatch):
     assert summary["pick_cube/train/p/base/success_final"] == 1.0
     [table] = list(tmp_path.glob("wandb/offline-run-*/files/media/table/trials_*.table.json"))
     data = json.loads(table.read_text())
-    assert data["columns"][:4] == ["trial_id", "task", "policy", "method"] and len(data["data"]) == 3
+    assert data["columns"][:5] == ["trial_id", "task", "shift", "policy", "method"] and len(data["data"]) == 3
 
 
 def test_mode_resolution(monkeypatch, tmp_path):

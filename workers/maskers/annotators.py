@@ -131,12 +131,17 @@ def annotate_color(obs: Observation, camera: str, nouns, rng, **_):
     return out
 
 
+_DETECTORS: dict = {}  # path -> GroundingDinoDetector: loaded once per process, not per episode
+
+
 @ANNOTATORS.register("grounding_dino")
-def annotate_grounding_dino(obs: Observation, camera: str, nouns, rng, detector=None, **_):
-    """Needs ``detector``: a GroundingDinoDetector (workers/maskers/grounding_dino.py) built once
-    per masker from a user's local weights."""
-    if detector is None:
-        raise ValueError("annotator 'grounding_dino' needs a detector built from local weights "
-                         "(masker option grounding_dino_path)")
-    boxes = detector.detect(obs.images[camera], list(nouns))
+def annotate_grounding_dino(obs: Observation, camera: str, nouns, rng, grounding_dino_path: str | None = None,
+                            box_threshold: float = 0.25, text_threshold: float = 0.3, **_):
+    """A user's local Grounding DINO (workers/maskers/grounding_dino.py)."""
+    from workers.maskers.grounding_dino import GroundingDinoDetector
+
+    key = (grounding_dino_path, box_threshold, text_threshold)
+    if key not in _DETECTORS:
+        _DETECTORS[key] = GroundingDinoDetector(grounding_dino_path, box_threshold, text_threshold)
+    boxes = _DETECTORS[key].detect(obs.images[camera], list(nouns))
     return {noun: (Annotation(box=boxes[noun]) if boxes.get(noun) else None) for noun in nouns}

@@ -14,5 +14,20 @@ def _load_ar(checkpoint: str):
     return ARPolicy.from_checkpoint(checkpoint)
 
 
+@POLICY_FAMILIES.register("diffusion")
+def _load_diffusion(checkpoint: str):
+    from workers.policies.diffusion.policy import DiffusionPolicy
+
+    return DiffusionPolicy.from_checkpoint(checkpoint)
+
+
+def checkpoint_family(checkpoint: str) -> str:
+    """The family a checkpoint directory was written for (its config.json says)."""
+    import json
+    from pathlib import Path
+
+    return json.loads((Path(checkpoint) / "config.json").read_text())["family"]
+
+
 def load_policy(family: str, checkpoint: str):
     return POLICY_FAMILIES.get(family)(checkpoint)

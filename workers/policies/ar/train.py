@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -18,7 +17,7 @@ from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.ar.policy import FAMILY, action_to_tokens
 from workers.policies.base import write_checkpoint
-from workers.policies.tokenizer import tokenize
+from workers.policies.data import load_demos, random_shift
 
 
 @dataclass(frozen=True)
@@ -36,38 +35,10 @@ class TrainConfig:
     log_every: int = 200
 
 
-def load_demos(directory: str | Path) -> dict[str, np.ndarray]:
-    files = sorted(Path(directory).glob("episode_*.npz"))
-    files = [f for f in files if not f.name.endswith(".tmp.npz")]
-    if not files:
-        raise FileNotFoundError(f"no demonstrations (episode_*.npz) in {directory}; run `pcd record` first")
-    parts = {"images": [], "proprio": [], "actions": [], "words": []}
-    for f in files:
-        with np.load(f) as d:
-            n = len(d["actions"])
-            parts["images"].append(d["images"])
-            parts["proprio"].append(d["proprio"])
-            parts["actions"].append(d["actions"])
-            parts["words"].append(np.repeat(tokenize(str(d["instruction"]))[None], n, axis=0))
-    out = {k: np.concatenate(v) for k, v in parts.items()}
-    out["episodes"] = np.int64(len(files))
-    return out
-
-
 def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:
     bins = torch.arange(num_bins, dtype=torch.float32)
     w = torch.exp(-0.5 * ((bins - tokens[..., None].float()) / sigma) ** 2)
     return w / w.sum(-1, keepdim=True)
-
-
-def random_shift(images: torch.Tensor, shift: int, gen: torch.Generator) -> torch.Tensor:
-    if shift == 0:
-        return images
-    b, h, w, _ = images.shape
-    padded = F.pad(images.permute(0, 3, 1, 2).float(), (shift,) * 4, mode="replicate")
-    offs = torch.randint(0, 2 * shift + 1, (b, 2), generator=gen)
-    out = torch.stack([padded[i, :, y:y + h, x:x + w] for i, (y, x) in enumerate(offs.tolist())])
-    return out.permute(0, 2, 3, 1).round().to(torch.uint8)
 
 
 def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:

@@ -154,7 +154,7 @@ class TabletopEnv(BaseEnv):
                 m.set_base_color([*color, 1.0])
             return
         a, b = rng.uniform(0.1, 0.9, 3), rng.uniform(0.1, 0.9, 3)
-        cells = int(rng.integers(4, 12))
+        cells = int(rng.randint(4, 12))  # a numpy RandomState (ManiSkill's episode rng)
         check = (np.add.outer(np.arange(64) * cells // 64, np.arange(64) * cells // 64) % 2)[..., None]
         img = np.where(check, a, b)
         rgba = np.concatenate([img, np.ones((64, 64, 1))], -1)
