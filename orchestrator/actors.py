@@ -92,14 +92,19 @@ class RemoteMasker:
 
 class SimulatorWorkerImpl:
     def __init__(self, policies: dict, masker, image_size: int = 128, artifacts: str | None = None,
-                 masker_options: dict | None = None):
+                 masker_options: dict | None = None, frames: bool = False, traces: bool = False,
+                 step_timeout_s: float = 120.0):
         from workers.runtime import ensure_render_env, set_threads
 
         ensure_render_env(reexec=False)
         set_threads(1)
         self.policies, self.masker, self.image_size = policies, masker, image_size
-        self.artifacts = artifacts  # a folder: episode frames are saved there as <trial id>.npz
+        self.artifacts = artifacts  # frames go to <artifacts>/<trial id>.npz, traces to traces/<trial id>.parquet
         self.masker_options = masker_options or {}
+        self.frames, self.traces = frames and artifacts is not None, traces and artifacts is not None
+        from workers.runtime import StepWatchdog
+
+        self.watchdog = StepWatchdog(step_timeout_s)  # a step that hangs kills this worker: the trial re-runs
         self.sims: dict[str, object] = {}
         self.trials_run = 0
 
@@ -121,7 +126,8 @@ class SimulatorWorkerImpl:
         try:
             result = rollout(self._sim(spec.task, spec.shift), RemoteAgent(self.policies[spec.policy]), masker,
                              EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None,
-                                         keep_frames=self.artifacts is not None))
+                                         keep_frames=self.frames,
+                                         keep_trace=self.traces), heartbeat=self.watchdog.beat)
         except (RayActorError, GetTimeoutError) as err:
             raise RetryableTrialError(f"a service failed mid-trial: {type(err).__name__}: {err}") from err
         except RayTaskError as err:
@@ -129,11 +135,14 @@ class SimulatorWorkerImpl:
                 raise RetryableTrialError(str(err.cause)) from err
             raise
         finally:
+            self.watchdog.disarm()
             if masker is not None:
                 masker.close()
         self.trials_run += 1
         if result.frames is not None:
             save_frames(Path(self.artifacts) / f"{spec.trial_id}.npz", result.frames)
+        if result.trace is not None:
+            save_trace(Path(self.artifacts) / "traces" / f"{spec.trial_id}.parquet", spec, result.trace)
         out = result.to_dict()
         out["worker_pid"] = os.getpid()
         return out
@@ -153,6 +162,18 @@ def save_frames(path: Path, frames: dict) -> None:
     flat = {f"{cam}/{kind}": arr for cam, kinds in frames.items() for kind, arr in kinds.items()}
     tmp = path.with_suffix(".tmp.npz")
     np.savez_compressed(tmp, **flat)
+    os.replace(tmp, path)
+
+
+def save_trace(path: Path, spec, rows: list[dict]) -> None:
+    """One row per step, with the trial id: `pyarrow.parquet.read_table(path)` or pandas reads it."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table = pa.Table.from_pylist([{"trial_id": spec.trial_id, **r} for r in rows])
+    tmp = path.with_suffix(".tmp.parquet")
+    pq.write_table(table, tmp)
     os.replace(tmp, path)
 
 

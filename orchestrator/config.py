@@ -153,6 +153,7 @@ class Resources(BaseModel):
     max_attempts: int = Field(default=3, ge=1)
     recycle_after: int = Field(default=50, ge=1)
     trial_timeout_s: float = Field(default=600.0, gt=0)
+    step_timeout_s: float = Field(default=120.0, gt=0)  # a simulator step longer than this kills its worker
 
 
 class Tracking(BaseModel):
@@ -174,6 +175,7 @@ class SweepConfig(BaseModel):
     seed_base: int = Field(default=0, ge=0)
     resources: Resources = Field(default_factory=Resources)
     save_frames: bool = False  # original / mask / masked frames per episode, in <store>.artifacts/
+    save_traces: bool = False  # one Parquet row per step, in <store>.artifacts/traces/
     # Per-stage options for Track2Mask, e.g. {tracker_options: {checkpoint: /models/sam2.1_hiera_tiny.pt},
     # inpainter_options: {lama_path: /models/big-lama.pt}}. Paths here are not part of trial ids.
     masker_options: dict[str, dict] = Field(default_factory=dict)
@@ -242,6 +244,24 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
                               f"'{name}' is an autoregressive token policy (family 'ar'); use base or pcd")
 
 
+def _check_assets(cfg: SweepConfig, path: Path) -> None:
+    """Tasks on downloaded ManiSkill assets (the SIMPLER ports) need them before anything runs."""
+    needing = [t for t in cfg.tasks if t.startswith("bridge_")]
+    if not needing:
+        return
+    from workers.runtime import ensure_render_env
+
+    ensure_render_env(reexec=False)  # MS_ASSET_DIR must be set before mani_skill is imported
+    from workers.simulators.tasks import load_tasks
+    from workers.simulators.tasks.simpler import AssetsMissingError, check_assets
+
+    for task in needing:
+        try:
+            check_assets(load_tasks().get(task))
+        except AssetsMissingError as err:
+            raise ConfigError(f"{path}: field 'tasks': {err}") from err
+
+
 def _check_masker_needs(cfg: SweepConfig, path: Path) -> None:
     """Stages that need a user's weights must be given an existing file before anything runs."""
     opts = cfg.masker_options
@@ -281,4 +301,5 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
             raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "
                               f"(expected config.json + model.safetensors from `pcd train`)")
     _check_methods(cfg, path)
+    _check_assets(cfg, path)
     return cfg

@@ -52,8 +52,8 @@ def start_services(cfg: SweepConfig):
     def make_worker(name: str):
         return SimulatorWorker.options(num_cpus=r.simulator_cpus, resources={"simulator": 1},
                                        max_restarts=0, max_task_retries=0).remote(
-            policies, masker, artifacts=str(cfg.artifacts_dir) if cfg.save_frames else None,
-            masker_options=cfg.masker_options)
+            policies, masker, artifacts=str(cfg.artifacts_dir), masker_options=cfg.masker_options,
+            frames=cfg.save_frames, traces=cfg.save_traces, step_timeout_s=r.step_timeout_s)
 
     return policies, masker, make_worker
 

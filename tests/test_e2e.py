@@ -30,6 +30,7 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
         grid: {{method: [base, pcd], alpha: [1.0], annotator: [gt], tracker: [gt], inpainter: [telea]}}
         episodes: 2
         save_frames: true
+        save_traces: true
     """))
     first = pcd("sweep", str(cfg))
     assert first.returncode == 0, first.stderr[-3000:]
@@ -49,6 +50,12 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     assert {"base_camera/original", "base_camera/mask", "base_camera/masked"} in kinds
     with np.load(next(f for f, k in zip(frames, kinds, strict=True) if len(k) == 3)) as d:
         assert d["base_camera/masked"].shape == (50, 128, 128, 3) and d["base_camera/mask"][0].any()
+    import pyarrow.parquet as pq
+
+    traces = sorted((tmp_path / "tiny.artifacts" / "traces").glob("*.parquet"))
+    assert len(traces) == 4
+    table = pq.read_table(traces[0]).to_pylist()
+    assert len(table) == 50 and [r["step"] for r in table] == list(range(50)) and len(table[0]["action"]) == 7
 
     second = pcd("sweep", str(cfg))
     assert second.returncode == 0

@@ -143,3 +143,35 @@ def test_removing_a_node_mid_sweep(baseline, tmp_path):
     out = json.loads(res.stdout.strip().splitlines()[-1])
     assert out["statuses"] == ["ok"] * 4 and "retry" in out["events"]
     assert out["results"] == baseline
+
+
+@pytest.mark.e2e
+def test_ctrl_c_stops_cleanly_and_the_same_command_resumes(baseline, tmp_path):
+    store = tmp_path / "s.sqlite"
+    cfg = tmp_path / "faults.yaml"
+    cfg.write_text(textwrap.dedent(f"""
+        name: faults
+        store: {store}
+        tasks: [pick_cube]
+        policies: {{ar: {CHECKPOINT}}}
+        grid: {{method: [base, pcd], alpha: [1.0]}}
+        episodes: 2
+        tracking: {{wandb: "off"}}
+    """))
+    cmd = [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]
+    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        if store.exists() and sqlite3.connect(store).execute(
+                "SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0] >= 1:
+            break
+        time.sleep(0.2)
+    driver.send_signal(signal.SIGINT)
+    out, _ = driver.communicate(timeout=120)
+    assert driver.returncode == 130 and "interrupted" in out
+    done = sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
+    assert 1 <= done < 4
+    resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0 and f"{done} already finished" in resumed.stdout
+    got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
+    assert got == baseline

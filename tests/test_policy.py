@@ -128,3 +128,29 @@ def test_sample_agent_alpha_zero_is_the_base_and_pcd_uses_both_images(diffusion_
         SampleDecoding(num_samples=1)
     with pytest.raises(CheckpointError, match="family 'diffusion'"):
         load_policy("ar", str(diffusion_checkpoint))
+
+
+@pytest.mark.parametrize("family", ["ar", "diffusion"])
+def test_training_is_reproducible_from_its_seed(tmp_path, family):
+    """Synthetic demos (random pixels: this checks determinism, not learning)."""
+    from safetensors.torch import load_file
+
+    from workers.policies.ar.train import TrainConfig
+    from workers.policies.ar.train import train as train_ar
+    from workers.policies.diffusion.train import train as train_diffusion
+
+    rng = np.random.default_rng(0)
+    demos = tmp_path / "demos"
+    demos.mkdir()
+    for i in range(2):
+        np.savez(demos / f"episode_{i:06d}.npz", images=rng.integers(0, 255, (6, 32, 32, 3), dtype=np.uint8),
+                 proprio=rng.normal(size=(6, 5)).astype(np.float32), actions=rng.uniform(-1, 1, (6, 7)),
+                 instruction=np.str_("pick up the red cube"))
+    small = SMALL if family == "ar" else SMALL_DIFF
+    trainer = train_ar if family == "ar" else train_diffusion
+    for run in ("a", "b"):
+        trainer(TrainConfig(demos=str(demos), out=str(tmp_path / run), steps=3, batch_size=4, threads=1,
+                            log_every=1), small)
+    a, b = load_file(str(tmp_path / "a" / "model.safetensors")), load_file(str(tmp_path / "b" / "model.safetensors"))
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert load_policy(family, str(tmp_path / "a")) is not None

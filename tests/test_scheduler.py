@@ -83,3 +83,22 @@ def test_masker_service_actor_keeps_one_session_per_trial(ray_local):
     with pytest.raises(ray.exceptions.RayTaskError, match="session t1 is gone"):
         ray.get(service.mask.remote("t1", toy_obs(2)), timeout=60)
     ray.kill(service)
+
+
+def test_step_watchdog_fires_only_when_the_beat_stops():
+    import time
+
+    from workers.runtime import StepWatchdog
+
+    fired = []
+    dog = StepWatchdog(0.3, on_expire=lambda: fired.append(time.monotonic()))
+    for _ in range(5):
+        dog.beat()
+        time.sleep(0.1)
+    assert not fired
+    time.sleep(0.8)
+    assert len(fired) == 1
+    dog.beat()
+    dog.disarm()
+    time.sleep(0.6)
+    assert len(fired) == 1

@@ -74,3 +74,22 @@ def test_asset_tasks_fail_at_once_naming_the_missing_assets(task, tmp_path, monk
         ManiSkillSimulator(task)
     assert "download_asset" in str(err.value) and "MS_ASSET_DIR" in str(err.value)
     assert time.monotonic() - start < 5
+
+
+def test_weight_free_masks_track_the_task_objects_on_real_frames(sim):
+    """Mask quality on a real expert episode of every task: box annotation + OpenCV tracking
+    against the simulator's GT (the full table per annotator x tracker: benchmarks/mask_quality.py)."""
+    from workers.maskers import Track2Mask, Track2MaskConfig
+
+    obs = sim.reset(seed=11)
+    masker = Track2Mask(Track2MaskConfig(annotator="box", tracker="opencv", dilation=0))
+    masker.reset(obs, sim.instruction, sim.task_objects)
+    act, ious = sim.expert(), []
+    cam = sim.task.camera
+    for t in range(25):
+        res = masker.mask(obs)
+        gt = np.isin(obs.segmentation[cam], [i for o in sim.task_objects for i in obs.object_ids[o]])
+        gt &= ~np.isin(obs.segmentation[cam], obs.robot_ids)
+        ious.append((res.masks[cam] & gt).sum() / max((res.masks[cam] | gt).sum(), 1))
+        obs, _, _ = sim.step(act(obs, t))
+    assert np.mean(ious) > 0.5, ious

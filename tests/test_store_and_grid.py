@@ -186,3 +186,10 @@ def test_cfg_needs_a_sample_based_policy(tmp_path):
     body = GOOD.replace("method: [base, pcd]", "method: [base, cfg]")
     with pytest.raises(ConfigError, match="'cfg' needs a diffusion or flow policy"):
         load_config(write(tmp_path, body))
+
+
+def test_a_task_whose_assets_are_missing_is_a_config_error(tmp_path):
+    body = GOOD.replace("tasks: [pick_cube]", "tasks: [bridge_carrot_plate]").replace(
+        "grid: {method: [base, pcd], alpha: [0.5, 1.0]}", "grid: {method: [base]}")
+    with pytest.raises(ConfigError, match="field 'tasks'.*bridge_v2_real2sim|field 'tasks'.*widowx250s"):
+        load_config(write(tmp_path, body))

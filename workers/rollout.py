@@ -21,6 +21,7 @@ class EpisodeSpec:
     use_masker: bool = True
     stop_on_success: bool = False  # False: run the full horizon so final-step success means something
     keep_frames: bool = False  # keep original / mask / masked frames per step (for the episode viewer)
+    keep_trace: bool = False  # keep one row per step (action, success, mask ok, timings)
 
 
 @dataclass
@@ -33,11 +34,13 @@ class EpisodeResult:
     timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
     changed_dims: int = 0  # action dims where PCD's token differed from the base greedy token
     frames: dict | None = None  # with keep_frames: camera -> {"original", "mask", "masked"} arrays [T, ...]
+    trace: list[dict] | None = None  # with keep_trace: one dict per step
 
     def to_dict(self) -> dict:
         """The stored result (frames travel separately: they go to the artifact folder)."""
         out = asdict(self)
         out.pop("frames")
+        out.pop("trace")
         return out
 
 
@@ -52,7 +55,8 @@ class _Timer:
         return {k: round(v / max(steps, 1), 3) for k, v in self.totals.items()}
 
 
-def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
+def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeResult:
+    """``heartbeat()``, if given, is called before every step (a watchdog's pulse)."""
     timer = _Timer()
     t0 = time.perf_counter()
     obs = sim.reset(spec.seed)
@@ -63,7 +67,10 @@ def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
     success_any, first, failures, changed, steps = False, None, 0, 0, 0
     success = False
     frames = _FrameLog() if spec.keep_frames else None
+    trace: list[dict] | None = [] if spec.keep_trace else None
     for t in range(sim.max_steps):
+        if heartbeat is not None:
+            heartbeat()
         masked, res = None, None
         if use_masker:
             t1 = time.perf_counter()
@@ -78,7 +85,12 @@ def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
         changed += info.get("changed_dims", 0)
         t2 = time.perf_counter()
         obs, success, done = sim.step(np.asarray(action))
-        timer.add("env_ms", 1e3 * (time.perf_counter() - t2))
+        env_ms = 1e3 * (time.perf_counter() - t2)
+        timer.add("env_ms", env_ms)
+        if trace is not None:
+            trace.append({"step": t, "action": np.asarray(action, dtype=np.float32).tolist(), "success": bool(success),
+                          "mask_ok": None if res is None else bool(res.ok), "policy_ms": info.get("policy_ms", 0.0),
+                          "env_ms": env_ms, "changed_dims": info.get("changed_dims", 0)})
         steps = t + 1
         if success and not success_any:
             success_any, first = True, t
@@ -86,7 +98,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec) -> EpisodeResult:
             break
     return EpisodeResult(success_any=success_any, success_final=bool(success), first_success_step=first,
                          steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
-                         changed_dims=changed, frames=frames.arrays() if frames is not None else None)
+                         changed_dims=changed, frames=frames.arrays() if frames is not None else None,
+                         trace=trace)
 
 
 class _FrameLog:

@@ -48,6 +48,37 @@ def ensure_render_env(reexec: bool = True) -> None:
         os.execv(sys.executable, [sys.executable, *sys.orig_argv[1:]])
 
 
+class StepWatchdog:
+    """Calls ``on_expire`` (default: ``os._exit(3)``) if no ``beat()`` arrives for ``timeout_s``
+    while armed. A hung simulator step (a Vulkan stall inside C++) never returns to Python, so only
+    a second thread can notice; killing the process lets the scheduler retry the trial elsewhere."""
+
+    def __init__(self, timeout_s: float, on_expire=None):
+        import threading
+
+        self.timeout_s, self.on_expire = timeout_s, on_expire or (lambda: os._exit(3))
+        self._last, self._armed = 0.0, False
+        self._thread = threading.Thread(target=self._watch, daemon=True)
+        self._thread.start()
+
+    def beat(self) -> None:
+        import time
+
+        self._last, self._armed = time.monotonic(), True
+
+    def disarm(self) -> None:
+        self._armed = False
+
+    def _watch(self) -> None:
+        import time
+
+        while True:
+            time.sleep(min(1.0, self.timeout_s / 4))
+            if self._armed and time.monotonic() - self._last > self.timeout_s:
+                self._armed = False
+                self.on_expire()
+
+
 def set_threads(n: int = 1) -> None:
     """One torch thread per Ray CPU: measured faster than 2 under load on these machines."""
     import torch

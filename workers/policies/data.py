@@ -1,7 +1,9 @@
-"""Demonstration loading and augmentation shared by the policy families' trainers."""
+"""Demonstration loading, augmentation and the training loop shared by the policy families."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -52,3 +54,24 @@ def action_chunks(actions: np.ndarray, episode: np.ndarray, horizon: int) -> np.
         last[where] = where[-1]
     idx = np.minimum(idx, last[:, None])
     return actions[idx]
+
+
+def fit(net: torch.nn.Module, cfg, num_items: int, batch_loss: Callable, gen: torch.Generator, tag: str) -> dict:
+    """AdamW + one-cycle LR over ``cfg.steps`` batches of ``cfg.batch_size`` random items;
+    ``batch_loss(idx, gen)`` returns the scalar loss of those items. Returns loss and time."""
+    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
+                                                pct_start=max(0.05, 2 / cfg.steps))
+    start, losses = time.time(), []
+    for step in range(1, cfg.steps + 1):
+        idx = torch.randint(0, num_items, (cfg.batch_size,), generator=gen)
+        loss = batch_loss(idx, gen)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        losses.append(loss.item())
+        if step % cfg.log_every == 0 or step == cfg.steps:
+            print(f"[train {tag}] step {step}/{cfg.steps} loss {np.mean(losses[-cfg.log_every:]):.4f} "
+                  f"{time.time() - start:.0f}s", flush=True)
+    return {"final_loss": float(np.mean(losses[-cfg.log_every:])), "train_seconds": time.time() - start}

@@ -6,7 +6,6 @@ Gaussian-smoothed bin targets (sigma in bins), +-shift pixels of random translat
 
 from __future__ import annotations
 
-import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -17,7 +16,7 @@ from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.ar.policy import FAMILY, action_to_tokens
 from workers.policies.base import write_checkpoint
-from workers.policies.data import load_demos, random_shift
+from workers.policies.data import fit, load_demos, random_shift
 
 
 @dataclass(frozen=True)
@@ -52,25 +51,14 @@ def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:
     proprio = torch.from_numpy(data["proprio"].astype(np.float32))
     words = torch.from_numpy(data["words"])
     tokens = torch.from_numpy(action_to_tokens(data["actions"], model_cfg.num_bins))
-    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
-                                                pct_start=max(0.05, 2 / cfg.steps))
-    start, losses = time.time(), []
-    for step in range(1, cfg.steps + 1):
-        idx = torch.randint(0, len(tokens), (cfg.batch_size,), generator=gen)
+
+    def batch_loss(idx, gen):
         ctx = net.encode(random_shift(images[idx], cfg.shift, gen), proprio[idx], words[idx])
         logits = net.teacher_forced_logits(ctx, tokens[idx])
         target = soft_targets(tokens[idx], model_cfg.num_bins, cfg.sigma_bins)
-        loss = -(target * F.log_softmax(logits, -1)).sum(-1).mean()
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        sched.step()
-        losses.append(loss.item())
-        if step % cfg.log_every == 0 or step == cfg.steps:
-            print(f"[train] step {step}/{cfg.steps} loss {np.mean(losses[-cfg.log_every:]):.4f} "
-                  f"{time.time() - start:.0f}s", flush=True)
-    summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(tokens),
-               "final_loss": float(np.mean(losses[-cfg.log_every:])), "train_seconds": time.time() - start}
+        return -(target * F.log_softmax(logits, -1)).sum(-1).mean()
+
+    result = fit(net, cfg, len(tokens), batch_loss, gen, FAMILY)
+    summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(tokens), **result}
     write_checkpoint(cfg.out, FAMILY, model_cfg.to_dict(), net.state_dict(), summary)
     return summary
