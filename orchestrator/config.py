@@ -176,8 +176,9 @@ class SweepConfig(BaseModel):
     resources: Resources = Field(default_factory=Resources)
     save_frames: bool = False  # original / mask / masked frames per episode, in <store>.artifacts/
     save_traces: bool = False  # one Parquet row per step, in <store>.artifacts/traces/
-    # Per-stage options for Track2Mask, e.g. {tracker_options: {checkpoint: /models/sam2.1_hiera_tiny.pt},
-    # inpainter_options: {lama_path: /models/big-lama.pt}}. Paths here are not part of trial ids.
+    # Options per Track2Mask unit, keyed by the unit's name, given to that unit only, e.g.
+    # {sam2: {checkpoint: /models/sam2.1_hiera_tiny.pt, image_size: 512}, lama: {lama_path: /models/big-lama.pt},
+    #  grounding_dino: {grounding_dino_path: /models/grounding-dino-tiny}}. Paths are not part of trial ids.
     masker_options: dict[str, dict] = Field(default_factory=dict)
     tracking: Tracking = Field(default_factory=Tracking)
 
@@ -264,20 +265,22 @@ def _check_assets(cfg: SweepConfig, path: Path) -> None:
 
 def _check_masker_needs(cfg: SweepConfig, path: Path) -> None:
     """Stages that need a user's weights must be given an existing file before anything runs."""
+    from workers.maskers import ANNOTATORS, INPAINTERS, TRACKERS
+
     opts = cfg.masker_options
-    unknown = set(opts) - {"annotator_options", "tracker_options", "inpainter_options"}
+    units = {*ANNOTATORS.names(), *TRACKERS.names(), *INPAINTERS.names()}
+    unknown = set(opts) - units
     if unknown:
-        raise ConfigError(f"{path}: field 'masker_options': unknown keys {sorted(unknown)} "
-                          "(choices: annotator_options, tracker_options, inpainter_options)")
-    needs = {("tracker", "sam2"): ("tracker_options", "checkpoint"),
-             ("inpainter", "lama"): ("inpainter_options", "lama_path"),
-             ("annotator", "grounding_dino"): ("annotator_options", "grounding_dino_path")}
+        raise ConfigError(f"{path}: field 'masker_options': unknown units {sorted(unknown)} "
+                          f"(choices: {', '.join(sorted(units))})")
+    needs = {("tracker", "sam2"): "checkpoint", ("inpainter", "lama"): "lama_path",
+             ("annotator", "grounding_dino"): "grounding_dino_path"}
     for g in cfg.grids:
-        for (axis, name), (group, key) in needs.items():
+        for (axis, name), key in needs.items():
             if name in getattr(g, axis):
-                file = opts.get(group, {}).get(key)
+                file = opts.get(name, {}).get(key)
                 if not file or not Path(file).exists():
-                    raise ConfigError(f"{path}: {axis} '{name}' needs masker_options.{group}.{key} pointing at "
+                    raise ConfigError(f"{path}: {axis} '{name}' needs masker_options.{name}.{key} pointing at "
                                       f"local weights (got {file!r}); nothing is downloaded")
 
 

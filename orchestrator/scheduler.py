@@ -59,8 +59,8 @@ class Scheduler:
         return self.state
 
     def shutdown(self) -> None:
-        for ref, (_, slot, _) in list(self.state.in_flight.items()):
-            ray.cancel(ref, force=True)
+        """Kill every worker; in-flight trials stay 'running' in the store and are re-run on resume."""
+        for _, slot, _ in list(self.state.in_flight.values()):
             ray.kill(slot.actor, no_restart=True)
         for slot in self.idle:
             ray.kill(slot.actor, no_restart=True)

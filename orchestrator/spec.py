@@ -52,10 +52,14 @@ class TrialSpec:
     def from_json(cls, text: str) -> TrialSpec:
         return cls(**json.loads(text))
 
-    def masker_options(self, extra: dict | None = None) -> dict:
-        """Track2MaskConfig fields for this trial (seeded by the trial's seed)."""
+    def masker_options(self, unit_options: dict | None = None) -> dict:
+        """Track2MaskConfig fields for this trial (seeded by the trial's seed); ``unit_options`` maps a
+        unit name (sam2, lama, ...) to its options, and each chosen unit gets its own."""
+        opts = unit_options or {}
         return {"annotator": self.annotator, "tracker": self.tracker, "inpainter": self.inpainter,
-                "beta": self.beta, "strategy": self.strategy, "seed": self.seed, **(extra or {})}
+                "beta": self.beta, "strategy": self.strategy, "seed": self.seed,
+                "annotator_options": opts.get(self.annotator, {}), "tracker_options": opts.get(self.tracker, {}),
+                "inpainter_options": opts.get(self.inpainter, {})}
 
     @property
     def uses_masker(self) -> bool:

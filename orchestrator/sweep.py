@@ -58,6 +58,18 @@ def start_services(cfg: SweepConfig):
     return policies, masker, make_worker
 
 
+def _stop_on_signals() -> None:
+    """Ctrl-C and SIGTERM both stop the sweep cleanly (KeyboardInterrupt), also when a shell started
+    the driver in the background with SIGINT ignored."""
+    import signal
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, interrupt)
+
+
 def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
     from orchestrator.progress import Progress
     from orchestrator.scheduler import Scheduler
@@ -75,6 +87,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
         import ray
 
         started = time.time()
+        _stop_on_signals()
         init_ray(cfg)
         progress = Progress(len(todo), out)
         tracker = Tracker(cfg.tracking.wandb, cfg.tracking.project, cfg.name, cfg.model_dump(),

@@ -54,8 +54,8 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
 
     traces = sorted((tmp_path / "tiny.artifacts" / "traces").glob("*.parquet"))
     assert len(traces) == 4
-    table = pq.read_table(traces[0]).to_pylist()
-    assert len(table) == 50 and [r["step"] for r in table] == list(range(50)) and len(table[0]["action"]) == 7
+    steps = pq.read_table(traces[0]).to_pylist()
+    assert len(steps) == 50 and [r["step"] for r in steps] == list(range(50)) and len(steps[0]["action"]) == 7
 
     second = pcd("sweep", str(cfg))
     assert second.returncode == 0
@@ -97,3 +97,47 @@ def test_track2mask_stages_run_in_a_sweep(tmp_path):
     for spec, result in rows:
         assert '"tracker":"opencv"' in spec and '"shift":"distractors_few"' in spec
         assert '"mask_ms"' in result and '"steps": 60' in result
+
+
+def test_weight_loading_stages_run_in_a_sweep(tmp_path):
+    """SAM2 (random weights saved in its format), LaMa (a TorchScript stand-in) and Grounding DINO
+    (a tiny random model) through the masker actor in a real sweep: code paths, not mask quality."""
+    import torch
+    from sam2.build_sam import build_sam2_video_predictor
+
+    from tests.test_grounding_dino import build_tiny_gdino
+
+    sam2 = build_sam2_video_predictor("configs/sam2.1/sam2.1_hiera_t.yaml", ckpt_path=None, device="cpu",
+                                      hydra_overrides_extra=["++model.image_size=256"])
+    torch.save({"model": sam2.state_dict()}, tmp_path / "sam2_random.pt")
+
+    class FillGray(torch.nn.Module):
+        def forward(self, image: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+            return image * (1 - mask) + 0.5 * mask
+
+    torch.jit.script(FillGray()).save(str(tmp_path / "lama_stand_in.pt"))
+    (tmp_path / "gdino").mkdir()
+    gdino = build_tiny_gdino(tmp_path / "gdino")
+    cfg, store = tmp_path / "weights.yaml", tmp_path / "weights.sqlite"
+    cfg.write_text(textwrap.dedent(f"""
+        name: weights
+        store: {store}
+        tasks: [pick_cube]
+        policies: {{ar_pick_cube: {CHECKPOINT}}}
+        subgrids:
+          - {{method: [pcd], alpha: [0.5], annotator: [point], tracker: [sam2], inpainter: [lama]}}
+          - {{method: [pcd], alpha: [0.5], annotator: [grounding_dino], tracker: [opencv], inpainter: [telea]}}
+        masker_options:
+          sam2: {{checkpoint: {tmp_path / "sam2_random.pt"}, image_size: 256}}
+          lama: {{lama_path: {tmp_path / "lama_stand_in.pt"}}}
+          grounding_dino: {{grounding_dino_path: {gdino}, box_threshold: 0.0, text_threshold: 0.0}}
+        episodes: 1
+    """))
+    res = pcd("sweep", str(cfg))
+    assert res.returncode == 0, res.stderr[-3000:]
+    rows = sqlite3.connect(store).execute("SELECT spec, status FROM trials").fetchall()
+    assert len(rows) == 2 and all(status == "ok" for _, status in rows)
+    missing = cfg.read_text().replace(str(tmp_path / "lama_stand_in.pt"), str(tmp_path / "nope.pt"))
+    cfg.write_text(missing)
+    bad = pcd("sweep", str(cfg))
+    assert bad.returncode == 2 and "inpainter 'lama' needs masker_options.lama.lama_path" in bad.stderr

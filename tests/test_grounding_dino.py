@@ -14,6 +14,10 @@ WORDS = ["[PAD]", "[UNK]", "[CLS]", "[SEP]", "[MASK]", ".", "red", "cube", "whit
 
 @pytest.fixture(scope="module")
 def tiny_gdino(tmp_path_factory):
+    return build_tiny_gdino(tmp_path_factory.mktemp("gdino"))
+
+
+def build_tiny_gdino(out):
     from transformers import (
         BertConfig,
         BertTokenizerFast,
@@ -24,7 +28,6 @@ def tiny_gdino(tmp_path_factory):
         SwinConfig,
     )
 
-    out = tmp_path_factory.mktemp("gdino")
     (out / "vocab.txt").write_text("\n".join(WORDS) + "\n")
     cfg = GroundingDinoConfig(
         backbone_config=SwinConfig(embed_dim=16, depths=[1, 1, 1, 1], num_heads=[1, 1, 1, 1], window_size=4,

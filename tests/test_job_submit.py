@@ -2,11 +2,13 @@
 
 import json
 import os
+import shutil
 import signal
 import socket
 import sqlite3
 import subprocess
 import sys
+import tempfile
 import textwrap
 import time
 from pathlib import Path
@@ -27,11 +29,12 @@ def free_port():
 
 def test_sweep_runs_as_a_ray_job(tmp_path):
     gcs, dash = free_port(), free_port()
+    temp_dir = tempfile.mkdtemp(prefix="pcdray", dir="/tmp")  # short: Ray's unix socket paths have a length cap
     env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
     head = subprocess.Popen(
         [RAY, "start", "--head", "--block", f"--port={gcs}", "--node-ip-address=127.0.0.1",
          "--dashboard-host=127.0.0.1", f"--dashboard-port={dash}", "--num-cpus=2", "--disable-usage-stats",
-         f"--temp-dir={tmp_path / 'ray'}", "--resources", json.dumps({"simulator": 1, "policy": 1, "masker": 1})],
+         f"--temp-dir={temp_dir}", "--resources", json.dumps({"simulator": 1, "policy": 1, "masker": 1})],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
         cfg, store = tmp_path / "job.yaml", tmp_path / "job.sqlite"
@@ -59,3 +62,4 @@ def test_sweep_runs_as_a_ray_job(tmp_path):
     finally:
         os.killpg(head.pid, signal.SIGTERM)
         head.wait(timeout=60)
+        shutil.rmtree(temp_dir, ignore_errors=True)
