@@ -49,10 +49,12 @@ def test_sweep_runs_as_a_ray_job(tmp_path):
         submit = [RAY, "job", "submit", "--address", f"http://127.0.0.1:{dash}", "--working-dir", str(ROOT),
                   "--runtime-env-json", json.dumps({"excludes": [".venv", ".cache", "runs", ".git"]}),
                   "--", "python", "-m", "orchestrator.cli", "sweep", str(cfg), "--no-wandb"]
-        deadline = time.time() + 90
-        while True:  # the dashboard's job API comes up a few seconds after the head
+        deadline = time.time() + 150
+        not_ready = ("Connection", "try again later")  # the job API and its agent come up after the head
+        while True:
             res = subprocess.run(submit, env=env, capture_output=True, text=True, timeout=600)
-            if res.returncode == 0 or time.time() > deadline or "Connection" not in res.stderr + res.stdout:
+            if res.returncode == 0 or time.time() > deadline or not any(
+                    m in res.stderr + res.stdout for m in not_ready):
                 break
             time.sleep(3)
         assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
