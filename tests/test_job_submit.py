@@ -28,12 +28,15 @@ def free_port():
 
 
 def test_sweep_runs_as_a_ray_job(tmp_path):
-    gcs, dash = free_port(), free_port()
+    gcs, dash, agent_http, agent_grpc, metrics, runtime_env = (free_port() for _ in range(6))
     temp_dir = tempfile.mkdtemp(prefix="pcdray", dir="/tmp")  # short: Ray's unix socket paths have a length cap
     env = {**os.environ, "RAY_AUTH_MODE": "disabled"}
     head = subprocess.Popen(
         [RAY, "start", "--head", "--block", f"--port={gcs}", "--node-ip-address=127.0.0.1",
          "--dashboard-host=127.0.0.1", f"--dashboard-port={dash}", "--num-cpus=2", "--disable-usage-stats",
+         # own ports for every agent: another Ray (the test session's) must not collide with this head's
+         f"--dashboard-agent-listen-port={agent_http}", f"--dashboard-agent-grpc-port={agent_grpc}",
+         f"--metrics-export-port={metrics}", f"--runtime-env-agent-port={runtime_env}",
          f"--temp-dir={temp_dir}", "--resources", json.dumps({"simulator": 1, "policy": 1, "masker": 1})],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:

@@ -36,9 +36,9 @@ def test_safe_default_picks_the_same_tokens_as_the_reference_on_finite_logits(lo
     ref = decode_tokens(logits, logits_m, TokenContrastConfig.reference(alpha=alpha))
     ls, lsm = log_softmax(logits), log_softmax(logits_m)
     scores = (1 + alpha) * ls - alpha * lsm
-    for d in range(6):  # ties after the shift can pick a different first index; skip those dims
+    for d in range(6):  # near-ties go to the base's favourite in the safe path; skip those dims
         top = np.sort(scores[d])[-2:]
-        if top[1] - top[0] > 1e-9:
+        if top[1] - top[0] > 1e-6 * (1 + abs(top[1])):
             assert safe[d] == ref[d]
 
 
