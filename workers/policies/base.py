@@ -55,3 +55,27 @@ def write_checkpoint(directory: str | Path, family: str, config: dict, state: di
     save_file({k: v.detach().contiguous() for k, v in state.items()}, str(directory / WEIGHTS_FILE))
     meta = {"family": family, "config": config, **extra}
     (directory / CONFIG_FILE).write_text(json.dumps(meta, indent=2, sort_keys=True) + "\n")
+
+
+def load_net(directory: str | Path, family: str, config_cls, net_cls):
+    """Build ``net_cls(config_cls.from_dict(...))`` from a checkpoint and load its weights strictly."""
+    meta, state = read_checkpoint(directory, family)
+    net = net_cls(config_cls.from_dict(meta["config"]))
+    try:
+        net.load_state_dict(state, strict=True)
+    except RuntimeError as err:
+        raise CheckpointError(f"checkpoint {directory} does not fit {net_cls.__name__}: {err}") from err
+    return net
+
+
+def obs_tensors(obs_batch: list[Observation], instruction: str, vocab_size: int, max_words: int,
+                camera: str = "base_camera"):
+    """(images uint8 [B, H, W, 3], proprio float32 [B, P], words int64 [B, L]) for the encoders."""
+    import torch
+
+    from workers.policies.tokenizer import tokenize
+
+    images = torch.from_numpy(np.stack([o.images[camera] for o in obs_batch]))
+    proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))
+    words = torch.from_numpy(tokenize(instruction, vocab_size, max_words))[None].expand(len(obs_batch), -1)
+    return images, proprio, words

@@ -10,8 +10,7 @@ import torch
 
 from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
-from workers.policies.base import CheckpointError, read_checkpoint
-from workers.policies.tokenizer import tokenize
+from workers.policies.base import load_net, obs_tensors
 from workers.simulators.base import Observation
 
 FAMILY = "ar"
@@ -43,20 +42,11 @@ class ARPolicy:
 
     @classmethod
     def from_checkpoint(cls, directory: str | Path) -> ARPolicy:
-        meta, state = read_checkpoint(directory, FAMILY)
-        net = ARPolicyNet(ARPolicyConfig.from_dict(meta["config"]))
-        try:
-            net.load_state_dict(state, strict=True)
-        except RuntimeError as err:
-            raise CheckpointError(f"checkpoint {directory} does not fit ARPolicyNet: {err}") from err
-        return cls(net)
+        return cls(load_net(directory, FAMILY, ARPolicyConfig, ARPolicyNet))
 
     @torch.no_grad()
     def encode(self, obs_batch: list[Observation], instruction: str) -> torch.Tensor:
-        images = torch.from_numpy(np.stack([o.images[CAMERA] for o in obs_batch]))
-        proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))
-        words = torch.from_numpy(tokenize(instruction, self.cfg.vocab_size, self.cfg.max_words))
-        return self.net.encode(images, proprio, words[None].expand(len(obs_batch), -1))
+        return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
 
     def session(self, obs_batch: list[Observation], instruction: str):
         """next_logits(prefix[B, d]) -> logits[B, bins]; the images are encoded once per step."""

@@ -13,10 +13,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from workers.policies.base import CheckpointError, read_checkpoint
+from workers.policies.base import load_net, obs_tensors
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.diffusion.modeling import DiffusionPolicyNet
-from workers.policies.tokenizer import tokenize
 from workers.simulators.base import Observation
 
 FAMILY = "diffusion"
@@ -32,20 +31,11 @@ class DiffusionPolicy:
 
     @classmethod
     def from_checkpoint(cls, directory: str | Path) -> DiffusionPolicy:
-        meta, state = read_checkpoint(directory, FAMILY)
-        net = DiffusionPolicyNet(DiffusionPolicyConfig.from_dict(meta["config"]))
-        try:
-            net.load_state_dict(state, strict=True)
-        except RuntimeError as err:
-            raise CheckpointError(f"checkpoint {directory} does not fit DiffusionPolicyNet: {err}") from err
-        return cls(net)
+        return cls(load_net(directory, FAMILY, DiffusionPolicyConfig, DiffusionPolicyNet))
 
     @torch.no_grad()
     def _context(self, obs_batch: list[Observation], instruction: str) -> torch.Tensor:
-        images = torch.from_numpy(np.stack([o.images[CAMERA] for o in obs_batch]))
-        proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))
-        words = torch.from_numpy(tokenize(instruction, self.cfg.vocab_size, self.cfg.max_words))
-        return self.net.encode(images, proprio, words[None].expand(len(obs_batch), -1))
+        return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
 
     def _noise(self, b: int, n: int, seed: int) -> torch.Tensor:
         gen = torch.Generator().manual_seed(int(seed))
