@@ -98,10 +98,9 @@ def test_killing_the_masker(ray_local, baseline, tmp_path):
     assert "retry" in events and results == baseline
 
 
-@pytest.mark.e2e
-def test_sigkill_of_the_driver_then_resume(baseline, tmp_path):
-    store = tmp_path / "s.sqlite"
-    cfg = tmp_path / "faults.yaml"
+def sweep_command(tmp_path):
+    """A 4-trial sweep config for the driver tests; returns (store, the pcd command)."""
+    store, cfg = tmp_path / "s.sqlite", tmp_path / "faults.yaml"
     cfg.write_text(textwrap.dedent(f"""
         name: faults
         store: {store}
@@ -111,16 +110,25 @@ def test_sigkill_of_the_driver_then_resume(baseline, tmp_path):
         episodes: 2
         tracking: {{wandb: "off"}}
     """))
-    cmd = [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]
+    return store, [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]
+
+
+def wait_for_first_result(store, timeout=300):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if store.exists() and sqlite3.connect(store).execute(
+                "SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0] >= 1:
+            return
+        time.sleep(0.2)
+    raise AssertionError("no trial finished before the fault point")
+
+
+@pytest.mark.e2e
+def test_sigkill_of_the_driver_then_resume(baseline, tmp_path):
+    store, cmd = sweep_command(tmp_path)
     driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True)
-    deadline = time.time() + 300
-    while time.time() < deadline:
-        if store.exists():
-            done = sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
-            if done >= 1:
-                break
-        time.sleep(0.2)
+    wait_for_first_result(store)
     os.killpg(driver.pid, signal.SIGKILL)  # the driver and every Ray process it started
     driver.wait()
     resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
@@ -147,25 +155,9 @@ def test_removing_a_node_mid_sweep(baseline, tmp_path):
 
 @pytest.mark.e2e
 def test_ctrl_c_stops_cleanly_and_the_same_command_resumes(baseline, tmp_path):
-    store = tmp_path / "s.sqlite"
-    cfg = tmp_path / "faults.yaml"
-    cfg.write_text(textwrap.dedent(f"""
-        name: faults
-        store: {store}
-        tasks: [pick_cube]
-        policies: {{ar: {CHECKPOINT}}}
-        grid: {{method: [base, pcd], alpha: [1.0]}}
-        episodes: 2
-        tracking: {{wandb: "off"}}
-    """))
-    cmd = [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]
+    store, cmd = sweep_command(tmp_path)
     driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    deadline = time.time() + 300
-    while time.time() < deadline:
-        if store.exists() and sqlite3.connect(store).execute(
-                "SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0] >= 1:
-            break
-        time.sleep(0.2)
+    wait_for_first_result(store)
     driver.send_signal(signal.SIGINT)
     out, _ = driver.communicate(timeout=120)
     assert driver.returncode == 130 and "interrupted" in out

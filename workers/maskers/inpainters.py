@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import functools
 import os
 
 import cv2
@@ -56,5 +57,6 @@ class LamaInpainter:
 
 
 @INPAINTERS.register("lama")
-def build_lama(lama_path: str | None = None, **_):
+@functools.cache  # one TorchScript module per process, shared by every episode's masker
+def build_lama(lama_path: str | None = None):
     return LamaInpainter(lama_path)

@@ -13,6 +13,7 @@ model: for tests of the code path only (its masks are meaningless).
 
 from __future__ import annotations
 
+import functools
 import os
 from collections import OrderedDict
 
@@ -26,6 +27,7 @@ IMG_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
 IMG_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
 
 
+@functools.cache  # one model per process: a masker session per episode must not reload the weights
 def build_video_predictor(config: str, checkpoint: str | None, image_size: int, allow_random_weights: bool):
     import sam2.sam2_video_predictor as video_module
     from sam2.build_sam import build_sam2_video_predictor

@@ -26,6 +26,14 @@ class TokenPolicy(Protocol):
     def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray: ...
 
 
+def config_from_dict(cls, data: dict):
+    """A frozen config dataclass from a checkpoint's dict, rejecting fields it does not have."""
+    unknown = set(data) - set(cls.__dataclass_fields__)
+    if unknown:
+        raise ValueError(f"unknown {cls.__name__} fields {sorted(unknown)}")
+    return cls(**data)
+
+
 class CheckpointError(ValueError):
     """A checkpoint directory that is missing, incomplete or made for another model."""
 
@@ -58,9 +66,9 @@ def write_checkpoint(directory: str | Path, family: str, config: dict, state: di
 
 
 def load_net(directory: str | Path, family: str, config_cls, net_cls):
-    """Build ``net_cls(config_cls.from_dict(...))`` from a checkpoint and load its weights strictly."""
+    """Build ``net_cls(config)`` from a checkpoint's config.json and load its weights strictly."""
     meta, state = read_checkpoint(directory, family)
-    net = net_cls(config_cls.from_dict(meta["config"]))
+    net = net_cls(config_from_dict(config_cls, meta["config"]))
     try:
         net.load_state_dict(state, strict=True)
     except RuntimeError as err:

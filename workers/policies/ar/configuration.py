@@ -31,10 +31,3 @@ class ARPolicyConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> ARPolicyConfig:
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown ARPolicyConfig fields {sorted(unknown)}")
-        return cls(**data)

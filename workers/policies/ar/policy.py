@@ -14,7 +14,6 @@ from workers.policies.base import load_net, obs_tensors
 from workers.simulators.base import Observation
 
 FAMILY = "ar"
-CAMERA = "base_camera"
 
 
 def action_to_tokens(actions: np.ndarray, num_bins: int) -> np.ndarray:

@@ -31,10 +31,3 @@ class DiffusionPolicyConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, data: dict) -> DiffusionPolicyConfig:
-        unknown = set(data) - set(cls.__dataclass_fields__)
-        if unknown:
-            raise ValueError(f"unknown DiffusionPolicyConfig fields {sorted(unknown)}")
-        return cls(**data)

@@ -19,7 +19,6 @@ from workers.policies.diffusion.modeling import DiffusionPolicyNet
 from workers.simulators.base import Observation
 
 FAMILY = "diffusion"
-CAMERA = "base_camera"
 
 
 class DiffusionPolicy:
