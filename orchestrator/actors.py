@@ -23,18 +23,25 @@ class RetryableTrialError(RuntimeError):
 
 
 class PolicyReplicaImpl:
-    def __init__(self, family: str, checkpoint: str, threads: int = 1):
+    """A policy + PCD decoder behind a dynamic batcher: concurrent simulator workers' requests are
+    decided together (one image-encoding pass, one batched sampler run). An async actor, so it
+    accepts requests while a batch computes."""
+
+    def __init__(self, family: str, checkpoint: str, threads: int = 1, batching: dict | None = None):
+        from workers.batching import BatchingConfig, DynamicBatcher
         from workers.pcd.plugin import PCDTokenAgent
         from workers.pcd.sample_agent import PCDSampleAgent
         from workers.policies import load_policy
         from workers.runtime import set_threads
 
         set_threads(threads)
-        agent = PCDTokenAgent if family == "ar" else PCDSampleAgent
-        self.agent = agent(load_policy(family, checkpoint))
+        policy = load_policy(family, checkpoint)
+        agent = PCDTokenAgent if hasattr(policy, "num_bins") else PCDSampleAgent  # token vs sample contract
+        self.agent = agent(policy)
+        self.batcher = DynamicBatcher(self.agent.act_many, BatchingConfig(**(batching or {})))
 
-    def act(self, obs, masked_obs, instruction, decoder):
-        return self.agent.act(obs, masked_obs, instruction, decoder)
+    async def act(self, obs, masked_obs, instruction, decoder):
+        return await self.batcher.submit((obs, masked_obs, instruction, decoder))
 
     def pid(self) -> int:
         return os.getpid()

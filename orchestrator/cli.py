@@ -50,8 +50,9 @@ def _cmd_train(args) -> int:
     from workers.policies.ar.train import TrainConfig
     from workers.policies.ar.train import train as train_ar
     from workers.policies.diffusion.train import train as train_diffusion
+    from workers.policies.flow.train import train as train_flow
 
-    trainers = {"ar": train_ar, "diffusion": train_diffusion}
+    trainers = {"ar": train_ar, "diffusion": train_diffusion, "flow": train_flow}
     if args.family not in trainers:
         raise KeyError(f"unknown policy family '{args.family}' (choices: {', '.join(trainers)})")
     train = trainers[args.family]
@@ -60,6 +61,26 @@ def _cmd_train(args) -> int:
                                 threads=args.threads, batch_size=args.batch_size))
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
+    return 0
+
+
+def _cmd_serve(args) -> int:
+    import logging
+
+    from workers.policies import checkpoint_family, load_policy
+    from workers.remote.server import PolicyServer
+    from workers.runtime import set_threads
+
+    if not Path(args.checkpoint, "config.json").is_file():
+        raise FileNotFoundError(f"no checkpoint at {args.checkpoint} (expected config.json + model.safetensors)")
+    set_threads(args.threads)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    server = PolicyServer(load_policy(checkpoint_family(args.checkpoint), args.checkpoint), args.host, args.port)
+    print(f"serving {args.checkpoint} on ws://{args.host}:{args.port} (openpi protocol; Ctrl-C stops)", flush=True)
+    try:
+        server.run()
+    except KeyboardInterrupt:
+        return 130
     return 0
 
 
@@ -100,13 +121,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("train", help="train a policy on recorded demonstrations")
     s.add_argument("--family", default="ar")
-    s.add_argument("--demos", default=".cache/demos/pick_cube")
+    s.add_argument("--demos", default=".cache/demos/pick_cube",
+                   help="demo folder(s), comma-separated for a multi-task policy")
     s.add_argument("--out", help="default: checkpoints/<family>_pick_cube")
     s.add_argument("--steps", type=int, default=4000)
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--threads", type=int, default=2)
     s.add_argument("--batch-size", type=int, default=64)
     s.set_defaults(func=_cmd_train)
+    s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
+    s.add_argument("checkpoint")
+    s.add_argument("--host", default="127.0.0.1", help="default: loopback only")
+    s.add_argument("--port", type=int, default=8000)
+    s.add_argument("--threads", type=int, default=1)
+    s.set_defaults(func=_cmd_serve)
+
     s = sub.add_parser("render-shifts", help="render one frame per scene shift (docs pictures)")
     s.add_argument("--task", default="put_on_plate")
     s.add_argument("--out", default="docs/shifts")

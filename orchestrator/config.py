@@ -142,6 +142,15 @@ class Grid(BaseModel):
         return [_choice(m, DECODER_PRESETS, "decoder_preset") for m in v]
 
 
+class Batching(BaseModel):
+    """Dynamic batching in each policy replica across concurrent simulator workers; max_batch 1 = off."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    max_batch: int = Field(default=8, ge=1)
+    max_wait_ms: float = Field(default=2.0, ge=0)
+    max_queue: int = Field(default=64, ge=1)
+
+
 class Resources(BaseModel):
     """Raise ``simulators`` on bigger machines: one simulator worker holds one CPU and ~0.9 GB."""
 
@@ -154,6 +163,10 @@ class Resources(BaseModel):
     recycle_after: int = Field(default=50, ge=1)
     trial_timeout_s: float = Field(default=600.0, gt=0)
     step_timeout_s: float = Field(default=120.0, gt=0)  # a simulator step longer than this kills its worker
+    policy_threads: int = Field(default=1, ge=1)  # torch threads per policy replica
+    batching: Batching = Field(default_factory=Batching)
+
+
 
 
 class Tracking(BaseModel):
@@ -211,7 +224,7 @@ class SweepConfig(BaseModel):
     def resolve(self, base: Path) -> SweepConfig:
         """Relative store and checkpoint paths are relative to the project root."""
         def fix(p: str) -> str:
-            return p if Path(p).is_absolute() else str((base / p).resolve())
+            return p if Path(p).is_absolute() or is_remote(p) else str((base / p).resolve())
 
         return self.model_copy(update={"store": fix(self.store),
                                        "policies": {k: fix(v) for k, v in self.policies.items()}})
@@ -228,18 +241,45 @@ def _format(err: ValidationError, path: Path) -> str:
     return "\n".join(lines)
 
 
+def is_remote(checkpoint: str) -> bool:
+    """A policy given as ws://host:port is served remotely (openpi's protocol; `pcd serve`)."""
+    return checkpoint.startswith(("ws://", "wss://"))
+
+
+@functools.cache
+def remote_metadata(uri: str) -> dict:
+    from workers.remote.client import RemotePolicy, RemotePolicyError
+
+    try:
+        policy = RemotePolicy(uri, timeout_s=10, max_reconnects=1)
+    except RemotePolicyError as err:
+        raise ConfigError(str(err)) from err
+    policy.close()
+    return policy.metadata
+
+
 @functools.cache
 def _checkpoint_family(checkpoint: str) -> str:
     import json
 
+    if is_remote(checkpoint):
+        return str(remote_metadata(checkpoint).get("family", "remote"))
     return json.loads((Path(checkpoint) / "config.json").read_text()).get("family", "?")
 
 
 def _check_methods(cfg: SweepConfig, path: Path) -> None:
-    for name in cfg.policies:
+    from workers.policies import POLICY_FAMILIES
+
+    for name, ckpt in cfg.policies.items():
         family = cfg.family(name)
-        if family not in ("ar", "diffusion"):
-            raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json")
+        if is_remote(ckpt):
+            if any("cfg" in g.method for g in cfg.grids):
+                raise ConfigError(f"{path}: field 'grid.method': 'cfg' needs the denoiser (a local diffusion or "
+                                  f"flow checkpoint); '{name}' is a remote policy at {ckpt}, a black box")
+            continue
+        if family not in POLICY_FAMILIES:
+            raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json "
+                              f"(choices: {', '.join(POLICY_FAMILIES.names())})")
         if family == "ar" and any("cfg" in g.method for g in cfg.grids):
             raise ConfigError(f"{path}: field 'grid.method': 'cfg' needs a diffusion or flow policy, but "
                               f"'{name}' is an autoregressive token policy (family 'ar'); use base or pcd")
@@ -300,6 +340,8 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
         raise ConfigError(_format(err, path)) from err
     _check_masker_needs(cfg, path)
     for name, ckpt in cfg.policies.items():
+        if is_remote(ckpt):
+            continue  # reached (and its family read) by _check_methods
         if not ((Path(ckpt) / "config.json").is_file() and (Path(ckpt) / "model.safetensors").is_file()):
             raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "
                               f"(expected config.json + model.safetensors from `pcd train`)")

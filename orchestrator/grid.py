@@ -22,8 +22,15 @@ NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strate
 
 @cache
 def weights_sha(checkpoint: str) -> str:
+    """The checkpoint's weights hash (a remote policy: its address and metadata), part of every trial id."""
+    from orchestrator.config import is_remote, remote_metadata
     from workers.policies.base import WEIGHTS_FILE
 
+    if is_remote(checkpoint):
+        import json
+
+        meta = json.dumps(remote_metadata(checkpoint), sort_keys=True, default=str)
+        return hashlib.sha256(f"{checkpoint}|{meta}".encode()).hexdigest()[:16]
     return hashlib.sha256((Path(checkpoint) / WEIGHTS_FILE).read_bytes()).hexdigest()[:16]
 
 

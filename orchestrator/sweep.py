@@ -41,9 +41,12 @@ def start_services(cfg: SweepConfig):
     from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker
 
     r = cfg.resources
+    # With one simulator worker there is no one to batch with: waiting max_wait_ms would only add latency.
+    batching = r.batching.model_dump() if r.simulators > 1 else {**r.batching.model_dump(), "max_batch": 1}
     # Replicas restart when they die; a stateless policy call is simply retried against the new one.
     policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1},
-                                            max_restarts=-1, max_task_retries=-1).remote(cfg.family(name), ckpt, 1)
+                                            max_restarts=-1, max_task_retries=-1).remote(
+                                                cfg.family(name), ckpt, r.policy_threads, batching)
                 for name, ckpt in cfg.policies.items()}
     # The masker restarts too, but its per-episode sessions are lost: those trials are re-run.
     masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1},

@@ -10,7 +10,7 @@ mkdir -p "$PCD_CACHE"
 PY=${PYTHON:-python3}
 VENV="$ROOT/.venv"
 STAMP="$VENV/.pcd-setup-stamp"
-want=$(cat requirements/runtime.txt requirements/nodeps.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
+want=$(cat requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
 
 bash scripts/setup_vulkan.sh >/dev/null
 
@@ -36,7 +36,12 @@ if "$VENV/bin/python" -m pip show -q opencv-python >/dev/null 2>&1; then
   "${pip[@]}" uninstall -y opencv-python
   "${pip[@]}" install --force-reinstall --no-deps opencv-python-headless
 fi
-"$VENV/bin/python" -c "import cv2, torch, torchvision, ray, mani_skill, sapien, sam2, wandb" \
+"$VENV/bin/python" -c "import cv2, torch, torchvision, ray, mani_skill, sapien, sam2, wandb, websockets" \
   || { echo "[setup] import check failed" >&2; exit 1; }
+# openpi's own client (numpy<2) in a side venv, for the protocol interoperability test (~10 s).
+OPENPI_VENV="$ROOT/.venv-openpi"
+[ -x "$OPENPI_VENV/bin/python" ] || "$PY" -m venv "$OPENPI_VENV"
+"$OPENPI_VENV/bin/python" -m pip --disable-pip-version-check -q install -r requirements/openpi-client.txt
+"$OPENPI_VENV/bin/python" -c "import openpi_client" || { echo "[setup] openpi-client check failed" >&2; exit 1; }
 echo "$want" > "$STAMP"
 echo "[setup] done" >&2

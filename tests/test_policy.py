@@ -13,6 +13,7 @@ from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.ar.policy import ARPolicy, action_to_tokens, tokens_to_values
 from workers.policies.base import CheckpointError, write_checkpoint
+from workers.policies.flow.configuration import FlowPolicyConfig
 from workers.simulators.base import Observation
 
 SMALL = ARPolicyConfig(image_size=32, channels=8, keypoints=8, width=32, num_bins=16)
@@ -130,7 +131,10 @@ def test_sample_agent_alpha_zero_is_the_base_and_pcd_uses_both_images(diffusion_
         load_policy("ar", str(diffusion_checkpoint))
 
 
-@pytest.mark.parametrize("family", ["ar", "diffusion"])
+SMALL_FLOW = FlowPolicyConfig(image_size=32, hidden=32, heads=2, head_dim=16, layers=1, vision_layers=1, sample_steps=3)
+
+
+@pytest.mark.parametrize("family", ["ar", "diffusion", "flow"])
 def test_training_is_reproducible_from_its_seed(tmp_path, family):
     """Synthetic demos (random pixels: this checks determinism, not learning)."""
     from safetensors.torch import load_file
@@ -138,6 +142,7 @@ def test_training_is_reproducible_from_its_seed(tmp_path, family):
     from workers.policies.ar.train import TrainConfig
     from workers.policies.ar.train import train as train_ar
     from workers.policies.diffusion.train import train as train_diffusion
+    from workers.policies.flow.train import train as train_flow
 
     rng = np.random.default_rng(0)
     demos = tmp_path / "demos"
@@ -146,8 +151,8 @@ def test_training_is_reproducible_from_its_seed(tmp_path, family):
         np.savez(demos / f"episode_{i:06d}.npz", images=rng.integers(0, 255, (6, 32, 32, 3), dtype=np.uint8),
                  proprio=rng.normal(size=(6, 5)).astype(np.float32), actions=rng.uniform(-1, 1, (6, 7)),
                  instruction=np.str_("pick up the red cube"))
-    small = SMALL if family == "ar" else SMALL_DIFF
-    trainer = train_ar if family == "ar" else train_diffusion
+    small = {"ar": SMALL, "diffusion": SMALL_DIFF, "flow": SMALL_FLOW}[family]
+    trainer = {"ar": train_ar, "diffusion": train_diffusion, "flow": train_flow}[family]
     for run in ("a", "b"):
         trainer(TrainConfig(demos=str(demos), out=str(tmp_path / run), steps=3, batch_size=4, threads=1,
                             log_every=1), small)

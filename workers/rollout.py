@@ -82,6 +82,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             frames.add(obs, res)
         action, info = agent.act(obs, masked, sim.instruction, spec.decoder)
         timer.add("policy_ms", info.get("policy_ms", 0.0))
+        if "queue_ms" in info:  # behind a batching replica: time spent waiting for the batch to start
+            timer.add("queue_ms", info["queue_ms"])
         changed += info.get("changed_dims", 0)
         t2 = time.perf_counter()
         obs, success, done = sim.step(np.asarray(action))
@@ -90,7 +92,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         if trace is not None:
             trace.append({"step": t, "action": np.asarray(action, dtype=np.float32).tolist(), "success": bool(success),
                           "mask_ok": None if res is None else bool(res.ok), "policy_ms": info.get("policy_ms", 0.0),
-                          "env_ms": env_ms, "changed_dims": info.get("changed_dims", 0)})
+                          "env_ms": env_ms, "changed_dims": info.get("changed_dims", 0),
+                          "batch_size": info.get("batch_size", 1)})
         steps = t + 1
         if success and not success_any:
             success_any, first = True, t

@@ -24,11 +24,28 @@ class PCDTokenAgent:
     def act(self, obs, masked_obs, instruction: str, cfg: TokenContrastConfig) -> tuple[np.ndarray, dict]:
         """One decision. Original and masked observations go through the policy in one batch of 2;
         with ``masked_obs=None`` (base method, or a failed mask) it is the base policy's action."""
+        return self.act_many([(obs, masked_obs, instruction, cfg)])[0]
+
+    def act_many(self, requests: list[tuple]) -> list[tuple[np.ndarray, dict]]:
+        """Several callers' decisions (each ``(obs, masked_obs, instruction, cfg)``) with every image
+        encoded in one pass; results equal ``act`` on each request alone (when the policy has
+        ``sessions``; otherwise one session per request)."""
         t0 = time.perf_counter()
-        with_masked = masked_obs is not None and cfg.alpha > 0
-        batch = [obs, masked_obs] if with_masked else [obs]
-        next_logits = self.policy.session(batch, instruction)
-        tokens, base_tokens = decode_autoregressive(next_logits, self.policy.num_dims, cfg, with_masked)
-        action = self.policy.tokens_to_action(tokens)
-        return action, {"policy_ms": 1e3 * (time.perf_counter() - t0),
-                        "changed_dims": int((tokens != base_tokens).sum())}
+        batches = [([obs, masked] if _contrasts(masked, cfg) else [obs], instr)
+                   for obs, masked, instr, cfg in requests]
+        if hasattr(self.policy, "sessions"):
+            sessions = self.policy.sessions(batches)
+        else:
+            sessions = [self.policy.session(batch, instr) for batch, instr in batches]
+        out = []
+        for (_, masked, _, cfg), next_logits in zip(requests, sessions, strict=True):
+            tokens, base_tokens = decode_autoregressive(next_logits, self.policy.num_dims, cfg, _contrasts(masked, cfg))
+            out.append((self.policy.tokens_to_action(tokens), {"changed_dims": int((tokens != base_tokens).sum())}))
+        ms = 1e3 * (time.perf_counter() - t0)
+        for _, info in out:
+            info["policy_ms"] = ms
+        return out
+
+
+def _contrasts(masked_obs, cfg) -> bool:
+    return masked_obs is not None and cfg.alpha > 0

@@ -17,6 +17,7 @@ import numpy as np
 
 from workers.pcd.config import KDEConfig
 from workers.pcd.kde import base_action, decode_samples
+from workers.policies.base import SampleRequest
 
 
 @dataclass(frozen=True)
@@ -43,16 +44,31 @@ class PCDSampleAgent:
         self.policy = policy
 
     def act(self, obs, masked_obs, instruction: str, dec: SampleDecoding) -> tuple[np.ndarray, dict]:
+        return self.act_many([(obs, masked_obs, instruction, dec)])[0]
+
+    def act_many(self, requests: list[tuple]) -> list[tuple[np.ndarray, dict]]:
+        """Several callers' decisions (each ``(obs, masked_obs, instruction, decoding)``). PCD and base
+        requests share one ``sample_many`` call (every image encoded once, all noises in one batch);
+        CFG requests run the guided sampler one by one. Equal to ``act`` on each request alone."""
         t0 = time.perf_counter()
-        seed = dec.seed * 100_003 + obs.step
-        n = dec.num_samples
-        if dec.cfg_weight > 0 and masked_obs is not None:
-            x = self.policy.sample_guided(obs, masked_obs, instruction, n, seed, dec.cfg_weight, dec.cfg_start)
-            chunk = base_action(x, dec.kde)
-        elif masked_obs is not None and dec.kde.alpha > 0:
-            both = self.policy.sample_actions([obs, masked_obs], instruction, n, seed)
-            chunk = decode_samples(both[0], both[1], dec.kde)
-        else:
-            chunk = base_action(self.policy.sample_actions([obs], instruction, n, seed)[0], dec.kde)
-        action = np.clip(chunk[0], -1.0, 1.0).astype(np.float32)
-        return action, {"policy_ms": 1e3 * (time.perf_counter() - t0)}
+        sampled, guided = [], {}
+        for i, (obs, masked, instr, dec) in enumerate(requests):
+            seed = dec.seed * 100_003 + obs.step
+            if dec.cfg_weight > 0 and masked is not None:
+                guided[i] = self.policy.sample_guided(obs, masked, instr, dec.num_samples, seed,
+                                                      dec.cfg_weight, dec.cfg_start)
+            else:
+                batch = [obs, masked] if masked is not None and dec.kde.alpha > 0 else [obs]
+                sampled.append((i, SampleRequest(batch, instr, dec.num_samples, seed)))
+        samples = self._sample_many([r for _, r in sampled]) if sampled else []
+        chunks = {i: base_action(x, requests[i][3].kde) for i, x in guided.items()}
+        for (i, req), x in zip(sampled, samples, strict=True):
+            kde = requests[i][3].kde
+            chunks[i] = decode_samples(x[0], x[1], kde) if len(req.obs_batch) == 2 else base_action(x[0], kde)
+        ms = 1e3 * (time.perf_counter() - t0)
+        return [(np.clip(chunks[i][0], -1.0, 1.0).astype(np.float32), {"policy_ms": ms}) for i in range(len(requests))]
+
+    def _sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
+        if hasattr(self.policy, "sample_many"):
+            return self.policy.sample_many(requests)
+        return [self.policy.sample_actions(r.obs_batch, r.instruction, r.n, r.seed) for r in requests]

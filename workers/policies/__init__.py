@@ -21,6 +21,13 @@ def _load_diffusion(checkpoint: str):
     return DiffusionPolicy.from_checkpoint(checkpoint)
 
 
+@POLICY_FAMILIES.register("flow")
+def _load_flow(checkpoint: str):
+    from workers.policies.flow.policy import FlowPolicy
+
+    return FlowPolicy.from_checkpoint(checkpoint)
+
+
 def checkpoint_family(checkpoint: str) -> str:
     """The family a checkpoint directory was written for (its config.json says)."""
     import json
@@ -30,4 +37,12 @@ def checkpoint_family(checkpoint: str) -> str:
 
 
 def load_policy(family: str, checkpoint: str):
+    """A local checkpoint directory, or ``ws://host:port`` for a policy served with openpi's protocol."""
+    if checkpoint.startswith(("ws://", "wss://")):
+        from workers.remote.client import RemotePolicy
+
+        policy = RemotePolicy(checkpoint)
+        if family not in ("remote", policy.family):
+            raise ValueError(f"{checkpoint} serves a {policy.family!r} policy, not {family!r}")
+        return policy
     return POLICY_FAMILIES.get(family)(checkpoint)

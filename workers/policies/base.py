@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
@@ -76,14 +77,66 @@ def load_net(directory: str | Path, family: str, config_cls, net_cls):
     return net
 
 
-def obs_tensors(obs_batch: list[Observation], instruction: str, vocab_size: int, max_words: int,
+@dataclass(frozen=True)
+class SampleRequest:
+    """One caller's share of a batched ``sample_many`` call: its observations (e.g. original and
+    masked), instruction, number of samples and seed."""
+
+    obs_batch: list
+    instruction: str
+    n: int
+    seed: int
+
+
+def paired_noise(b: int, n: int, seed: int, horizon: int, action_dim: int):
+    """[b * n, horizon, action_dim]: the same n seeded noises for each of the b observations, so the
+    original and masked image's samples are paired (their difference is the image's, not the noise's)."""
+    import torch
+
+    gen = torch.Generator().manual_seed(int(seed))
+    return torch.randn((n, horizon, action_dim), generator=gen).repeat(b, 1, 1)
+
+
+def flatten_requests(requests: list[SampleRequest], horizon: int, action_dim: int):
+    """(observations, per-observation instructions, rows, noise) for one batched sampling pass:
+    noise row r belongs to observation ``rows[r]``."""
+    import torch
+
+    obs = [o for r in requests for o in r.obs_batch]
+    instructions = [r.instruction for r in requests for _ in r.obs_batch]
+    rows, noises, start = [], [], 0
+    for r in requests:
+        b = len(r.obs_batch)
+        rows.append(torch.arange(start, start + b).repeat_interleave(r.n))
+        noises.append(paired_noise(b, r.n, r.seed, horizon, action_dim))
+        start += b
+    return obs, instructions, torch.cat(rows), torch.cat(noises)
+
+
+def split_samples(x: np.ndarray, requests: list[SampleRequest]) -> list[np.ndarray]:
+    """Undo ``flatten_requests``: request i's [B_i, n_i, H, D] slice of the batched samples."""
+    out, at = [], 0
+    for r in requests:
+        k = len(r.obs_batch) * r.n
+        out.append(x[at:at + k].reshape(len(r.obs_batch), r.n, *x.shape[1:]))
+        at += k
+    return out
+
+
+def obs_tensors(obs_batch: list[Observation], instruction: str | list[str], vocab_size: int, max_words: int,
                 camera: str = "base_camera"):
-    """(images uint8 [B, H, W, 3], proprio float32 [B, P], words int64 [B, L]) for the encoders."""
+    """(images uint8 [B, H, W, 3], proprio float32 [B, P], words int64 [B, L]) for the encoders;
+    ``instruction`` is one string for the batch or one per observation."""
     import torch
 
     from workers.policies.tokenizer import tokenize
 
     images = torch.from_numpy(np.stack([o.images[camera] for o in obs_batch]))
     proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))
-    words = torch.from_numpy(tokenize(instruction, vocab_size, max_words))[None].expand(len(obs_batch), -1)
+    if isinstance(instruction, str):
+        words = torch.from_numpy(tokenize(instruction, vocab_size, max_words))[None].expand(len(obs_batch), -1)
+    else:
+        if len(instruction) != len(obs_batch):
+            raise ValueError(f"{len(instruction)} instructions for {len(obs_batch)} observations")
+        words = torch.from_numpy(np.stack([tokenize(i, vocab_size, max_words) for i in instruction]))
     return images, proprio, words

@@ -13,11 +13,22 @@ import torch.nn.functional as F
 from workers.policies.tokenizer import tokenize
 
 
-def load_demos(directory: str | Path) -> dict[str, np.ndarray]:
-    files = sorted(Path(directory).glob("episode_*.npz"))
-    files = [f for f in files if not f.name.endswith(".tmp.npz")]
-    if not files:
-        raise FileNotFoundError(f"no demonstrations (episode_*.npz) in {directory}; run `pcd record` first")
+def demo_files(directories: str | Path | list) -> list[Path]:
+    """The finished episode files of one or more demo folders (a comma-separated string works too):
+    several folders make a multi-task training set."""
+    if isinstance(directories, (str, Path)):
+        directories = [d for d in str(directories).split(",") if d]
+    files = []
+    for directory in directories:
+        found = sorted(f for f in Path(directory).glob("episode_*.npz") if not f.name.endswith(".tmp.npz"))
+        if not found:
+            raise FileNotFoundError(f"no demonstrations (episode_*.npz) in {directory}; run `pcd record` first")
+        files += found
+    return files
+
+
+def load_demos(directories: str | Path | list) -> dict[str, np.ndarray]:
+    files = demo_files(directories)
     parts = {"images": [], "proprio": [], "actions": [], "words": [], "episode": []}
     for i, f in enumerate(files):
         with np.load(f) as d:
@@ -30,6 +41,19 @@ def load_demos(directory: str | Path) -> dict[str, np.ndarray]:
     out = {k: np.concatenate(v) for k, v in parts.items()}
     out["episodes"] = np.int64(len(files))
     return out
+
+
+def start_training(cfg) -> tuple[torch.Generator, dict]:
+    """Seed everything, load the demos, and return (generator, data) with ``images`` uint8,
+    ``proprio`` float32 and ``words`` int64 as tensors (the rest of ``data`` stays NumPy)."""
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    data = load_demos(cfg.demos)
+    data["images"] = torch.from_numpy(data["images"])
+    data["proprio"] = torch.from_numpy(data["proprio"].astype(np.float32))
+    data["words"] = torch.from_numpy(data["words"])
+    return gen, data
 
 
 def random_shift(images: torch.Tensor, shift: int, gen: torch.Generator) -> torch.Tensor:

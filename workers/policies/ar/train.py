@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-import numpy as np
 import torch
 import torch.nn.functional as F
 
@@ -16,7 +15,7 @@ from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.ar.policy import FAMILY, action_to_tokens
 from workers.policies.base import write_checkpoint
-from workers.policies.data import fit, load_demos, random_shift
+from workers.policies.data import fit, random_shift, start_training
 
 
 @dataclass(frozen=True)
@@ -41,15 +40,10 @@ def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Ten
 
 
 def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:
-    torch.set_num_threads(cfg.threads)
-    torch.manual_seed(cfg.seed)
-    gen = torch.Generator().manual_seed(cfg.seed)
-    data = load_demos(cfg.demos)
+    gen, data = start_training(cfg)
     model_cfg = model_cfg or ARPolicyConfig(image_size=data["images"].shape[1], proprio_dim=data["proprio"].shape[1])
     net = ARPolicyNet(model_cfg)
-    images = torch.from_numpy(data["images"])
-    proprio = torch.from_numpy(data["proprio"].astype(np.float32))
-    words = torch.from_numpy(data["words"])
+    images, proprio, words = data["images"], data["proprio"], data["words"]
     tokens = torch.from_numpy(action_to_tokens(data["actions"], model_cfg.num_bins))
 
     def batch_loss(idx, gen):

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from workers.policies.base import load_net, obs_tensors
+from workers.policies.base import SampleRequest, flatten_requests, load_net, obs_tensors, paired_noise, split_samples
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.diffusion.modeling import DiffusionPolicyNet
 from workers.simulators.base import Observation
@@ -33,25 +33,25 @@ class DiffusionPolicy:
         return cls(load_net(directory, FAMILY, DiffusionPolicyConfig, DiffusionPolicyNet))
 
     @torch.no_grad()
-    def _context(self, obs_batch: list[Observation], instruction: str) -> torch.Tensor:
+    def _context(self, obs_batch: list[Observation], instruction) -> torch.Tensor:
         return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
 
-    def _noise(self, b: int, n: int, seed: int) -> torch.Tensor:
-        gen = torch.Generator().manual_seed(int(seed))
-        return torch.randn((b * n, self.cfg.horizon, self.cfg.action_dim), generator=gen)
+    def sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
+        """One encoder pass over every image of every request and one batched DDIM run over all
+        noises; request i gets [B_i, n_i, H, D] with its own seeded, paired noises."""
+        obs, instructions, rows, noise = flatten_requests(requests, self.cfg.horizon, self.cfg.action_dim)
+        context = self._context(obs, instructions)
+        return split_samples(self.net.sample(context[rows], noise).numpy(), requests)
 
     def sample_actions(self, obs_batch: list[Observation], instruction: str, n: int, seed: int) -> np.ndarray:
         """[B, n, H, D] action chunks; every observation gets the *same* n noises (paired samples)."""
-        b = len(obs_batch)
-        context = self._context(obs_batch, instruction).repeat_interleave(n, dim=0)
-        noise = self._noise(1, n, seed).repeat(b, 1, 1)
-        x = self.net.sample(context, noise)
-        return x.view(b, n, self.cfg.horizon, self.cfg.action_dim).numpy()
+        return self.sample_many([SampleRequest(obs_batch, instruction, n, seed)])[0]
 
     def sample_guided(self, obs: Observation, masked: Observation, instruction: str, n: int, seed: int,
                       guidance: float, start: int) -> np.ndarray:
         """White box for the CFG baseline: [n, H, D] with the masked image as the unconditional."""
         context = self._context([obs, masked], instruction)
         c, u = context[:1].repeat(n, 1), context[1:].repeat(n, 1)
-        x = self.net.sample(c, self._noise(1, n, seed), context_uncond=u, guidance=guidance, guidance_start=start)
+        noise = paired_noise(1, n, seed, self.cfg.horizon, self.cfg.action_dim)
+        x = self.net.sample(c, noise, context_uncond=u, guidance=guidance, guidance_start=start)
         return x.numpy()

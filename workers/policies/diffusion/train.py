@@ -13,23 +13,18 @@ import torch
 
 from workers.policies.ar.train import TrainConfig
 from workers.policies.base import write_checkpoint
-from workers.policies.data import action_chunks, fit, load_demos, random_shift
+from workers.policies.data import action_chunks, fit, random_shift, start_training
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.diffusion.modeling import DiffusionPolicyNet
 from workers.policies.diffusion.policy import FAMILY
 
 
 def train(cfg: TrainConfig, model_cfg: DiffusionPolicyConfig | None = None) -> dict:
-    torch.set_num_threads(cfg.threads)
-    torch.manual_seed(cfg.seed)
-    gen = torch.Generator().manual_seed(cfg.seed)
-    data = load_demos(cfg.demos)
+    gen, data = start_training(cfg)
     model_cfg = model_cfg or DiffusionPolicyConfig(image_size=data["images"].shape[1],
                                                    proprio_dim=data["proprio"].shape[1])
     net = DiffusionPolicyNet(model_cfg)
-    images = torch.from_numpy(data["images"])
-    proprio = torch.from_numpy(data["proprio"].astype(np.float32))
-    words = torch.from_numpy(data["words"])
+    images, proprio, words = data["images"], data["proprio"], data["words"]
     chunks = torch.from_numpy(action_chunks(data["actions"], data["episode"], model_cfg.horizon).astype(np.float32))
 
     def batch_loss(idx, gen):

@@ -1,0 +1,61 @@
+"""Configuration of the in-house flow-matching policy: transformers' π0 (`PI0ForConditionalGeneration`)
+with a small config, trained here from scratch."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class FlowPolicyConfig:
+    """A SigLIP vision tower and a Gemma prefix model (PaliGemma layout) plus a Gemma action expert of
+    the same depth and width, as in π0, shrunk to CPU size. ``vocab_size`` word ids come from the
+    project's tokenizer; one extra id marks image tokens. ``sample_steps`` Euler steps at inference."""
+
+    image_size: int = 128
+    patch_size: int = 16
+    horizon: int = 4
+    action_dim: int = 7
+    proprio_dim: int = 5
+    vocab_size: int = 1024
+    max_words: int = 16
+    hidden: int = 128
+    layers: int = 2
+    heads: int = 4
+    head_dim: int = 32
+    vision_layers: int = 2
+    sample_steps: int = 10
+
+    def __post_init__(self) -> None:
+        for name, value in asdict(self).items():
+            if value <= 0:
+                raise ValueError(f"FlowPolicyConfig.{name} must be > 0, got {value!r}")
+        if self.image_size % self.patch_size:
+            raise ValueError(f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}")
+
+    @property
+    def image_token_id(self) -> int:
+        return self.vocab_size
+
+    @property
+    def image_tokens(self) -> int:
+        return (self.image_size // self.patch_size) ** 2
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def pi0_config(self):
+        from transformers import PI0Config
+
+        text = dict(model_type="gemma", vocab_size=self.vocab_size + 1, hidden_size=self.hidden,
+                    intermediate_size=2 * self.hidden, num_hidden_layers=self.layers,
+                    num_attention_heads=self.heads, num_key_value_heads=1, head_dim=self.head_dim, pad_token_id=0)
+        vision = dict(model_type="siglip_vision_model", hidden_size=self.hidden, intermediate_size=2 * self.hidden,
+                      num_hidden_layers=self.vision_layers, num_attention_heads=self.heads,
+                      image_size=self.image_size, patch_size=self.patch_size)
+        vlm = dict(model_type="paligemma", text_config=text, vision_config=vision,
+                   image_token_index=self.image_token_id, vocab_size=self.vocab_size + 1,
+                   projection_dim=self.hidden, hidden_size=self.hidden)
+        return PI0Config(vlm_config=vlm, dit_config=dict(text, vocab_size=8), chunk_size=self.horizon,
+                         max_state_dim=self.proprio_dim, max_action_dim=self.action_dim,
+                         num_inference_steps=self.sample_steps)

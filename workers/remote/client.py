@@ -1,0 +1,144 @@
+"""Drive a policy served with openpi's websocket + msgpack-numpy protocol.
+
+    policy = RemotePolicy("ws://127.0.0.1:8000")      # reads the server's metadata first
+    x = policy.sample_actions([obs, masked], "pick up the red cube", n=24, seed=7)   # [2, 24, H, D]
+    agent = PCDSampleAgent(policy)                      # PCD on top, as with a local policy
+
+Against ``pcd serve`` (metadata ``pcd_protocol``) a PCD step is one round trip: both images in one
+batched request, n paired, seeded samples each. Against a plain openpi server (a real π0) each
+request returns one chunk sampled with the server's own noise, so ``sample_actions`` makes B * n
+round trips and ``seed`` cannot pair the original and masked samples (KDE-PM still works: it
+compares the two sets' densities, not sample pairs). Token policies are driven through
+``pcd/prefix`` requests, one per action dimension.
+
+Every receive has a timeout; a dropped connection is re-opened up to ``max_reconnects`` times with
+backoff, and the request re-sent (inference is stateless). An error text from the server is raised
+as ``RemotePolicyError`` at once (the same request would fail again).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from workers.remote import wire
+from workers.remote.server import DEFAULT_MAX_MESSAGE_BYTES
+
+
+class RemotePolicyError(RuntimeError):
+    """The server could not be reached, or it answered a request with an error."""
+
+
+class RemotePolicy:
+    def __init__(self, uri: str, timeout_s: float = 30.0, max_reconnects: int = 3,
+                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str = "base_camera",
+                 image_key: str = "observation/image", state_key: str = "observation/state"):
+        if not uri.startswith(("ws://", "wss://")):
+            raise ValueError(f"remote policy address {uri!r} must start with ws:// or wss://")
+        self.uri, self.timeout_s, self.max_reconnects = uri, timeout_s, max_reconnects
+        self.max_message_bytes, self.camera = max_message_bytes, camera
+        self.image_key, self.state_key = image_key, state_key
+        self._ws = None
+        self.metadata = self._connect()
+        self.family = str(self.metadata.get("family", "remote"))
+        self.extended = int(self.metadata.get("pcd_protocol", 0)) >= 1
+        if "num_bins" in self.metadata:
+            self.num_dims, self.num_bins = int(self.metadata["num_dims"]), int(self.metadata["num_bins"])
+
+    # -- transport ---------------------------------------------------------------------------------
+    def _connect(self) -> dict:
+        from websockets.sync.client import connect
+
+        last = None
+        for attempt in range(self.max_reconnects + 1):
+            try:
+                self._ws = connect(self.uri, open_timeout=self.timeout_s, close_timeout=2, compression=None,
+                                   max_size=self.max_message_bytes)
+                meta = self._recv()
+                if not isinstance(meta, dict):
+                    raise RemotePolicyError(f"{self.uri}: the server's first message is not a metadata map")
+                return meta
+            except (OSError, TimeoutError) as err:
+                last = err
+                self.close()
+                time.sleep(min(0.2 * 2**attempt, 2.0))
+            except Exception as err:
+                if type(err).__module__.startswith("websockets"):
+                    last = err
+                    self.close()
+                    time.sleep(min(0.2 * 2**attempt, 2.0))
+                else:
+                    raise
+        raise RemotePolicyError(f"cannot reach the policy server at {self.uri} after {self.max_reconnects + 1} "
+                                f"attempts: {type(last).__name__}: {last}")
+
+    def _recv(self):
+        message = self._ws.recv(timeout=self.timeout_s)
+        if isinstance(message, str):
+            raise RemotePolicyError(f"the policy server at {self.uri} failed:\n{message}")
+        return wire.unpackb(message)
+
+    def infer(self, request: dict) -> dict:
+        import websockets
+
+        data = wire.packb(request)
+        for attempt in range(self.max_reconnects + 1):
+            try:
+                if self._ws is None:
+                    self._connect()
+                self._ws.send(data)
+                response = self._recv()
+                if not isinstance(response, dict):
+                    raise RemotePolicyError(f"{self.uri}: a response is not a map")
+                return response
+            except (websockets.ConnectionClosed, OSError, TimeoutError) as err:
+                self.close()
+                if attempt == self.max_reconnects:
+                    raise RemotePolicyError(f"policy server at {self.uri} dropped the request "
+                                            f"{self.max_reconnects + 1} times: {type(err).__name__}: {err}") from err
+                time.sleep(min(0.2 * 2**attempt, 2.0))
+        raise AssertionError("unreachable")
+
+    def close(self) -> None:
+        if self._ws is not None:
+            try:
+                self._ws.close()
+            finally:
+                self._ws = None
+
+    # -- requests ----------------------------------------------------------------------------------
+    def _request(self, obs_batch, instruction: str, **extra) -> dict:
+        return {self.image_key: np.stack([o.images[self.camera] for o in obs_batch]),
+                self.state_key: np.stack([o.proprio for o in obs_batch]).astype(np.float32),
+                "prompt": instruction, "pcd/batch": True, "pcd/step": int(obs_batch[0].step), **extra}
+
+    def _single(self, obs, instruction: str) -> dict:
+        return {self.image_key: obs.images[self.camera], self.state_key: np.asarray(obs.proprio, np.float32),
+                "prompt": instruction}
+
+    def sample_actions(self, obs_batch, instruction: str, n: int, seed: int) -> np.ndarray:
+        """[B, n, H, D] action chunks."""
+        if self.extended:
+            extra = {"pcd/num_samples": int(n), "pcd/seed": int(seed)}
+            out = self.infer(self._request(obs_batch, instruction, **extra))
+            return np.asarray(out["actions"], dtype=np.float32)
+        chunks = [[np.asarray(self.infer(self._single(o, instruction))["actions"], np.float32) for _ in range(n)]
+                  for o in obs_batch]
+        return np.stack([np.stack(c) for c in chunks])
+
+    def session(self, obs_batch, instruction: str):
+        """Token policies: next_logits(prefix [B, d]) -> logits [B, bins], one round trip per call."""
+        if not hasattr(self, "num_bins"):
+            raise RemotePolicyError(f"{self.uri} serves a {self.family!r} policy, not a token policy")
+
+        def next_logits(prefix: np.ndarray) -> np.ndarray:
+            out = self.infer(self._request(obs_batch, instruction, **{"pcd/prefix": np.asarray(prefix, np.int64)}))
+            return np.asarray(out["logits"], dtype=np.float64)
+
+        return next_logits
+
+    def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray:
+        from workers.policies.ar.policy import tokens_to_values
+
+        return tokens_to_values(tokens, self.num_bins).astype(np.float32)

@@ -1,0 +1,173 @@
+"""`pcd serve`: an in-house policy behind openpi's policy-server protocol.
+
+On connect the server sends its metadata; then each binary message is one observation dict and gets
+one response dict. Observations use openpi's key names:
+
+    {"observation/image": uint8 [H, W, 3], "observation/state": float [P], "prompt": str}
+    -> {"actions": float32 [H, D] (one chunk; AR: [1, D]), "server_timing": {"infer_ms": ...}}
+
+so openpi clients (and a robot runtime written for π0) work unchanged. PCD needs more than one
+chunk per image, so the metadata advertises ``pcd_protocol`` and these optional keys:
+
+    "pcd/batch": True          "observation/image" is [B, H, W, 3] and "observation/state" [B, P]
+    "pcd/num_samples": n, "pcd/seed": s   (sample families) -> "actions" [B, n, H, D], paired noises
+    "pcd/prefix": int [B, d]   (token family) -> "logits" float64 [B, bins]: next-token logits
+
+A request that fails gets the error text as a text frame and the connection is closed (openpi's
+behaviour); ``GET /healthz`` answers 200.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+import traceback
+from concurrent.futures import ThreadPoolExecutor
+from http import HTTPStatus
+
+import numpy as np
+
+from workers.remote import wire
+from workers.simulators.base import Observation
+
+log = logging.getLogger(__name__)
+PROTOCOL_VERSION = 1
+DEFAULT_MAX_MESSAGE_BYTES = 16 << 20
+
+
+class PolicyServer:
+    def __init__(self, policy, host: str = "127.0.0.1", port: int = 8000,
+                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str = "base_camera"):
+        self.policy, self.host, self.port = policy, host, port
+        self.max_message_bytes, self.camera = max_message_bytes, camera
+        self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="policy-infer")
+        self._calls = 0
+
+    def metadata(self) -> dict:
+        p = self.policy
+        meta = {"server": "pcd-orchestrator", "pcd_protocol": PROTOCOL_VERSION, "family": p.family,
+                "camera": self.camera}
+        if hasattr(p, "num_bins"):
+            meta.update(num_dims=int(p.num_dims), num_bins=int(p.num_bins))
+        else:
+            meta.update(horizon=int(p.cfg.horizon), action_dim=int(p.cfg.action_dim))
+        return meta
+
+    # -- one request -------------------------------------------------------------------------------
+    def infer(self, request: dict) -> dict:
+        t0 = time.perf_counter()
+        if not isinstance(request, dict):
+            raise ValueError(f"an observation must be a map, got {type(request).__name__}")
+        obs_batch, batched = self._observations(request)
+        instruction = request.get("prompt", "")
+        if not isinstance(instruction, str):
+            raise ValueError("'prompt' must be a string")
+        out: dict = {}
+        if hasattr(self.policy, "num_bins"):
+            if "pcd/prefix" in request:
+                prefix = np.array(request["pcd/prefix"], dtype=np.int64).reshape(len(obs_batch), -1)
+                out["logits"] = self.policy.session(obs_batch, instruction)(prefix)
+            else:
+                probs = self.policy.action_distribution(obs_batch, instruction)
+                actions = self.policy.tokens_to_action(probs.argmax(-1))[:, None]  # [B, 1, D]: a chunk of 1
+                out["actions"] = actions if batched else actions[0]
+        else:
+            n = int(request.get("pcd/num_samples", 1))
+            if not 1 <= n <= 4096:
+                raise ValueError(f"pcd/num_samples must be in [1, 4096], got {n}")
+            self._calls += 1
+            seed = int(request.get("pcd/seed", self._calls))
+            x = self.policy.sample_actions(obs_batch, instruction, n, seed).astype(np.float32)
+            out["actions"] = x if batched else (x[0, 0] if "pcd/num_samples" not in request else x[0])
+        out["server_timing"] = {"infer_ms": 1e3 * (time.perf_counter() - t0)}
+        return out
+
+    def _observations(self, request: dict) -> tuple[list[Observation], bool]:
+        image, state = request.get("observation/image"), request.get("observation/state")
+        if not isinstance(image, np.ndarray) or image.dtype != np.uint8:
+            raise ValueError("'observation/image' must be a uint8 array [H, W, 3] ([B, H, W, 3] with pcd/batch)")
+        batched = bool(request.get("pcd/batch", False))
+        images = image if batched else image[None]
+        if images.ndim != 4 or images.shape[-1] != 3:
+            raise ValueError(f"'observation/image' has shape {list(image.shape)}; expected [H, W, 3] or [B, H, W, 3]")
+        states = np.zeros((len(images), 0), np.float32) if state is None else np.asarray(state, np.float32)
+        states = states if batched else states[None]
+        if len(states) != len(images):
+            raise ValueError(f"{len(images)} images but {len(states)} states")
+        step = int(request.get("pcd/step", 0))
+        return [Observation(images={self.camera: np.ascontiguousarray(im)}, proprio=s, step=step)
+                for im, s in zip(images, states, strict=True)], batched
+
+    # -- transport ---------------------------------------------------------------------------------
+    async def _handler(self, ws) -> None:
+        import websockets
+
+        await ws.send(wire.packb(self.metadata()))
+        loop = asyncio.get_running_loop()
+        while True:
+            try:
+                message = await ws.recv()
+            except websockets.ConnectionClosed:
+                return
+            try:
+                if isinstance(message, str):
+                    raise ValueError("expected a binary msgpack message, got text")
+                response = await loop.run_in_executor(self._executor, self.infer, wire.unpackb(message))
+                await ws.send(wire.packb(response))
+            except websockets.ConnectionClosed:
+                return
+            except Exception:  # noqa: BLE001 - the client gets the error text, as openpi's server does
+                await ws.send(traceback.format_exc())
+                await ws.close(code=1011, reason="request failed")
+                return
+
+    @staticmethod
+    def _health(connection, request):
+        if request.path == "/healthz":
+            return connection.respond(HTTPStatus.OK, "OK\n")
+        return None
+
+    async def serve(self, ready: asyncio.Event | None = None, stop: asyncio.Event | None = None) -> None:
+        from websockets.asyncio.server import serve
+
+        async with serve(self._handler, self.host, self.port, compression=None, max_size=self.max_message_bytes,
+                         process_request=self._health) as server:
+            self.port = server.sockets[0].getsockname()[1]  # the real port when 0 was asked for
+            log.info("serving %s on ws://%s:%d", self.policy.family, self.host, self.port)
+            if ready is not None:
+                ready.set()
+            await (stop.wait() if stop is not None else asyncio.Future())
+
+    def run(self) -> None:
+        asyncio.run(self.serve())
+
+
+def serve_in_thread(server: PolicyServer):
+    """Start ``server`` in a daemon thread (tests, benchmarks); returns a function that stops it."""
+    import threading
+
+    loop = asyncio.new_event_loop()
+    ready, holder = threading.Event(), {}
+
+    def main():
+        async def go():
+            holder["stop"] = asyncio.Event()
+            started = asyncio.Event()
+            task = asyncio.create_task(server.serve(started, holder["stop"]))
+            await started.wait()
+            ready.set()
+            await task
+
+        loop.run_until_complete(go())
+
+    thread = threading.Thread(target=main, daemon=True, name="policy-server")
+    thread.start()
+    if not ready.wait(30):
+        raise RuntimeError("policy server did not start within 30 s")
+
+    def stop():
+        loop.call_soon_threadsafe(holder["stop"].set)
+        thread.join(10)
+
+    return stop
