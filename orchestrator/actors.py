@@ -41,10 +41,17 @@ class PolicyReplicaImpl:
         self.batcher = DynamicBatcher(self.agent.act_many, BatchingConfig(**(batching or {})))
 
     async def act(self, obs, masked_obs, instruction, decoder):
-        return await self.batcher.submit((obs, masked_obs, instruction, decoder))
+        action, info = await self.batcher.submit((obs, masked_obs, instruction, decoder))
+        info["policy_rss_mb"] = _rss_mb()  # the replica's resident memory, shared by the trials it serves
+        return action, info
 
     def pid(self) -> int:
         return os.getpid()
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 
 
 class MaskerServiceImpl:

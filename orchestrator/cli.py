@@ -14,7 +14,7 @@ def _cmd_sweep(args) -> int:
     from orchestrator.config import load_config
     from orchestrator.sweep import dry_run, run_sweep
 
-    cfg = load_config(args.config)
+    cfg = load_config(args.config, scale=args.scale)
     if args.store:
         cfg = cfg.model_copy(update={"store": str(Path(args.store).resolve())})
     if args.no_wandb:
@@ -30,6 +30,29 @@ def _cmd_status(args) -> int:
 
     print(status_report(args.store))
     return 0
+
+
+def _cmd_report(args) -> int:
+    from orchestrator.report import write_report
+
+    if not Path(args.store).is_file():
+        raise FileNotFoundError(f"no results store at {args.store}")
+    out = Path(args.out or Path(args.store).with_suffix(".report"))
+    written = write_report(args.store, out)
+    print(f"wrote {len(written)} files to {out}/ (README.md has every study's table)")
+    if args.html:
+        from dashboards.app import export_static
+
+        print(f"wrote the static dashboard to {export_static(args.store, args.html)}/index.html")
+    return 0
+
+
+def _cmd_dashboard(args) -> int:
+    from dashboards.app import serve
+
+    if not Path(args.store).is_file():
+        raise FileNotFoundError(f"no results store at {args.store}")
+    return serve(args.store, args.host, args.port)
 
 
 def _cmd_record(args) -> int:
@@ -100,15 +123,24 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--dry-run", action="store_true", help="print the grid and a sample of trials; run nothing")
     s.add_argument("--store", help="override the config's SQLite store path")
     s.add_argument("--no-wandb", action="store_true", help="log nothing to Weights & Biases")
+    s.add_argument("--scale", help="a study's named size, e.g. smoke (configs/studies/*.yaml: scales)")
     s.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("status", help="progress and table of any store")
     s.add_argument("store")
     s.set_defaults(func=_cmd_status)
 
-    s = sub.add_parser("report", help="print the per-cell success table of a store")
+    s = sub.add_parser("report", help="per study: tables (Markdown, LaTeX, CSV) and plots (PNG, SVG)")
     s.add_argument("store")
-    s.set_defaults(func=_cmd_status)
+    s.add_argument("--out", help="default: <store>.report/")
+    s.add_argument("--html", metavar="DIR", help="also write a static copy of the dashboard to DIR (to share)")
+    s.set_defaults(func=_cmd_report)
+
+    s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")
+    s.add_argument("store")
+    s.add_argument("--host", default="127.0.0.1", help="default: loopback only")
+    s.add_argument("--port", type=int, default=8265 + 100)
+    s.set_defaults(func=_cmd_dashboard)
 
     s = sub.add_parser("record", help="record scripted-expert demonstrations (resumable)")
     s.add_argument("--task", default="pick_cube")

@@ -175,10 +175,22 @@ class Tracking(BaseModel):
     project: str = "pcd"
 
 
+class Scale(BaseModel):
+    """A named size of a study (``pcd sweep CONFIG --scale smoke``): what it changes from the full run."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    episodes: int | None = Field(default=None, ge=1)
+    tasks: list[str] | None = Field(default=None, min_length=1)
+    policies: list[str] | None = Field(default=None, min_length=1)  # a subset of the config's policies
+    store: str | None = None  # default: <store>-<scale>.sqlite beside the full run's store
+
+
 class SweepConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     name: str = Field(min_length=1)
+    study: str | None = None  # a study kind (orchestrator/studies.py): how `pcd report` tables and plots it
+    scales: dict[str, Scale] = Field(default_factory=dict)
     store: str
     tasks: list[str] = Field(min_length=1)
     policies: dict[str, str] = Field(min_length=1)
@@ -204,6 +216,34 @@ class SweepConfig(BaseModel):
         if fixed and shifted:
             raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
         return self
+
+    @field_validator("study")
+    @classmethod
+    def _study(cls, v):
+        if v is None:
+            return v
+        from orchestrator.studies import STUDIES
+
+        return _choice(v, tuple(STUDIES.names()), "study")
+
+    def at_scale(self, scale: str | None) -> SweepConfig:
+        """This config with ``scales[scale]`` applied (None: as written, the full run)."""
+        if scale is None:
+            return self
+        if scale not in self.scales:
+            raise ValueError(f"unknown scale {scale!r} (this config has: {', '.join(self.scales) or 'none'})")
+        sc = self.scales[scale]
+        update: dict = {"store": sc.store or str(Path(self.store).with_name(f"{Path(self.store).stem}-{scale}.sqlite"))}
+        if sc.episodes is not None:
+            update["episodes"] = sc.episodes
+        if sc.tasks is not None:
+            update["tasks"] = sc.tasks
+        if sc.policies is not None:
+            unknown = set(sc.policies) - set(self.policies)
+            if unknown:
+                raise ValueError(f"scale {scale!r} names policies {sorted(unknown)} that the config does not have")
+            update["policies"] = {k: v for k, v in self.policies.items() if k in sc.policies}
+        return SweepConfig.model_validate({**self.model_dump(), **update})
 
     @property
     def grids(self) -> list[Grid]:
@@ -324,7 +364,7 @@ def _check_masker_needs(cfg: SweepConfig, path: Path) -> None:
                                       f"local weights (got {file!r}); nothing is downloaded")
 
 
-def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
+def load_config(path: str | Path, root: Path = PROJECT_ROOT, scale: str | None = None) -> SweepConfig:
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: no such sweep config")
@@ -335,8 +375,10 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT) -> SweepConfig:
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: a sweep config is a YAML mapping, got {type(raw).__name__}")
     try:
-        cfg = SweepConfig.model_validate(raw).resolve(root)
-    except ValidationError as err:
+        cfg = SweepConfig.model_validate(raw).at_scale(scale).resolve(root)
+    except ValueError as err:
+        if not isinstance(err, ValidationError):
+            raise ConfigError(f"{path}: {err}") from err
         raise ConfigError(_format(err, path)) from err
     _check_masker_needs(cfg, path)
     for name, ckpt in cfg.policies.items():

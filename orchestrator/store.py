@@ -35,6 +35,17 @@ CREATE TABLE IF NOT EXISTS trials (
     finished_at REAL
 );
 CREATE INDEX IF NOT EXISTS trials_status ON trials (status);
+CREATE TABLE IF NOT EXISTS sweeps (
+    name        TEXT PRIMARY KEY,
+    study       TEXT,
+    config      TEXT NOT NULL,
+    updated_at  REAL NOT NULL
+);
+CREATE TABLE IF NOT EXISTS sweep_trials (
+    sweep       TEXT NOT NULL,
+    trial_id    TEXT NOT NULL,
+    PRIMARY KEY (sweep, trial_id)
+);
 """
 
 
@@ -66,6 +77,35 @@ class ResultStore:
                 "VALUES (?, ?, ?, 'pending', ?, ?)",
                 [(s.trial_id, sweep, s.to_json(), now, now) for s in specs])
             return self.db.total_changes - before
+
+    def record_sweep(self, name: str, study: str | None, config_json: str, trial_ids: list[str]) -> None:
+        """Which trials a sweep (a study) is made of: a trial shared by two studies (a base cell, say)
+        is stored once and belongs to both."""
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO sweeps (name, study, config, updated_at) VALUES (?, ?, ?, ?)",
+                            (name, study, config_json, time.time()))
+            self.db.execute("DELETE FROM sweep_trials WHERE sweep=?", (name,))  # the config as it is now
+            self.db.executemany("INSERT OR IGNORE INTO sweep_trials (sweep, trial_id) VALUES (?, ?)",
+                                [(name, t) for t in trial_ids])
+
+    def sweeps(self) -> list[dict]:
+        """Recorded sweeps (name, study, config), oldest first; [] for a store written before sweeps were."""
+        try:
+            rows = self.db.execute("SELECT name, study, config FROM sweeps ORDER BY updated_at").fetchall()
+        except sqlite3.OperationalError:
+            return []
+        return [{"name": r["name"], "study": r["study"], "config": json.loads(r["config"])} for r in rows]
+
+    def sweep_results(self, sweep: str) -> list[tuple[TrialSpec, dict]]:
+        """Finished trials that belong to ``sweep`` (through sweep_trials, wherever they were first run)."""
+        q = ("SELECT t.spec, t.result FROM trials t JOIN sweep_trials s ON s.trial_id = t.trial_id "
+             "WHERE s.sweep=? AND t.status='ok' ORDER BY t.trial_id")
+        return [(TrialSpec.from_json(a), json.loads(b)) for a, b in self.db.execute(q, (sweep,))]
+
+    def sweep_counts(self, sweep: str) -> Counter:
+        q = ("SELECT t.status, COUNT(*) FROM trials t JOIN sweep_trials s ON s.trial_id = t.trial_id "
+             "WHERE s.sweep=? GROUP BY t.status")
+        return Counter(dict(self.db.execute(q, (sweep,)).fetchall()))
 
     def todo(self, trial_ids: list[str], max_attempts: int) -> list[str]:
         """Trials of this sweep still to run: not ok, and not failed for good."""

@@ -41,8 +41,9 @@ def start_services(cfg: SweepConfig):
     from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker
 
     r = cfg.resources
-    # With one simulator worker there is no one to batch with: waiting max_wait_ms would only add latency.
-    batching = r.batching.model_dump() if r.simulators > 1 else {**r.batching.model_dump(), "max_batch": 1}
+    # A batch never needs more rows than there are simulator workers to send them: capping max_batch there
+    # closes a batch as soon as every worker is in (one worker: no batching, no waiting at all).
+    batching = {**r.batching.model_dump(), "max_batch": min(r.batching.max_batch, r.simulators)}
     # Replicas restart when they die; a stateless policy call is simply retried against the new one.
     policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1},
                                             max_restarts=-1, max_task_retries=-1).remote(
@@ -81,6 +82,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(cfg.store)
     new = store.register(cfg.name, list(specs.values()))
+    store.record_sweep(cfg.name, cfg.study, cfg.model_dump_json(), list(specs))
     store.release_running()
     todo = store.todo(list(specs), cfg.resources.max_attempts)
     print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "

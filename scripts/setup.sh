@@ -13,6 +13,7 @@ STAMP="$VENV/.pcd-setup-stamp"
 want=$(cat requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
 
 bash scripts/setup_vulkan.sh >/dev/null
+bash scripts/setup_chromium.sh >/dev/null
 
 if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$want" ] && [ -x "$VENV/bin/python" ]; then
   exit 0

@@ -33,6 +33,7 @@ class EpisodeResult:
     mask_failures: int
     timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
     changed_dims: int = 0  # action dims where PCD's token differed from the base greedy token
+    policy_rss_mb: float = 0.0  # peak resident memory the policy reported (replica process), if it does
     frames: dict | None = None  # with keep_frames: camera -> {"original", "mask", "masked"} arrays [T, ...]
     trace: list[dict] | None = None  # with keep_trace: one dict per step
 
@@ -65,7 +66,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     if use_masker:
         masker.reset(obs, sim.instruction, sim.task_objects)
     success_any, first, failures, changed, steps = False, None, 0, 0, 0
-    success = False
+    success, rss = False, 0.0
     frames = _FrameLog() if spec.keep_frames else None
     trace: list[dict] | None = [] if spec.keep_trace else None
     for t in range(sim.max_steps):
@@ -85,6 +86,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         if "queue_ms" in info:  # behind a batching replica: time spent waiting for the batch to start
             timer.add("queue_ms", info["queue_ms"])
         changed += info.get("changed_dims", 0)
+        rss = max(rss, info.get("policy_rss_mb", 0.0))
         t2 = time.perf_counter()
         obs, success, done = sim.step(np.asarray(action))
         env_ms = 1e3 * (time.perf_counter() - t2)
@@ -101,8 +103,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             break
     return EpisodeResult(success_any=success_any, success_final=bool(success), first_success_step=first,
                          steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
-                         changed_dims=changed, frames=frames.arrays() if frames is not None else None,
-                         trace=trace)
+                         changed_dims=changed, policy_rss_mb=rss, trace=trace,
+                         frames=frames.arrays() if frames is not None else None)
 
 
 class _FrameLog:

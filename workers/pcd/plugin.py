@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from workers.pcd.config import TokenContrastConfig
-from workers.pcd.tokens import decode_autoregressive
+from workers.pcd.tokens import decode_lockstep, decode_steps
 
 
 class PCDTokenAgent:
@@ -27,24 +27,23 @@ class PCDTokenAgent:
         return self.act_many([(obs, masked_obs, instruction, cfg)])[0]
 
     def act_many(self, requests: list[tuple]) -> list[tuple[np.ndarray, dict]]:
-        """Several callers' decisions (each ``(obs, masked_obs, instruction, cfg)``) with every image
-        encoded in one pass; results equal ``act`` on each request alone (when the policy has
-        ``sessions``; otherwise one session per request)."""
+        """Several callers' decisions (each ``(obs, masked_obs, instruction, cfg)``), equal to ``act`` on
+        each alone. A policy whose ``session`` takes one instruction per row (``row_instructions``)
+        encodes every image in one pass and scores every decode's next dim in one call (lockstep);
+        otherwise each request gets its own session."""
         t0 = time.perf_counter()
-        batches = [([obs, masked] if _contrasts(masked, cfg) else [obs], instr)
-                   for obs, masked, instr, cfg in requests]
-        if hasattr(self.policy, "sessions"):
-            sessions = self.policy.sessions(batches)
+        decodes = [decode_steps(self.policy.num_dims, cfg, _contrasts(masked, cfg)) for _, masked, _, cfg in requests]
+        batches = [[obs, masked] if _contrasts(masked, cfg) else [obs] for obs, masked, _, cfg in requests]
+        if getattr(self.policy, "row_instructions", False):
+            rows = [o for b in batches for o in b]
+            instr = [r[2] for r, b in zip(requests, batches, strict=True) for _ in b]
+            results = decode_lockstep(decodes, self.policy.session(rows, instr))
         else:
-            sessions = [self.policy.session(batch, instr) for batch, instr in batches]
-        out = []
-        for (_, masked, _, cfg), next_logits in zip(requests, sessions, strict=True):
-            tokens, base_tokens = decode_autoregressive(next_logits, self.policy.num_dims, cfg, _contrasts(masked, cfg))
-            out.append((self.policy.tokens_to_action(tokens), {"changed_dims": int((tokens != base_tokens).sum())}))
+            results = [decode_lockstep([d], self.policy.session(b, r[2]))[0]
+                       for d, b, r in zip(decodes, batches, requests, strict=True)]
         ms = 1e3 * (time.perf_counter() - t0)
-        for _, info in out:
-            info["policy_ms"] = ms
-        return out
+        return [(self.policy.tokens_to_action(tokens), {"changed_dims": int((tokens != base).sum()), "policy_ms": ms})
+                for tokens, base in results]
 
 
 def _contrasts(masked_obs, cfg) -> bool:

@@ -68,13 +68,13 @@ NextLogits = Callable[[np.ndarray], np.ndarray]
 """next_logits(prefixes[B, d]) -> logits[B, bins] for action dim d; row 0 original, row 1 masked."""
 
 
-def decode_autoregressive(next_logits: NextLogits, num_dims: int, cfg: TokenContrastConfig,
-                          with_masked: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Dim-by-dim decode of one action. Returns (chosen tokens[D], base greedy tokens[D]).
+def decode_steps(num_dims: int, cfg: TokenContrastConfig, with_masked: bool):
+    """The dim-by-dim decode of one action as a generator: it yields the prefixes to score
+    (int64 [rows, d]: the original row, and the masked row when ``with_masked``), is sent their
+    next-token logits [rows, bins], and returns (chosen tokens [D], base greedy tokens [D]).
 
-    With ``with_masked`` each call scores the original and the masked observation in one batch of 2.
     The masked row is conditioned on its own greedy prefix (cfg.masked_prefix = "own", the reference)
-    or on the chosen one ("chosen").
+    or on the chosen one ("chosen"). As a generator, many decodes can share one policy call per dim.
     """
     chosen: list[int] = []
     masked_own: list[int] = []
@@ -82,11 +82,38 @@ def decode_autoregressive(next_logits: NextLogits, num_dims: int, cfg: TokenCont
     for d in range(num_dims):
         if with_masked:
             other = masked_own if cfg.masked_prefix == "own" else chosen
-            logits = next_logits(np.array([chosen, other], dtype=np.int64).reshape(2, d))
+            logits = yield np.array([chosen, other], dtype=np.int64).reshape(2, d)
             orig, masked = logits[0], logits[1]
             masked_own.append(int(np.argmax(masked)))
         else:
-            orig, masked = next_logits(np.array([chosen], dtype=np.int64).reshape(1, d))[0], None
+            orig, masked = (yield np.array([chosen], dtype=np.int64).reshape(1, d))[0], None
         base_greedy.append(int(np.argmax(orig)))
         chosen.append(choose_token(orig, masked, d, cfg))
     return np.array(chosen, dtype=np.int64), np.array(base_greedy, dtype=np.int64)
+
+
+def decode_autoregressive(next_logits: NextLogits, num_dims: int, cfg: TokenContrastConfig,
+                          with_masked: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Dim-by-dim decode of one action. Returns (chosen tokens[D], base greedy tokens[D]).
+    With ``with_masked`` each call scores the original and the masked observation in one batch of 2."""
+    return decode_lockstep([decode_steps(num_dims, cfg, with_masked)], next_logits)[0]
+
+
+def decode_lockstep(decodes: list, next_logits: NextLogits) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Run several ``decode_steps`` generators of the same length together: one ``next_logits`` call per
+    dim scores every decode's rows (stacked in order); each gets its own slice of the logits back."""
+    prefixes = [next(g) for g in decodes]
+    results: list = [None] * len(decodes)
+    while prefixes:
+        logits = next_logits(np.concatenate(prefixes, axis=0))
+        at, still = 0, []
+        for i, prefix in enumerate(prefixes):
+            try:
+                still.append(decodes[i].send(logits[at:at + len(prefix)]))
+            except StopIteration as done:
+                results[i] = done.value
+            at += len(prefix)
+        if len(still) not in (0, len(prefixes)):
+            raise ValueError("decode_lockstep needs decodes of the same number of dims")
+        prefixes = still
+    return results

@@ -47,22 +47,12 @@ class ARPolicy:
     def encode(self, obs_batch: list[Observation], instruction: str | list[str]) -> torch.Tensor:
         return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
 
-    def session(self, obs_batch: list[Observation], instruction: str):
+    row_instructions = True  # session() takes one instruction per observation (batched decisions)
+
+    def session(self, obs_batch: list[Observation], instruction: str | list[str]):
         """next_logits(prefix[B, d]) -> logits[B, bins]; the images are encoded once per step."""
-        return self.sessions([(obs_batch, instruction)])[0]
+        context = self.encode(obs_batch, instruction)
 
-    def sessions(self, requests: list[tuple[list[Observation], str]]) -> list:
-        """One session per (observations, instruction) request, all images encoded in ONE pass
-        (the replica's dynamic batching across simulators); each request then decodes on its own."""
-        obs = [o for batch, _ in requests for o in batch]
-        context = self.encode(obs, [instr for batch, instr in requests for _ in batch])
-        out, at = [], 0
-        for batch, _ in requests:
-            out.append(self._next_logits_fn(context[at:at + len(batch)]))
-            at += len(batch)
-        return out
-
-    def _next_logits_fn(self, context: torch.Tensor):
         @torch.no_grad()
         def next_logits(prefix: np.ndarray) -> np.ndarray:
             return self.net.next_logits(context, torch.from_numpy(prefix)).double().numpy()

@@ -1,0 +1,17 @@
+# Study 2, the alpha ablation per family (GT masks, Telea). alpha 0 is the base policy through PCD's path.
+name: study_alpha
+study: alpha
+store: runs/studies.sqlite
+tasks: [pick_cube]
+policies:
+  ar_multitask: checkpoints/ar_multitask
+  diffusion_multitask: checkpoints/diffusion_multitask
+  flow_multitask: checkpoints/flow_multitask
+subgrids:
+  - {method: [base]}
+  - {method: [pcd], alpha: [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]}
+episodes: 100
+resources: {simulators: 2}
+tracking: {wandb: auto}
+scales:
+  smoke: {episodes: 1, policies: [ar_multitask]}

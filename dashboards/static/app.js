@@ -1,0 +1,246 @@
+// The PCD dashboard: hash routes over the read-only JSON API (or the data a static export embeds).
+// Every string from the store or a config is put on the page with textContent, never as HTML.
+"use strict";
+
+const STATIC = window.PCD_STATIC || null;
+const COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2"];
+let pollTimer = null;
+
+async function api(path) {
+  if (STATIC) {
+    if (path === "/api/summary") return STATIC.summary;
+    if (path === "/api/episodes") return STATIC.episodes;
+    const m = path.match(/^\/api\/study\/(.+)$/);
+    if (m && STATIC.studies[decodeURIComponent(m[1])]) return STATIC.studies[decodeURIComponent(m[1])];
+    throw new Error("not in this static export: " + path);
+  }
+  const res = await fetch(path, { cache: "no-store" });
+  if (!res.ok) throw new Error(path + ": HTTP " + res.status);
+  return res.json();
+}
+
+function el(tag, attrs, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs || {})) {
+    if (k === "class") node.className = v;
+    else if (k.startsWith("on")) node.addEventListener(k.slice(2), v);
+    else node.setAttribute(k, v);
+  }
+  for (const c of children) node.append(c instanceof Node ? c : document.createTextNode(c == null ? "" : String(c)));
+  return node;
+}
+
+const pct = (r) => (r == null || r.n === 0 || r.rate == null) ? "-" :
+  `${(100 * r.rate).toFixed(1)}% [${(100 * r.low).toFixed(1)}, ${(100 * r.high).toFixed(1)}] (${r.k}/${r.n})`;
+const label = (v) => v == null ? "-" : String(v);
+
+function view(...nodes) {
+  const main = document.getElementById("view");
+  main.replaceChildren(...nodes);
+}
+
+// -- overview -------------------------------------------------------------------------------------
+function progressBar(counts, total) {
+  const done = (counts.ok || 0) + (counts.failed || 0);
+  const bar = el("div", { class: "progress" }, el("div", {}));
+  bar.firstChild.style.width = (total ? (100 * done) / total : 0) + "%";
+  return el("span", {}, bar, ` ${counts.ok || 0} ok, ${counts.failed || 0} failed, ` +
+    `${counts.running || 0} running, ${counts.pending || 0} pending of ${total}`);
+}
+
+async function overview() {
+  const s = await api("/api/summary");
+  document.getElementById("store").textContent = s.store;
+  const rows = s.studies.map((st) => el("tr", {},
+    el("td", {}, el("a", { href: "#/study/" + encodeURIComponent(st.name) }, st.name)),
+    el("td", {}, st.study), el("td", {}, st.title), el("td", {}, progressBar(st.counts, st.total))));
+  view(el("h2", {}, "Sweep progress"), el("p", { id: "total-progress" }, progressBar(s.counts, s.total)),
+    el("h2", {}, "Studies"),
+    el("table", { id: "studies" }, el("tr", {}, ...["sweep", "study", "title", "progress"].map((h) => el("th", {}, h))),
+      ...rows),
+    el("p", { class: "muted" }, STATIC ? "static export" : "live: refreshes every 2 s"));
+  if (!STATIC) pollTimer = setTimeout(route, 2000);
+}
+
+// -- a study ---------------------------------------------------------------------------------------
+const FILTERS = [["task", "task"], ["policy", "policy"], ["annotator", "annotation"], ["shift", "scene"]];
+
+function seriesOf(rows, plot) {
+  const series = new Map();
+  for (const r of rows) {
+    if (r.method === "base" && plot === "line") continue;
+    if (!series.has(r.series)) series.set(r.series, []);
+    series.get(r.series).push(r);
+  }
+  return series;
+}
+
+function drawChart(canvas, data, rows) {
+  if (window.PCD_CHART) window.PCD_CHART.destroy();
+  const series = seriesOf(rows, data.plot);
+  const datasets = [];
+  let labels;
+  if (data.plot === "line") {
+    labels = [...new Set(rows.filter((r) => r.method !== "base").map((r) => Number(r.x)))].sort((a, b) => a - b);
+    let i = 0;
+    for (const [name, rs] of series) {
+      const c = COLORS[i++ % COLORS.length];
+      const at = (x, key) => { const r = rs.find((q) => Number(q.x) === x); return r ? r.any_step[key] : null; };
+      datasets.push({ label: name, data: labels.map((x) => at(x, "rate")), borderColor: c, backgroundColor: c });
+      datasets.push({ label: name + " CI low", data: labels.map((x) => at(x, "low")), borderWidth: 0, pointRadius: 0 });
+      datasets.push({ label: name + " 95% CI", data: labels.map((x) => at(x, "high")), borderWidth: 0, pointRadius: 0,
+        fill: "-1", backgroundColor: c + "33" });
+    }
+    for (const r of rows.filter((q) => q.method === "base")) {
+      datasets.push({ label: "base " + r.series, data: labels.map(() => r.any_step.rate), borderDash: [6, 4],
+        borderColor: "#888", pointRadius: 0 });
+    }
+  } else {
+    labels = [...new Set(rows.map((r) => label(r.x)))];
+    let i = 0;
+    for (const [name, rs] of series) {
+      const c = COLORS[i++ % COLORS.length];
+      const at = (x) => rs.find((q) => label(q.x) === x);
+      if (data.plot === "overhead") {
+        datasets.push({ label: name + " policy ms", data: labels.map((x) => at(x) ? at(x).policy_ms : null),
+          backgroundColor: c });
+      } else {
+        datasets.push({ label: name, data: labels.map((x) => at(x) ? at(x).any_step.rate : null), backgroundColor: c,
+          ci: labels.map((x) => at(x) ? [at(x).any_step.low, at(x).any_step.high] : null) });
+      }
+    }
+  }
+  const whiskers = {  // 95% CI whiskers on bars: each bar dataset may carry ci: [[low, high] | null]
+    id: "ciWhiskers",
+    afterDatasetsDraw(chart) {
+      const { ctx, scales: { y } } = chart;
+      chart.data.datasets.forEach((ds, i) => {
+        if (!ds.ci || chart.getDatasetMeta(i).hidden) return;
+        chart.getDatasetMeta(i).data.forEach((bar, j) => {
+          const ci = ds.ci[j];
+          if (!ci || ci[0] == null) return;
+          const top = y.getPixelForValue(ci[1]), bottom = y.getPixelForValue(ci[0]);
+          ctx.save();
+          ctx.strokeStyle = "#222";
+          ctx.lineWidth = 1.2;
+          ctx.beginPath();
+          ctx.moveTo(bar.x, top); ctx.lineTo(bar.x, bottom);
+          ctx.moveTo(bar.x - 5, top); ctx.lineTo(bar.x + 5, top);
+          ctx.moveTo(bar.x - 5, bottom); ctx.lineTo(bar.x + 5, bottom);
+          ctx.stroke();
+          ctx.restore();
+        });
+      });
+    },
+  };
+  const yTitle = data.plot === "overhead" ? "policy ms per decision" : "success, any step";
+  window.PCD_CHART = new Chart(canvas, {
+    type: data.plot === "line" ? "line" : "bar",
+    data: { labels, datasets },
+    plugins: [whiskers],
+    options: { animation: false, responsive: true, maintainAspectRatio: false,
+      scales: { y: { title: { display: true, text: yTitle }, ...(data.plot === "overhead" ? {} : { min: 0, max: 1 }) },
+        x: { title: { display: true, text: data.x_label } } },
+      plugins: { legend: { labels: { filter: (item) => !item.text.endsWith("CI low") } } } },
+  });
+}
+
+function studyTable(rows, xLabel) {
+  const heads = ["task", "scene", "policy", "method", xLabel, "setting", "success any-step [95% CI]", "success final-step [95% CI]",
+    "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms", "step ms", "policy MB"];
+  return el("table", { id: "study-table" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
+    ...rows.map((r) => el("tr", {},
+      el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy), el("td", {}, r.method),
+      el("td", {}, label(r.x)), el("td", {}, r.setting), el("td", { class: "num" }, pct(r.any_step)), el("td", { class: "num" }, pct(r.final_step)),
+      el("td", { class: "num" }, r.gain_any == null ? "-" : `${r.gain_any >= 0 ? "+" : ""}${(100 * r.gain_any).toFixed(0)}%`),
+      el("td", { class: "num" }, r.p_any == null ? "-" : Number(r.p_any).toPrecision(3)),
+      el("td", { class: "num" }, r.pairs), el("td", { class: "num" }, (100 * r.mask_failure_rate).toFixed(1) + "%"),
+      el("td", { class: "num" }, r.policy_ms.toFixed(1)), el("td", { class: "num" }, r.step_ms.toFixed(1)),
+      el("td", { class: "num" }, r.policy_rss_mb ? r.policy_rss_mb.toFixed(0) : "-"))));
+}
+
+async function study(name) {
+  const data = await api("/api/study/" + encodeURIComponent(name));
+  const selects = {};
+  const filterBox = el("div", { class: "filters" });
+  for (const [key, title] of FILTERS) {
+    const values = [...new Set(data.rows.map((r) => label(r[key])))].sort();
+    const sel = el("select", { id: "filter-" + key }, el("option", { value: "" }, "all"),
+      ...values.map((v) => el("option", { value: v }, v)));
+    selects[key] = sel;
+    filterBox.append(el("label", {}, title + " ", sel));
+  }
+  const canvas = el("canvas", { id: "chart" });
+  const tableBox = el("div", {});
+  function render() {
+    const rows = data.rows.filter((r) => FILTERS.every(([k]) => !selects[k].value || label(r[k]) === selects[k].value
+      || (k === "annotator" && r.method === "base")));
+    tableBox.replaceChildren(studyTable(rows, data.x_label));
+    drawChart(canvas, data, rows);
+  }
+  for (const sel of Object.values(selects)) sel.addEventListener("change", render);
+  view(el("h2", { id: "study-title" }, data.title), el("p", { class: "muted" }, `sweep ${data.name}: `,
+    progressBar(data.counts, data.total)), filterBox, el("div", { class: "chart-box" }, canvas), tableBox,
+    el("p", { class: "muted" }, "Success: share of episodes, Wilson 95% intervals; gain: relative to the base cell " +
+      "(same task, scene, policy); p: exact McNemar test on the seeds shared with the base."));
+  render();
+}
+
+// -- episodes ------------------------------------------------------------------------------------
+async function episodes() {
+  const eps = await api("/api/episodes");
+  const heads = ["trial", "task", "scene", "policy", "method", "alpha", "annotation", "seed", "any-step", "final-step"];
+  view(el("h2", {}, "Episodes"), el("table", { id: "episodes" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
+    ...eps.map((e) => el("tr", {},
+      el("td", {}, e.frames && !STATIC ? el("a", { href: "#/episode/" + e.trial_id }, e.trial_id) : e.trial_id),
+      el("td", {}, e.task), el("td", {}, e.shift), el("td", {}, e.policy), el("td", {}, e.method),
+      el("td", {}, label(e.alpha)), el("td", {}, label(e.annotator)), el("td", {}, e.seed),
+      el("td", { class: e.success_any ? "ok" : "fail" }, e.success_any ? "success" : "fail"),
+      el("td", { class: e.success_final ? "ok" : "fail" }, e.success_final ? "success" : "fail")))));
+}
+
+async function episode(trialId) {
+  const ep = await api("/api/episode/" + encodeURIComponent(trialId));
+  const spec = el("table", { id: "episode-spec" }, ...Object.entries(ep.spec).map(([k, v]) =>
+    el("tr", {}, el("th", {}, k), el("td", {}, label(v)))));
+  const blocks = [];
+  for (const [cam, info] of Object.entries(ep.cameras)) {
+    const slider = el("input", { type: "range", min: "0", max: String(info.steps - 1), value: "0", id: "step-" + cam });
+    const stepLabel = el("span", {}, "step 0");
+    const figs = info.kinds.map((kind) => {
+      const img = el("img", { alt: `${cam} ${kind}`, "data-kind": kind });
+      return [kind, img, el("figure", {}, img, el("figcaption", {}, kind))];
+    });
+    const show = () => {
+      stepLabel.textContent = "step " + slider.value;
+      for (const [kind, img] of figs) img.src = `/frame/${trialId}/${encodeURIComponent(cam)}/${kind}/${slider.value}.png`;
+    };
+    slider.addEventListener("input", show);
+    blocks.push(el("h3", {}, cam), el("p", {}, slider, " ", stepLabel), el("div", { class: "frames" }, ...figs.map((f) => f[2])));
+    setTimeout(show, 0);
+  }
+  const res = ep.result || {};
+  view(el("h2", {}, "Episode " + trialId), el("p", {}, `any-step success: ${label(res.success_any)}, ` +
+    `final-step success: ${label(res.success_final)}, steps: ${label(res.steps)}, mask failures: ${label(res.mask_failures)}`),
+    ...(blocks.length ? blocks : [el("p", { class: "muted" }, "no frames saved for this trial (sweep save_frames: true)")]),
+    el("h3", {}, "trial"), spec);
+}
+
+// -- routing -----------------------------------------------------------------------------------------
+async function route() {
+  clearTimeout(pollTimer);
+  const hash = location.hash || "#/";
+  try {
+    let m;
+    if ((m = hash.match(/^#\/study\/(.+)$/))) await study(decodeURIComponent(m[1]));
+    else if (hash === "#/episodes") await episodes();
+    else if ((m = hash.match(/^#\/episode\/([0-9a-f]{16})$/))) await episode(m[1]);
+    else await overview();
+  } catch (err) {
+    view(el("p", { class: "fail" }, "could not load: " + err.message));
+  }
+  document.body.setAttribute("data-ready", hash);
+}
+
+window.addEventListener("hashchange", route);
+route();

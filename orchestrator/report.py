@@ -1,0 +1,279 @@
+"""`pcd report STORE`: per study, a paper-style table (Markdown, LaTeX, CSV) and plots (PNG, SVG).
+
+Every number is computed from the store's finished trials:
+- success at any step and at the final step (always labelled), 95% Wilson intervals;
+- relative gain over the base cell with the same task, scene and policy: (rate - base) / base;
+- a paired test against that base on the shared seeds: exact McNemar (a two-sided binomial test on
+  the discordant pairs; p = 1 when there are none);
+- the per-step mask-failure rate, decision latency (policy ms), whole-step ms and the policy
+  replica's resident memory.
+
+    python -m orchestrator.cli report runs/studies-smoke.sqlite --out runs/report [--html runs/site]
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+
+from scipy.stats import binomtest
+
+from orchestrator.aggregate import wilson
+from orchestrator.store import ResultStore
+from orchestrator.studies import STUDIES, Study, setting
+
+CELL_FIELDS = ("task", "shift", "policy", "family", "method", "alpha", "annotator", "tracker", "inpainter", "beta",
+               "strategy", "cfg_weight", "cfg_start", "decoder_preset")
+
+
+def mcnemar_p(pairs: list[tuple[bool, bool]]) -> float:
+    """Exact McNemar p-value for paired (base, method) outcomes."""
+    b = sum(1 for x, y in pairs if x and not y)
+    c = sum(1 for x, y in pairs if y and not x)
+    return 1.0 if b + c == 0 else float(binomtest(min(b, c), b + c, 0.5).pvalue)
+
+
+def _rate(k: int, n: int) -> dict:
+    r = wilson(k, n)
+    return {"k": k, "n": n, "rate": r.rate, "low": r.low, "high": r.high}
+
+
+def _mean_per_step(rows: list[dict], key: str) -> float:
+    steps = sum(r["steps"] for r in rows)
+    return sum(r["timings_ms"].get(key, 0.0) * r["steps"] for r in rows) / max(steps, 1)
+
+
+def _label(value) -> str:
+    return "-" if value is None else (f"{value:g}" if isinstance(value, float) else str(value))
+
+
+def study_rows(results, study: Study) -> list[dict]:
+    """One dict per cell: its fields, the study's x and series, rates, gains, paired tests, costs."""
+    cells: dict[tuple, list] = defaultdict(list)
+    for spec, res in results:
+        cells[spec.cell].append((spec, res))
+    base_by_seed: dict[tuple, dict[int, dict]] = defaultdict(dict)
+    for spec, res in results:
+        if spec.method == "base":
+            base_by_seed[spec.task, spec.shift, spec.policy][spec.seed] = res
+    rows = []
+    for _, members in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        spec = members[0][0]
+        res = [r for _, r in members]
+        n, steps = len(res), sum(r["steps"] for r in res)
+        row = {f: getattr(spec, f) for f in CELL_FIELDS}
+        keeps_x = callable(study.x) or study.x in ("shift", "method")
+        row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
+        row["setting"] = setting(spec)
+        row["series"] = " / ".join(_label(getattr(spec, f)) for f in study.series)
+        row["any_step"] = _rate(sum(r["success_any"] for r in res), n)
+        row["final_step"] = _rate(sum(r["success_final"] for r in res), n)
+        row["mask_failure_rate"] = sum(r["mask_failures"] for r in res) / max(steps, 1)
+        row["policy_ms"] = _mean_per_step(res, "policy_ms")
+        row["step_ms"] = sum(_mean_per_step(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
+        row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
+        base = base_by_seed.get((spec.task, spec.shift, spec.policy), {})
+        pairs = [(base[s.seed], r) for s, r in members if s.seed in base]
+        for key, metric in (("any", "success_any"), ("final", "success_final")):
+            if spec.method == "base" or not base:
+                row[f"gain_{key}"], row[f"p_{key}"] = None, None
+                continue
+            b_rate = sum(r[metric] for r in base.values()) / len(base)
+            rate = row["any_step" if key == "any" else "final_step"]["rate"]
+            row[f"gain_{key}"] = (rate - b_rate) / b_rate if b_rate > 0 else None
+            row[f"p_{key}"] = mcnemar_p([(bool(b[metric]), bool(r[metric])) for b, r in pairs])
+        row["pairs"] = len(pairs)
+        rows.append(row)
+    seen: dict[tuple, int] = defaultdict(int)
+    for row in rows:
+        seen[row["series"], str(row["x"])] += 1
+    for row in rows:  # two cells at one x of one series (a knob the study does not vary): tell them apart
+        if seen[row["series"], str(row["x"])] > 1:
+            row["x"] = f"{row['x']} ({row['setting']})"
+    return rows
+
+
+def study_data(store: ResultStore, sweep: dict) -> dict:
+    study = STUDIES.get(sweep["study"]) if sweep.get("study") else STUDIES.get("main")
+    counts = store.sweep_counts(sweep["name"])
+    return {"name": sweep["name"], "study": sweep.get("study") or "main", "title": study.title,
+            "x_label": study.x_label, "plot": study.plot, "counts": dict(counts), "total": sum(counts.values()),
+            "rows": study_rows(store.sweep_results(sweep["name"]), study)}
+
+
+def report_data(store_path: str | Path) -> list[dict]:
+    store = ResultStore(store_path, readonly=True)
+    try:
+        sweeps = store.sweeps()
+        if sweeps:
+            return [study_data(store, s) for s in sweeps]
+        # A store written before sweeps were recorded: one main-table study per sweep name.
+        names = sorted(r[0] for r in store.db.execute("SELECT DISTINCT sweep FROM trials"))
+        study = STUDIES.get("main")
+        return [{"name": n, "study": "main", "title": study.title, "x_label": study.x_label, "plot": study.plot,
+                 "counts": dict(store.counts(n)), "total": sum(store.counts(n).values()),
+                 "rows": study_rows(store.results(n), study)} for n in names]
+    finally:
+        store.close()
+
+
+# -- tables ----------------------------------------------------------------------------------------
+HEADERS = ["task", "scene", "policy", "method", "x", "setting", "success any-step [95% CI]",
+           "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms",
+           "step ms"]
+
+
+def _pct(r: dict) -> str:
+    if r["n"] == 0:
+        return "-"
+    return f"{100 * r['rate']:.1f}% [{100 * r['low']:.1f}, {100 * r['high']:.1f}] ({r['k']}/{r['n']})"
+
+
+def table_rows(data: dict) -> list[list[str]]:
+    out = []
+    for r in data["rows"]:
+        gain = "-" if r["gain_any"] is None else f"{100 * r['gain_any']:+.0f}%"
+        p = "-" if r["p_any"] is None else f"{r['p_any']:.3g}"
+        out.append([r["task"], r["shift"], r["policy"], r["method"], _label(r["x"]), r["setting"], _pct(r["any_step"]),
+                    _pct(r["final_step"]), gain, p, str(r["pairs"]), f"{100 * r['mask_failure_rate']:.1f}%",
+                    f"{r['policy_ms']:.1f}", f"{r['step_ms']:.1f}"])
+    return out
+
+
+def markdown(data: dict) -> str:
+    from tabulate import tabulate
+
+    headers = [h if h != "x" else data["x_label"] for h in HEADERS]
+    return (f"### {data['title']} (`{data['name']}`)\n\n" + tabulate(table_rows(data), headers, tablefmt="github")
+            + "\n\nSuccess: share of episodes (any step / final step), Wilson 95% intervals; gain: relative to the "
+              "base cell (same task, scene, policy); p: exact McNemar test on the seeds shared with the base.\n")
+
+
+def latex(data: dict) -> str:
+    def esc(s: str) -> str:
+        for a, b in (("\\", r"\textbackslash{}"), ("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"),
+                     ("$", r"\$"), ("{", r"\{"), ("}", r"\}"), ("~", r"\textasciitilde{}"), ("^", r"\^{}")):
+            s = s.replace(a, b)
+        return s
+
+    headers = [h if h != "x" else data["x_label"] for h in HEADERS]
+    lines = [r"\begin{table}[t]", r"\centering", r"\small", r"\begin{tabular}{" + "l" * len(headers) + "}",
+             r"\toprule", " & ".join(esc(h) for h in headers) + r" \\", r"\midrule"]
+    lines += [" & ".join(esc(c) for c in row) + r" \\" for row in table_rows(data)]
+    lines += [r"\bottomrule", r"\end{tabular}", r"\caption{" + esc(data["title"]) + r". Wilson 95\% intervals; "
+              r"p: exact McNemar vs base on shared seeds.}", r"\end{table}"]
+    return "\n".join(lines) + "\n"
+
+
+def csv_text(data: dict) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow([*CELL_FIELDS, "x", "setting", "series", "any_k", "any_n", "any_rate", "any_low", "any_high", "final_k",
+                "final_rate", "final_low", "final_high", "gain_any", "p_any", "gain_final", "p_final", "pairs",
+                "mask_failure_rate", "policy_ms", "step_ms", "policy_rss_mb"])
+    for r in data["rows"]:
+        a, f = r["any_step"], r["final_step"]
+        w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
+                    a["low"], a["high"], f["k"], f["rate"], f["low"], f["high"], r["gain_any"], r["p_any"],
+                    r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["policy_ms"], r["step_ms"],
+                    r["policy_rss_mb"]])
+    return buf.getvalue()
+
+
+# -- plots -----------------------------------------------------------------------------------------
+def chart_series(data: dict) -> dict:
+    """What the plots (matplotlib here, Chart.js in the dashboard) draw: per series, x labels and any-step
+    rates with their CI, plus the series' base rate."""
+    series: dict[str, dict] = {}
+    for r in data["rows"]:
+        if r["method"] == "base" and data["plot"] == "line":
+            continue  # drawn as the series' dashed base line
+        s = series.setdefault(r["series"], {"x": [], "rate": [], "low": [], "high": [], "policy_ms": [],
+                                            "rss_mb": []})
+        s["x"].append(_label(r["x"]))
+        s["rate"].append(r["any_step"]["rate"])
+        s["low"].append(r["any_step"]["low"])
+        s["high"].append(r["any_step"]["high"])
+        s["policy_ms"].append(r["policy_ms"])
+        s["rss_mb"].append(r["policy_rss_mb"])
+    bases = {}
+    for r in data["rows"]:
+        if r["method"] == "base":
+            bases.setdefault(r["policy"], r["any_step"]["rate"])
+    return {"series": series, "base": bases}
+
+
+def plot(data: dict, out_stem: Path) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cs = chart_series(data)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    if data["plot"] == "line":
+        for name, s in cs["series"].items():
+            xs = [float(x) for x in s["x"]]
+            order = sorted(range(len(xs)), key=xs.__getitem__)
+            xs = [xs[i] for i in order]
+            ax.plot(xs, [s["rate"][i] for i in order], marker="o", label=name)
+            ax.fill_between(xs, [s["low"][i] for i in order], [s["high"][i] for i in order], alpha=0.2)
+        for policy, rate in cs["base"].items():
+            ax.axhline(rate, linestyle="--", linewidth=1, color="gray")
+            ax.annotate(f"base {policy}", (ax.get_xlim()[0], rate), fontsize=7, color="gray")
+        ax.set_ylabel("success, any step")
+    elif data["plot"] == "overhead":
+        labels = sorted({x for s in cs["series"].values() for x in s["x"]})
+        width = 0.8 / max(len(cs["series"]), 1)
+        for i, (name, s) in enumerate(cs["series"].items()):
+            vals = [s["policy_ms"][s["x"].index(x)] if x in s["x"] else 0 for x in labels]
+            ax.bar([j + i * width for j in range(len(labels))], vals, width, label=name)
+        ax.set_xticks([j + width * (len(cs["series"]) - 1) / 2 for j in range(len(labels))], labels)
+        ax.set_ylabel("policy ms per decision")
+    else:
+        labels = list(dict.fromkeys(x for s in cs["series"].values() for x in s["x"]))
+        width = 0.8 / max(len(cs["series"]), 1)
+        for i, (name, s) in enumerate(cs["series"].items()):
+            idx = [s["x"].index(x) if x in s["x"] else None for x in labels]
+            rate = [s["rate"][k] if k is not None else math.nan for k in idx]
+            err = [[(s["rate"][k] - s["low"][k]) if k is not None else 0 for k in idx],
+                   [(s["high"][k] - s["rate"][k]) if k is not None else 0 for k in idx]]
+            ax.bar([j + i * width for j in range(len(labels))], rate, width, yerr=err, capsize=3, label=name)
+        ax.set_xticks([j + width * (len(cs["series"]) - 1) / 2 for j in range(len(labels))], labels, rotation=15)
+        ax.set_ylabel("success, any step")
+    ax.set_xlabel(data["x_label"])
+    if data["plot"] != "overhead":
+        ax.set_ylim(0, 1.05)
+    ax.set_title(data["title"], fontsize=10)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    paths = [out_stem.with_suffix(".png"), out_stem.with_suffix(".svg")]
+    for p in paths:
+        fig.savefig(p, dpi=120)
+    plt.close(fig)
+    return paths
+
+
+def write_report(store_path: str | Path, out_dir: str | Path) -> list[Path]:
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    studies = report_data(store_path)
+    for data in studies:
+        stem = out_dir / _safe(data["name"])
+        for suffix, text in ((".md", markdown(data)), (".tex", latex(data)), (".csv", csv_text(data))):
+            stem.with_suffix(suffix).write_text(text)
+            written.append(stem.with_suffix(suffix))
+        if data["rows"]:
+            written += plot(data, stem)
+    (out_dir / "report.json").write_text(json.dumps(studies, indent=1, default=str))
+    (out_dir / "README.md").write_text("\n".join(markdown(d) for d in studies))
+    return written + [out_dir / "report.json", out_dir / "README.md"]
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)

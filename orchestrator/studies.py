@@ -1,0 +1,66 @@
+"""Study kinds: how `pcd report` and the dashboard table and plot a sweep (its config's ``study``).
+
+A study names the axis it varies (``x``: a TrialSpec field, or a function of the spec), what makes a
+separate series (``series``), and the plot: ``line`` (x is numeric: a curve with its 95% CI band) or
+``bars`` (grouped bars with CI whiskers). Base trials join each series as its reference (the base
+rate is drawn as a dashed line, gains and paired tests are computed against it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from workers.registry import Registry
+
+STUDIES: Registry = Registry("study")
+
+
+@dataclass(frozen=True)
+class Study:
+    title: str
+    x: str | Callable  # a TrialSpec field, or spec -> label
+    x_label: str
+    plot: str = "bars"  # bars | line | overhead
+    series: tuple[str, ...] = ("policy",)
+    note: str = ""
+
+    def x_of(self, spec) -> object:
+        return self.x(spec) if callable(self.x) else getattr(spec, self.x)
+
+
+def _annotation(spec) -> str:
+    return {"base": "base", "pcd": f"PCD-{spec.annotator}"}.get(spec.method, f"CFG-{spec.annotator}")
+
+
+def _cfg_arm(spec) -> str:
+    if spec.method == "cfg":
+        return f"CFG k={spec.cfg_start}"
+    return "PCD" if spec.method == "pcd" else "base"
+
+
+def _register(name: str, study: Study) -> None:
+    STUDIES.register(name)(study)
+
+
+def setting(spec) -> str:
+    """The knobs of a cell in a few characters: alpha or guidance, masker stages, beta, strategy."""
+    if spec.method == "base":
+        return "-"
+    knob = f"α={spec.alpha:g}" if spec.method == "pcd" else f"w={spec.cfg_weight:g} k={spec.cfg_start}"
+    extra = "".join([f" β={spec.beta:g}" if spec.beta else "", f" {spec.strategy}" if spec.strategy != "all" else "",
+                     " ref" if spec.decoder_preset != "default" else ""])
+    return f"{knob} {spec.annotator}+{spec.tracker}+{spec.inpainter}{extra}"
+
+
+_register("main", Study("Main table: base vs PCD with point, box and detector annotation", _annotation,
+                        "method", series=("task", "policy")))
+_register("alpha", Study("alpha ablation", "alpha", "alpha", plot="line", series=("policy",)))
+_register("detectors", Study("Detectors (first-frame annotation)", "annotator", "annotator"))
+_register("inpainters", Study("Inpainters", "inpainter", "inpainter"))
+_register("cfg", Study("CFG vs PCD, and CFG's starting step", _cfg_arm, "method"))
+_register("beta", Study("beta-masking (share of the mask left out)", "beta", "beta", plot="line"))
+_register("multi_object", Study("Multi-object masking strategies", "strategy", "strategy"))
+_register("distractors", Study("Distractors", "shift", "scene", series=("policy", "method")))
+_register("shifts", Study("Shift factors vs the training scenes", "shift", "scene", series=("policy", "method")))
+_register("overhead", Study("Computational overhead per decision", "method", "method", plot="overhead"))

@@ -1,0 +1,62 @@
+"""A small results store with known numbers, built by hand (no simulator): the report and the
+dashboard tests check their tables and charts against these counts."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from orchestrator.spec import TrialSpec
+from orchestrator.store import ResultStore
+
+# base succeeds on seeds 0-5 of 10; PCD alpha 0.5 on seeds 0-7; PCD alpha 1.0 on seeds 2-9.
+SUCCESS = {("base", 0.0): set(range(6)), ("pcd", 0.5): set(range(8)), ("pcd", 1.0): set(range(2, 10))}
+EVIL_POLICY = '<img src=x onerror="window.PWNED=1">'
+
+
+def spec(method: str, alpha: float, seed: int, policy: str = "toy_policy") -> TrialSpec:
+    masked = method != "base"
+    return TrialSpec(task="pick_cube", policy=policy, family="ar", policy_sha="0" * 16, method=method, alpha=alpha,
+                     annotator="gt" if masked else None, tracker="gt" if masked else None,
+                     inpainter="telea" if masked else None, beta=0.0, strategy="all" if masked else None,
+                     decoder_preset="default", cfg_weight=1.5, cfg_start=0, num_samples=0, shift="train",
+                     episode=seed, seed=seed)
+
+
+def result(success: bool, steps: int = 10) -> dict:
+    return {"success_any": success, "success_final": success, "first_success_step": 3 if success else None,
+            "steps": steps, "mask_failures": 1, "changed_dims": 0, "policy_rss_mb": 512.0,
+            "timings_ms": {"policy_ms": 4.0, "mask_ms": 1.0, "env_ms": 30.0, "reset_ms": 20.0}}
+
+
+def build(path: Path, evil: bool = False) -> dict:
+    """Writes the store (and one trial's frames); returns {"frames_trial": id, "specs": {...}}."""
+    store = ResultStore(path)
+    specs = {(m, a, s): spec(m, a, s) for (m, a) in SUCCESS for s in range(10)}
+    store.register("toy_alpha", list(specs.values()))
+    store.record_sweep("toy_alpha", "alpha", json.dumps({"name": "toy_alpha"}), [s.trial_id for s in specs.values()])
+    for (m, a, s), sp in specs.items():
+        store.finish(sp.trial_id, result(s in SUCCESS[m, a]))
+    if evil:  # a policy name that is HTML: the dashboard must show it as text
+        bad = [spec("base", 0.0, s, EVIL_POLICY) for s in range(2)]
+        store.register("toy_evil", bad)
+        store.record_sweep("toy_evil", "main", json.dumps({"name": "toy_evil"}), [b.trial_id for b in bad])
+        for b in bad:
+            store.finish(b.trial_id, result(True))
+    pending = spec("pcd", 2.0, 0)
+    store.register("toy_alpha", [pending])  # one trial still to run: progress shows it
+    store.record_sweep("toy_alpha", "alpha", json.dumps({"name": "toy_alpha"}),
+                       [s.trial_id for s in specs.values()] + [pending.trial_id])
+    store.close()
+    frames_trial = specs["pcd", 1.0, 3].trial_id
+    art = path.with_suffix(".artifacts")
+    art.mkdir(exist_ok=True)
+    rng = np.random.default_rng(0)
+    original = rng.integers(0, 255, (4, 32, 32, 3), dtype=np.uint8)
+    mask = np.zeros((4, 32, 32), bool)
+    mask[:, 8:16, 8:16] = True
+    np.savez_compressed(art / f"{frames_trial}.npz", **{"base_camera/original": original, "base_camera/mask": mask,
+                                                         "base_camera/masked": original[:, ::-1]})
+    return {"frames_trial": frames_trial, "specs": specs}

@@ -1,0 +1,134 @@
+"""The dashboard in headless Chromium (playwright driving the system's chromium), on a hand-built
+store with known numbers: pages load without console errors, the table and the chart carry the
+store's numbers, the episode viewer shows frames, screenshots are taken; and the security rules:
+loopback by default, read-only, no file outside the artifact folder, strings escaped."""
+
+import hashlib
+import http.client
+import shutil
+
+import pytest
+
+from dashboards.app import export_static, make_server, serve_in_thread
+from tests.fixture_store import EVIL_POLICY, build
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser") or shutil.which("google-chrome")
+pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="scripts/setup_chromium.sh installs chromium")
+
+
+@pytest.fixture(scope="module")
+def fixture(tmp_path_factory):
+    path = tmp_path_factory.mktemp("dash") / "toy.sqlite"
+    info = build(path, evil=True)
+    before = hashlib.sha256(path.read_bytes()).hexdigest()
+    url, stop = serve_in_thread(path)
+    yield {"path": path, "url": url, **info}
+    stop()
+    assert hashlib.sha256(path.read_bytes()).hexdigest() == before, "the dashboard wrote to the store"
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+def open_page(browser, url: str, ready: str):
+    page = browser.new_page(viewport={"width": 1400, "height": 900})
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    page.wait_for_selector(f"body[data-ready='{ready}']")
+    return page, errors
+
+
+def test_overview_shows_live_progress(fixture, browser, tmp_path):
+    page, errors = open_page(browser, fixture["url"] + "/#/", "#/")
+    text = page.inner_text("#studies")
+    assert "toy_alpha" in text and "30 ok, 0 failed, 0 running, 1 pending of 31" in text
+    page.screenshot(path=str(tmp_path / "overview.png"), full_page=True)
+    assert errors == []
+
+
+def test_study_table_and_chart_carry_the_numbers(fixture, browser, tmp_path):
+    page, errors = open_page(browser, fixture["url"] + "/#/study/toy_alpha", "#/study/toy_alpha")
+    table = page.inner_text("#study-table")
+    for cell in ("60.0% [31.3, 83.2] (6/10)", "80.0% [49.0, 94.3] (8/10)", "+33%", "0.688"):
+        assert cell in table, cell
+    datasets = page.evaluate("window.PCD_CHART.data.datasets.map(d => ({label: d.label, data: d.data}))")
+    labels = page.evaluate("window.PCD_CHART.data.labels")
+    assert labels == [0.5, 1]
+    rate = next(d for d in datasets if d["label"] == "toy_policy")
+    assert rate["data"] == [pytest.approx(0.8), pytest.approx(0.8)]
+    base = next(d for d in datasets if d["label"].startswith("base"))
+    assert base["data"] == [pytest.approx(0.6)] * 2
+    page.select_option("#filter-policy", "toy_policy")
+    assert page.locator("#study-table tr").count() == 4  # header + base + two alphas
+    page.screenshot(path=str(tmp_path / "study.png"), full_page=True)
+    assert errors == []
+
+
+def test_episode_viewer_shows_original_masked_and_overlay(fixture, browser, tmp_path):
+    trial = fixture["frames_trial"]
+    page, errors = open_page(browser, fixture["url"] + f"/#/episode/{trial}", f"#/episode/{trial}")
+    page.wait_for_function("[...document.querySelectorAll('.frames img')].every(i => i.complete && i.naturalWidth > 0)")
+    kinds = page.evaluate("[...document.querySelectorAll('.frames img')].map(i => i.dataset.kind)")
+    assert kinds == ["original", "mask", "masked", "overlay"]
+    page.fill("#step-base_camera", "3")
+    page.dispatch_event("#step-base_camera", "input")
+    assert page.get_attribute(".frames img[data-kind='overlay']", "src").endswith("/3.png")
+    page.screenshot(path=str(tmp_path / "episode.png"), full_page=True)
+    assert errors == []
+
+
+def test_strings_from_the_store_are_escaped(fixture, browser):
+    page, errors = open_page(browser, fixture["url"] + "/#/study/toy_evil", "#/study/toy_evil")
+    assert EVIL_POLICY in page.inner_text("#study-table")
+    assert page.evaluate("document.querySelectorAll('img[src=x]').length") == 0
+    assert page.evaluate("window.PWNED === undefined")
+    assert errors == []
+
+
+def _get(url: str, path: str) -> int:
+    host, port = url.removeprefix("http://").split(":")
+    conn = http.client.HTTPConnection(host, int(port), timeout=10)
+    conn.request("GET", path)  # sent as written: no client-side normalisation of ../
+    status = conn.getresponse().status
+    conn.close()
+    return status
+
+
+def test_no_file_outside_the_artifact_folder(fixture):
+    url, trial = fixture["url"], fixture["frames_trial"]
+    assert _get(url, f"/artifacts/{trial}.npz") == 200
+    assert _get(url, "/static/app.js") == 200
+    (fixture["path"].parent / "secret.txt").write_text("do not serve")
+    for path in ("/artifacts/../secret.txt", "/artifacts/..%2Fsecret.txt", "/artifacts/%2e%2e/secret.txt",
+                 "/static/../../orchestrator/cli.py", "/artifacts//etc/passwd", "/artifacts/%2Fetc%2Fpasswd",
+                 "/static/..%5c..%5cpyproject.toml", f"/frame/{trial}/../base_camera/original/0.png",
+                 "/api/episode/..%2F..%2Fsecret", "/frame/zzzz/base_camera/original/0.png"):
+        assert _get(url, path) == 404, path
+
+
+def test_loopback_by_default_and_read_only(fixture):
+    server = make_server(fixture["path"])
+    try:
+        assert server.server_address[0] == "127.0.0.1"
+    finally:
+        server.server_close()
+    host, port = fixture["url"].removeprefix("http://").split(":")
+    conn = http.client.HTTPConnection(host, int(port), timeout=10)
+    conn.request("POST", "/api/summary", body=b"{}")
+    assert conn.getresponse().status == 405
+
+
+def test_static_export_opens_without_a_server(fixture, browser, tmp_path):
+    site = export_static(fixture["path"], tmp_path / "site")
+    page, errors = open_page(browser, (site / "index.html").as_uri() + "#/study/toy_alpha", "#/study/toy_alpha")
+    assert "80.0% [49.0, 94.3] (8/10)" in page.inner_text("#study-table")
+    assert errors == []

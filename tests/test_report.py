@@ -1,0 +1,61 @@
+"""`pcd report`: numbers against a hand-built store, the paired test, and every output format."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+from scipy.stats import binomtest
+
+from orchestrator.report import mcnemar_p, report_data, write_report
+from tests.fixture_store import build
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    path = tmp_path_factory.mktemp("store") / "toy.sqlite"
+    build(path)
+    return path
+
+
+def test_mcnemar_is_the_exact_binomial_on_discordant_pairs():
+    pairs = [(True, False)] * 1 + [(False, True)] * 6 + [(True, True)] * 3
+    assert mcnemar_p(pairs) == pytest.approx(binomtest(1, 7, 0.5).pvalue)
+    assert mcnemar_p([(True, True), (False, False)]) == 1.0
+
+
+def test_rows_carry_rates_gains_and_paired_tests(store):
+    (data,) = report_data(store)
+    assert data["study"] == "alpha" and data["total"] == 31 and data["counts"] == {"ok": 30, "pending": 1}
+    rows = {(r["method"], r["alpha"]): r for r in data["rows"]}
+    base, half, one = rows["base", 0.0], rows["pcd", 0.5], rows["pcd", 1.0]
+    assert (base["any_step"]["k"], half["any_step"]["k"], one["any_step"]["k"]) == (6, 8, 8)
+    assert half["gain_any"] == pytest.approx((0.8 - 0.6) / 0.6)
+    # alpha 1.0 vs base: base-only successes on seeds {0, 1}, PCD-only on {6, 7, 8, 9}
+    assert one["p_any"] == pytest.approx(binomtest(2, 6, 0.5).pvalue)
+    assert half["p_any"] == pytest.approx(binomtest(0, 2, 0.5).pvalue) and one["pairs"] == 10
+    assert base["mask_failure_rate"] == pytest.approx(0.1) and base["policy_ms"] == pytest.approx(4.0)
+    assert base["step_ms"] == pytest.approx(35.0) and base["x"] == "base"
+
+
+def test_report_writes_every_format(store, tmp_path):
+    written = {p.name for p in write_report(store, tmp_path)}
+    assert {"toy_alpha.md", "toy_alpha.tex", "toy_alpha.csv", "toy_alpha.png", "toy_alpha.svg", "README.md"} <= written
+    md = (tmp_path / "toy_alpha.md").read_text()
+    assert "80.0% [49.0, 94.3] (8/10)" in md and "+33%" in md and "any-step" in md and "final-step" in md
+    tex = (tmp_path / "toy_alpha.tex").read_text()
+    assert r"\begin{tabular}" in tex and r"toy\_policy" in tex and r"80.0\%" in tex
+    rows = list(csv.DictReader((tmp_path / "toy_alpha.csv").open()))
+    assert sorted(int(r["any_k"]) for r in rows) == [6, 8, 8]
+    assert (tmp_path / "toy_alpha.png").read_bytes()[:4] == b"\x89PNG"
+    assert "<svg" in (tmp_path / "toy_alpha.svg").read_text()[:400]
+
+
+def test_cli_report_and_a_missing_store(store, tmp_path):
+    out = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(store), "--out", str(tmp_path / "r"),
+                          "--html", str(tmp_path / "site")], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "r" / "toy_alpha.svg").is_file() and (tmp_path / "site" / "index.html").is_file()
+    bad = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(tmp_path / "nope.sqlite")],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "no results store" in bad.stderr
