@@ -27,7 +27,7 @@ import numpy as np
 
 STATIC = Path(__file__).resolve().parent / "static"
 TRIAL_ID = re.compile(r"^[0-9a-f]{16}$")
-FRAME_KINDS = ("original", "masked", "mask", "overlay")
+FRAME_KINDS = ("original", "gt_mask", "mask", "masked", "overlay", "saliency", "saliency_masked")
 CONTENT_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
                  ".css": "text/css; charset=utf-8", ".png": "image/png", ".svg": "image/svg+xml",
                  ".json": "application/json", ".md": "text/plain; charset=utf-8", ".csv": "text/csv; charset=utf-8",
@@ -121,17 +121,26 @@ class Dashboard:
             store.close()
         if row is None:
             raise NotFound(trial_id)
-        cameras = {}
+        cameras, saliency = {}, None
         if (self.artifacts / f"{trial_id}.npz").is_file():
             frames = self._frames(trial_id)
             for key, arr in frames.items():
+                if "/" not in key:
+                    continue  # proprio, action, instruction
                 cam, kind = key.split("/", 1)
                 cameras.setdefault(cam, {"kinds": [], "steps": int(arr.shape[0])})["kinds"].append(kind)
-            for cam in cameras.values():
-                if "mask" in cam["kinds"]:
-                    cam["kinds"].append("overlay")
+            sal = self._saliency(trial_id)
+            for cam, info in cameras.items():
+                if "mask" in info["kinds"]:
+                    info["kinds"].append("overlay")
+                info["kinds"] += [("saliency" if k.endswith("/original") else "saliency_masked") for k in sal
+                                  if k.startswith(cam + "/")]
+            side = self.artifacts / f"{trial_id}.saliency.json"
+            if side.is_file():
+                saliency = json.loads(side.read_text())
         return {"trial_id": trial_id, "status": row["status"], "spec": json.loads(row["spec"]),
-                "result": json.loads(row["result"]) if row["result"] else None, "cameras": cameras}
+                "result": json.loads(row["result"]) if row["result"] else None, "cameras": cameras,
+                "saliency": saliency}
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - one app per process; frames of the last few episodes
     def _frames(self, trial_id: str) -> dict:
@@ -139,18 +148,36 @@ class Dashboard:
         with np.load(path, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
 
+    @functools.lru_cache(maxsize=8)  # noqa: B019 - as _frames
+    def _saliency(self, trial_id: str) -> dict:
+        path = self.artifacts / f"{trial_id}.saliency.npz"
+        if not path.is_file():
+            return {}
+        with np.load(inside(self.artifacts, path.name), allow_pickle=False) as data:
+            return {k: data[k].astype(np.float32) for k in data.files}
+
     def frame_png(self, trial_id: str, camera: str, kind: str, step: int) -> bytes:
         import cv2
 
         if not TRIAL_ID.match(trial_id) or kind not in FRAME_KINDS:
             raise NotFound(trial_id)
         frames = self._frames(trial_id)
+        if kind.startswith("saliency"):
+            base = "masked" if kind == "saliency_masked" else "original"
+            sal = self._saliency(trial_id).get(f"{camera}/{base}")
+            if sal is None or not 0 <= step < len(sal):
+                raise NotFound(kind)
+            heat = sal[step] / max(float(sal[step].max()), 1e-12)
+            color = cv2.applyColorMap((255 * heat).astype(np.uint8), cv2.COLORMAP_JET)[..., ::-1]
+            img = (0.5 * frames[f"{camera}/{base}"][step] + 0.5 * color).astype(np.uint8)
+            ok, buf = cv2.imencode(".png", cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+            return buf.tobytes()
         source = "original" if kind == "overlay" else kind
         key = f"{camera}/{source}"
         if key not in frames or not 0 <= step < len(frames[key]):
             raise NotFound(key)
         img = frames[key][step]
-        if kind == "mask":
+        if kind in ("mask", "gt_mask"):
             img = np.repeat((img.astype(np.uint8) * 255)[..., None], 3, axis=2)
         elif kind == "overlay":
             mask = frames[f"{camera}/mask"][step].astype(bool)

@@ -171,9 +171,12 @@ class SimulatorWorkerImpl:
 
 
 def save_frames(path: Path, frames: dict) -> None:
-    """``<camera>/<original|mask|masked>`` arrays in one compressed npz, written atomically."""
+    """``<camera>/<original|gt_mask|mask|masked>``, ``proprio`` and ``action`` arrays in one compressed
+    npz, written atomically."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    flat = {f"{cam}/{kind}": arr for cam, kinds in frames.items() for kind, arr in kinds.items()}
+    flat = {k: v for k, v in frames.items() if not isinstance(v, dict)}
+    flat.update({f"{cam}/{kind}": arr for cam, kinds in frames.items() if isinstance(kinds, dict)
+                 for kind, arr in kinds.items()})
     tmp = path.with_suffix(".tmp.npz")
     np.savez_compressed(tmp, **flat)
     os.replace(tmp, path)

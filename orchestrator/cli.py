@@ -47,6 +47,18 @@ def _cmd_report(args) -> int:
     return 0
 
 
+def _cmd_saliency(args) -> int:
+    from orchestrator.saliency import compute
+    from workers.runtime import set_threads
+
+    if not Path(args.store).is_file():
+        raise FileNotFoundError(f"no results store at {args.store}")
+    set_threads(args.threads)
+    n = compute(args.store, args.limit)
+    print(f"saliency for {n} episodes (<store>.artifacts/<trial>.saliency.*)")
+    return 0
+
+
 def _cmd_dashboard(args) -> int:
     from dashboards.app import serve
 
@@ -135,6 +147,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="default: <store>.report/")
     s.add_argument("--html", metavar="DIR", help="also write a static copy of the dashboard to DIR (to share)")
     s.set_defaults(func=_cmd_report)
+
+    s = sub.add_parser("saliency", help="saliency maps of the saved episodes (save_frames: true), resumable")
+    s.add_argument("store")
+    s.add_argument("--limit", type=int, help="at most this many episodes this run")
+    s.add_argument("--threads", type=int, default=2)
+    s.set_defaults(func=_cmd_saliency)
 
     s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")
     s.add_argument("store")

@@ -51,8 +51,10 @@ def _label(value) -> str:
     return "-" if value is None else (f"{value:g}" if isinstance(value, float) else str(value))
 
 
-def study_rows(results, study: Study) -> list[dict]:
-    """One dict per cell: its fields, the study's x and series, rates, gains, paired tests, costs."""
+def study_rows(results, study: Study, saliency: dict[str, float] | None = None) -> list[dict]:
+    """One dict per cell: its fields, the study's x and series, rates, gains, paired tests, costs and,
+    where `pcd saliency` ran, the mean share of saliency inside the task objects (original frames)."""
+    saliency = saliency or {}
     cells: dict[tuple, list] = defaultdict(list)
     for spec, res in results:
         cells[spec.cell].append((spec, res))
@@ -76,6 +78,9 @@ def study_rows(results, study: Study) -> list[dict]:
         row["policy_ms"] = _mean_per_step(res, "policy_ms")
         row["step_ms"] = sum(_mean_per_step(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
         row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
+        sal = [saliency[s.trial_id] for s, _ in members if s.trial_id in saliency]
+        row["saliency_in_objects"] = float(sum(sal) / len(sal)) if sal else None
+        row["saliency_episodes"] = len(sal)
         base = base_by_seed.get((spec.task, spec.shift, spec.policy), {})
         pairs = [(base[s.seed], r) for s, r in members if s.seed in base]
         for key, metric in (("any", "success_any"), ("final", "success_final")):
@@ -102,7 +107,17 @@ def study_data(store: ResultStore, sweep: dict) -> dict:
     counts = store.sweep_counts(sweep["name"])
     return {"name": sweep["name"], "study": sweep.get("study") or "main", "title": study.title,
             "x_label": study.x_label, "plot": study.plot, "counts": dict(counts), "total": sum(counts.values()),
-            "rows": study_rows(store.sweep_results(sweep["name"]), study)}
+            "rows": study_rows(store.sweep_results(sweep["name"]), study, _saliency(store))}
+
+
+def _saliency(store: ResultStore) -> dict[str, float]:
+    """trial id -> mean saliency mass inside the task objects (original frames), from `pcd saliency`."""
+    out = {}
+    for path in store.path.with_suffix(".artifacts").glob("*.saliency.json"):
+        value = json.loads(path.read_text()).get("mass_in_objects", {}).get("original")
+        if value is not None:
+            out[path.name.split(".")[0]] = value
+    return out
 
 
 def report_data(store_path: str | Path) -> list[dict]:
@@ -124,7 +139,7 @@ def report_data(store_path: str | Path) -> list[dict]:
 # -- tables ----------------------------------------------------------------------------------------
 HEADERS = ["task", "scene", "policy", "method", "x", "setting", "success any-step [95% CI]",
            "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms",
-           "step ms"]
+           "step ms", "saliency in objects"]
 
 
 def _pct(r: dict) -> str:
@@ -140,7 +155,9 @@ def table_rows(data: dict) -> list[list[str]]:
         p = "-" if r["p_any"] is None else f"{r['p_any']:.3g}"
         out.append([r["task"], r["shift"], r["policy"], r["method"], _label(r["x"]), r["setting"], _pct(r["any_step"]),
                     _pct(r["final_step"]), gain, p, str(r["pairs"]), f"{100 * r['mask_failure_rate']:.1f}%",
-                    f"{r['policy_ms']:.1f}", f"{r['step_ms']:.1f}"])
+                    f"{r['policy_ms']:.1f}", f"{r['step_ms']:.1f}",
+                    "-" if r["saliency_in_objects"] is None else
+                    f"{100 * r['saliency_in_objects']:.1f}% (n={r['saliency_episodes']})"])
     return out
 
 
@@ -174,13 +191,13 @@ def csv_text(data: dict) -> str:
     w = csv.writer(buf)
     w.writerow([*CELL_FIELDS, "x", "setting", "series", "any_k", "any_n", "any_rate", "any_low", "any_high", "final_k",
                 "final_rate", "final_low", "final_high", "gain_any", "p_any", "gain_final", "p_final", "pairs",
-                "mask_failure_rate", "policy_ms", "step_ms", "policy_rss_mb"])
+                "mask_failure_rate", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects"])
     for r in data["rows"]:
         a, f = r["any_step"], r["final_step"]
         w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
                     a["low"], a["high"], f["k"], f["rate"], f["low"], f["high"], r["gain_any"], r["p_any"],
                     r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["policy_ms"], r["step_ms"],
-                    r["policy_rss_mb"]])
+                    r["policy_rss_mb"], r["saliency_in_objects"]])
     return buf.getvalue()
 
 

@@ -59,4 +59,7 @@ def build(path: Path, evil: bool = False) -> dict:
     mask[:, 8:16, 8:16] = True
     np.savez_compressed(art / f"{frames_trial}.npz", **{"base_camera/original": original, "base_camera/mask": mask,
                                                          "base_camera/masked": original[:, ::-1]})
+    sal = rng.random((4, 32, 32)).astype(np.float16)
+    np.savez_compressed(art / f"{frames_trial}.saliency.npz", **{"base_camera/original": sal})
+    (art / f"{frames_trial}.saliency.json").write_text(json.dumps({"mass_in_objects": {"original": 0.25}}))
     return {"frames_trial": frames_trial, "specs": specs}

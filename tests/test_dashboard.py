@@ -76,9 +76,15 @@ def test_study_table_and_chart_carry_the_numbers(fixture, browser, tmp_path):
 def test_episode_viewer_shows_original_masked_and_overlay(fixture, browser, tmp_path):
     trial = fixture["frames_trial"]
     page, errors = open_page(browser, fixture["url"] + f"/#/episode/{trial}", f"#/episode/{trial}")
-    page.wait_for_function("[...document.querySelectorAll('.frames img')].every(i => i.complete && i.naturalWidth > 0)")
+    loaded = "[...document.querySelectorAll('.frames img')].every(i => i.complete && i.naturalWidth > 0)"
+    for _ in range(100):  # (wait_for_function would eval a string: the page's CSP forbids that)
+        if page.evaluate(loaded):
+            break
+        page.wait_for_timeout(100)
+    assert page.evaluate(loaded)
     kinds = page.evaluate("[...document.querySelectorAll('.frames img')].map(i => i.dataset.kind)")
-    assert kinds == ["original", "mask", "masked", "overlay"]
+    assert kinds == ["original", "mask", "masked", "overlay", "saliency"]
+    assert "original frames 25.0%" in page.inner_text("#saliency-summary")
     page.fill("#step-base_camera", "3")
     page.dispatch_event("#step-base_camera", "input")
     assert page.get_attribute(".frames img[data-kind='overlay']", "src").endswith("/3.png")

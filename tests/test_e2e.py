@@ -46,16 +46,29 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     frames = sorted((tmp_path / "tiny.artifacts").glob("*.npz"))
     assert len(frames) == 4
     kinds = [set(np.load(f).files) for f in frames]
-    assert {"base_camera/original"} in kinds
-    assert {"base_camera/original", "base_camera/mask", "base_camera/masked"} in kinds
-    with np.load(next(f for f, k in zip(frames, kinds, strict=True) if len(k) == 3)) as d:
+    always = {"base_camera/original", "base_camera/gt_mask", "proprio", "action", "instruction"}
+    assert always in kinds
+    assert always | {"base_camera/mask", "base_camera/masked"} in kinds
+    with np.load(next(f for f, k in zip(frames, kinds, strict=True) if len(k) == 7)) as d:
         assert d["base_camera/masked"].shape == (50, 128, 128, 3) and d["base_camera/mask"][0].any()
+        assert d["base_camera/gt_mask"][0].any() and d["action"].shape == (50, 7) and d["proprio"].shape[0] == 50
     import pyarrow.parquet as pq
 
     traces = sorted((tmp_path / "tiny.artifacts" / "traces").glob("*.parquet"))
     assert len(traces) == 4
     steps = pq.read_table(traces[0]).to_pylist()
     assert len(steps) == 50 and [r["step"] for r in steps] == list(range(50)) and len(steps[0]["action"]) == 7
+
+    sal = pcd("saliency", str(store), "--limit", "2")
+    assert sal.returncode == 0 and "saliency for 2 episodes" in sal.stdout, sal.stderr[-2000:]
+    sidecars = sorted((tmp_path / "tiny.artifacts").glob("*.saliency.json"))
+    assert len(sidecars) == 2
+    import json
+
+    share = json.loads(sidecars[0].read_text())["mass_in_objects"]["original"]
+    assert 0 < share < 1
+    with np.load(str(sidecars[0]).replace(".json", ".npz")) as d:
+        assert d["base_camera/original"].shape == (50, 128, 128)
 
     second = pcd("sweep", str(cfg))
     assert second.returncode == 0

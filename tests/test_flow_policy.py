@@ -47,7 +47,7 @@ def test_checkpoint_round_trip_is_a_pi0_with_the_same_outputs(flow_checkpoint):
                                     torch.from_numpy(tokenize(INSTR))[None])
     b = original.sample(prefix, torch.from_numpy(o.proprio)[None], torch.zeros(4, dtype=torch.long),
                         paired_noise(1, 4, 1, SMALL.horizon, SMALL.action_dim))
-    np.testing.assert_allclose(a[0], b.numpy(), atol=1e-5)
+    np.testing.assert_allclose(a[0], b.detach().numpy(), atol=1e-5)
 
 
 def test_own_sampler_equals_transformers_sample_actions(flow_checkpoint):
@@ -61,7 +61,7 @@ def test_own_sampler_equals_transformers_sample_actions(flow_checkpoint):
     state = torch.from_numpy(o.proprio)[None].repeat(3, 1)
     ref = net.pi0.sample_actions(state=state, noise=noise, num_steps=SMALL.sample_steps, **net.inputs(images, words))
     ours = net.sample(net.prefix(images[:1], words[:1]), state[:1], torch.zeros(3, dtype=torch.long), noise)
-    np.testing.assert_allclose(ours.numpy(), ref.numpy(), atol=1e-5)
+    np.testing.assert_allclose(ours.detach().numpy(), ref.numpy(), atol=1e-5)
 
 
 def test_samples_are_paired_seeded_batched_and_guided(flow_checkpoint):

@@ -36,6 +36,8 @@ def test_rows_carry_rates_gains_and_paired_tests(store):
     assert half["p_any"] == pytest.approx(binomtest(0, 2, 0.5).pvalue) and one["pairs"] == 10
     assert base["mask_failure_rate"] == pytest.approx(0.1) and base["policy_ms"] == pytest.approx(4.0)
     assert base["step_ms"] == pytest.approx(35.0) and base["x"] == "base"
+    assert one["saliency_in_objects"] == pytest.approx(0.25) and one["saliency_episodes"] == 1
+    assert base["saliency_in_objects"] is None
 
 
 def test_report_writes_every_format(store, tmp_path):

@@ -34,7 +34,8 @@ class EpisodeResult:
     timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
     changed_dims: int = 0  # action dims where PCD's token differed from the base greedy token
     policy_rss_mb: float = 0.0  # peak resident memory the policy reported (replica process), if it does
-    frames: dict | None = None  # with keep_frames: camera -> {"original", "mask", "masked"} arrays [T, ...]
+    frames: dict | None = None  # with keep_frames: camera -> {"original", "gt_mask", "mask", "masked"} [T, ...],
+    #                             plus "proprio" [T, P] and "action" [T, D]
     trace: list[dict] | None = None  # with keep_trace: one dict per step
 
     def to_dict(self) -> dict:
@@ -68,6 +69,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     success_any, first, failures, changed, steps = False, None, 0, 0, 0
     success, rss = False, 0.0
     frames = _FrameLog() if spec.keep_frames else None
+    if frames is not None:
+        frames.instruction = sim.instruction
     trace: list[dict] | None = [] if spec.keep_trace else None
     for t in range(sim.max_steps):
         if heartbeat is not None:
@@ -82,6 +85,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         if frames is not None:
             frames.add(obs, res)
         action, info = agent.act(obs, masked, sim.instruction, spec.decoder)
+        if frames is not None:
+            frames.actions.append(np.asarray(action, dtype=np.float32))
         timer.add("policy_ms", info.get("policy_ms", 0.0))
         if "queue_ms" in info:  # behind a batching replica: time spent waiting for the batch to start
             timer.add("queue_ms", info["queue_ms"])
@@ -108,18 +113,30 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
 
 
 class _FrameLog:
+    """Per step: every camera's original frame, the ground-truth task-object mask (for saliency and
+    mask-quality views) and, with a masker, its mask and masked frame; plus proprio and action."""
+
     def __init__(self):
         self.steps: list[tuple] = []
+        self.instruction = ""
+        self.proprio: list[np.ndarray] = []
+        self.actions: list[np.ndarray] = []
 
     def add(self, obs, res) -> None:
+        ids = [i for group in obs.object_ids.values() for i in group]
+        gt = {cam: np.isin(seg, ids) for cam, seg in obs.segmentation.items()}
         self.steps.append((obs.images, None if res is None else res.masks,
-                           None if res is None else res.masked.images))
+                           None if res is None else res.masked.images, gt))
+        self.proprio.append(np.asarray(obs.proprio, dtype=np.float32))
 
     def arrays(self) -> dict:
-        out = {}
+        out: dict = {"proprio": np.stack(self.proprio), "action": np.stack(self.actions),
+                     "instruction": np.str_(self.instruction)}
         for cam in self.steps[0][0]:
             original = np.stack([s[0][cam] for s in self.steps])
             entry = {"original": original}
+            if cam in self.steps[0][3]:
+                entry["gt_mask"] = np.stack([s[3][cam] for s in self.steps])
             if self.steps[0][1] is not None:
                 entry["mask"] = np.stack([s[1][cam] for s in self.steps])
                 entry["masked"] = np.stack([s[2][cam] for s in self.steps])

@@ -147,7 +147,8 @@ function drawChart(canvas, data, rows) {
 
 function studyTable(rows, xLabel) {
   const heads = ["task", "scene", "policy", "method", xLabel, "setting", "success any-step [95% CI]", "success final-step [95% CI]",
-    "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms", "step ms", "policy MB"];
+    "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms", "step ms", "policy MB",
+    "saliency in objects"];
   return el("table", { id: "study-table" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
     ...rows.map((r) => el("tr", {},
       el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy), el("td", {}, r.method),
@@ -156,7 +157,9 @@ function studyTable(rows, xLabel) {
       el("td", { class: "num" }, r.p_any == null ? "-" : Number(r.p_any).toPrecision(3)),
       el("td", { class: "num" }, r.pairs), el("td", { class: "num" }, (100 * r.mask_failure_rate).toFixed(1) + "%"),
       el("td", { class: "num" }, r.policy_ms.toFixed(1)), el("td", { class: "num" }, r.step_ms.toFixed(1)),
-      el("td", { class: "num" }, r.policy_rss_mb ? r.policy_rss_mb.toFixed(0) : "-"))));
+      el("td", { class: "num" }, r.policy_rss_mb ? r.policy_rss_mb.toFixed(0) : "-"),
+      el("td", { class: "num" }, r.saliency_in_objects == null ? "-" :
+        `${(100 * r.saliency_in_objects).toFixed(1)}% (n=${r.saliency_episodes})`))));
 }
 
 async function study(name) {
@@ -220,7 +223,11 @@ async function episode(trialId) {
     setTimeout(show, 0);
   }
   const res = ep.result || {};
-  view(el("h2", {}, "Episode " + trialId), el("p", {}, `any-step success: ${label(res.success_any)}, ` +
+  const sal = ep.saliency ? Object.entries(ep.saliency.mass_in_objects).map(([k, v]) =>
+    `${k} frames ${(100 * v).toFixed(1)}%`).join(", ") : null;
+  view(el("h2", {}, "Episode " + trialId),
+    el("p", { id: "saliency-summary" }, sal ? "saliency mass inside the task objects: " + sal :
+      "no saliency computed (pcd saliency STORE)"), el("p", {}, `any-step success: ${label(res.success_any)}, ` +
     `final-step success: ${label(res.success_final)}, steps: ${label(res.steps)}, mask failures: ${label(res.mask_failures)}`),
     ...(blocks.length ? blocks : [el("p", { class: "muted" }, "no frames saved for this trial (sweep save_frames: true)")]),
     el("h3", {}, "trial"), spec);

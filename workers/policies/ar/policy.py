@@ -70,5 +70,16 @@ class ARPolicy:
             prefix = np.concatenate([prefix, logits.argmax(-1)[:, None]], axis=1)
         return np.stack(probs, axis=1)
 
+    def action_scores(self, images: torch.Tensor, obs_batch: list[Observation], instruction: str,
+                      action: np.ndarray | None = None, seed: int = 0) -> torch.Tensor:
+        """Differentiable in ``images`` (float [B, H, W, 3], 0..255): the log-probability of each dim's
+        token of ``action`` (default: the greedy action), teacher-forced: [B, D] (saliency)."""
+        _, proprio, words = obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words)
+        if action is None:
+            action = self.tokens_to_action(self.action_distribution(obs_batch[:1], instruction)[0].argmax(-1))
+        tokens = torch.from_numpy(action_to_tokens(np.asarray(action), self.num_bins))[None].expand(len(obs_batch), -1)
+        logits = self.net.teacher_forced_logits(self.net.encode(images, proprio, words), tokens)
+        return torch.log_softmax(logits, -1).gather(-1, tokens[..., None])[..., 0]
+
     def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray:
         return tokens_to_values(tokens, self.num_bins).astype(np.float32)

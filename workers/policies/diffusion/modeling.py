@@ -56,7 +56,6 @@ class DiffusionPolicyNet(nn.Module):
         noisy = a.sqrt() * actions + (1 - a).sqrt() * noise
         return ((self.eps(noisy, t, context) - noise) ** 2).mean()
 
-    @torch.no_grad()
     def sample(self, context: torch.Tensor, noise: torch.Tensor, context_uncond: torch.Tensor | None = None,
                guidance: float = 1.0, guidance_start: int = 0) -> torch.Tensor:
         """DDIM from ``noise`` [B, H, D]. With ``context_uncond``, from sampling step

@@ -36,6 +36,7 @@ class DiffusionPolicy:
     def _context(self, obs_batch: list[Observation], instruction) -> torch.Tensor:
         return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
 
+    @torch.no_grad()
     def sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
         """One encoder pass over every image of every request and one batched DDIM run over all
         noises; request i gets [B_i, n_i, H, D] with its own seeded, paired noises."""
@@ -47,6 +48,7 @@ class DiffusionPolicy:
         """[B, n, H, D] action chunks; every observation gets the *same* n noises (paired samples)."""
         return self.sample_many([SampleRequest(obs_batch, instruction, n, seed)])[0]
 
+    @torch.no_grad()
     def sample_guided(self, obs: Observation, masked: Observation, instruction: str, n: int, seed: int,
                       guidance: float, start: int) -> np.ndarray:
         """White box for the CFG baseline: [n, H, D] with the masked image as the unconditional."""
@@ -55,3 +57,11 @@ class DiffusionPolicy:
         noise = paired_noise(1, n, seed, self.cfg.horizon, self.cfg.action_dim)
         x = self.net.sample(c, noise, context_uncond=u, guidance=guidance, guidance_start=start)
         return x.numpy()
+
+    def action_scores(self, images: torch.Tensor, obs_batch: list[Observation], instruction: str,
+                      action: np.ndarray | None = None, seed: int = 0) -> torch.Tensor:
+        """Differentiable in ``images`` (float [B, H, W, 3], 0..255): the first denoised action [B, D]
+        from the seeded noise (saliency; ``action`` is not needed: the sample is a function of the image)."""
+        _, proprio, words = obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words)
+        noise = paired_noise(len(obs_batch), 1, seed, self.cfg.horizon, self.cfg.action_dim)
+        return self.net.sample(self.net.encode(images, proprio, words), noise)[:, 0]

@@ -3,7 +3,8 @@
 ``prefix`` runs the vision tower and the prefix model once per image and returns its KV cache;
 ``sample`` repeats that cache to as many rows as there are noises (``rows``: which prefix each
 noise belongs to), so the 2N samples PCD needs cost one image encoding per image. Guidance (the
-CFG baseline) mixes the velocities of two prefixes: v = v_u + w (v_c - v_u).
+CFG baseline) mixes the velocities of two prefixes: v = v_u + w (v_c - v_u). Neither turns
+gradients off (saliency differentiates through them): the policy wraps them in ``torch.no_grad``.
 """
 
 from __future__ import annotations
@@ -44,7 +45,6 @@ class FlowPolicyNet(nn.Module):
         out = self.pi0(state=proprio, noise=noise, timestep=t, actions=actions, **self.inputs(images, words))
         return out.loss
 
-    @torch.no_grad()
     def prefix(self, images, words):
         """(KV cache, attention mask) of the image + instruction prefix, one row per image."""
         inp = self.inputs(images, words)
@@ -61,7 +61,6 @@ class FlowPolicyNet(nn.Module):
         cache.crop(length - cache.get_seq_length())  # keep the prefix only
         return out.logits
 
-    @torch.no_grad()
     def sample(self, prefix, proprio, rows: torch.Tensor, noise: torch.Tensor, uncond_rows: torch.Tensor | None = None,
                guidance: float = 1.0, guidance_start: int = 0) -> torch.Tensor:
         """Euler integration from t=1 (noise [R, H, D]) to t=0; noise r uses prefix row ``rows[r]``.

@@ -33,6 +33,7 @@ class FlowPolicy:
     def _tensors(self, obs_batch: list[Observation], instructions):
         return obs_tensors(obs_batch, instructions, self.cfg.vocab_size, self.cfg.max_words)
 
+    @torch.no_grad()
     def sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
         """One vision + prefix pass over every image of every request, one batched Euler integration
         over all noises; request i gets [B_i, n_i, H, D] with its own seeded, paired noises."""
@@ -45,6 +46,7 @@ class FlowPolicy:
         """[B, n, H, D] action chunks; every observation gets the *same* n noises (paired samples)."""
         return self.sample_many([SampleRequest(obs_batch, instruction, n, seed)])[0]
 
+    @torch.no_grad()
     def sample_guided(self, obs: Observation, masked: Observation, instruction: str, n: int, seed: int,
                       guidance: float, start: int) -> np.ndarray:
         """White box for the CFG baseline: [n, H, D], the masked image's prefix as the unconditional."""
@@ -54,3 +56,12 @@ class FlowPolicy:
         x = self.net.sample(prefix, proprio, torch.zeros(n, dtype=torch.long), noise,
                             uncond_rows=torch.ones(n, dtype=torch.long), guidance=guidance, guidance_start=start)
         return x.numpy()
+
+    def action_scores(self, images: torch.Tensor, obs_batch: list[Observation], instruction: str,
+                      action: np.ndarray | None = None, seed: int = 0) -> torch.Tensor:
+        """Differentiable in ``images`` (float [B, H, W, 3], 0..255): the first action [B, D] integrated
+        from the seeded noise (saliency)."""
+        _, proprio, words = self._tensors(obs_batch, instruction)
+        b = len(obs_batch)
+        noise = paired_noise(b, 1, seed, self.cfg.horizon, self.cfg.action_dim)
+        return self.net.sample(self.net.prefix(images, words), proprio, torch.arange(b), noise)[:, 0]

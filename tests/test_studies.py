@@ -1,0 +1,48 @@
+"""Every study config (configs/studies/) validates at both scales, and all of them run at smoke scale
+into one store (real ManiSkill episodes with the shipped multi-task policies, local Ray), after which
+`pcd report` writes every study's table and plots and the dashboard's summary lists them all."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from orchestrator.config import load_config
+from orchestrator.studies import STUDIES
+from tests.conftest import ROOT
+
+CONFIGS = sorted((ROOT / "configs" / "studies").glob("*.yaml"))
+
+
+def test_every_study_kind_has_a_config_that_validates_at_both_scales():
+    kinds = set()
+    for path in CONFIGS:
+        full, smoke = load_config(path), load_config(path, scale="smoke")
+        kinds.add(full.study)
+        assert smoke.episodes < full.episodes or smoke.episodes == 1, path.name
+        assert Path(smoke.store).name.endswith("-smoke.sqlite") and smoke.study == full.study
+    assert kinds == set(STUDIES.names())
+
+
+@pytest.mark.e2e
+@pytest.mark.sim
+def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
+    store = tmp_path / "studies.sqlite"
+    for path in CONFIGS:
+        run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(path), "--scale", "smoke",
+                              "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True, text=True,
+                             timeout=900)
+        assert run.returncode == 0, (path.name, run.stdout[-2000:], run.stderr[-3000:])
+    out = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(store), "--out", str(tmp_path / "r")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    from dashboards.app import Dashboard
+
+    summary = Dashboard(store).summary()
+    assert {s["study"] for s in summary["studies"]} == set(STUDIES.names())
+    assert all(s["counts"] == {"ok": s["total"]} for s in summary["studies"]), summary["studies"]
+    for s in summary["studies"]:
+        md = (tmp_path / "r" / f"{s['name']}.md").read_text()
+        assert md.count("\n| ") >= 2, s["name"]  # a header and at least one cell
+        assert (tmp_path / "r" / f"{s['name']}.svg").is_file()
