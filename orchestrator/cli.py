@@ -93,7 +93,8 @@ def _cmd_train(args) -> int:
     train = trainers[args.family]
     out = args.out or f"checkpoints/{args.family}_pick_cube"
     summary = train(TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed,
-                                threads=args.threads, batch_size=args.batch_size))
+                                threads=args.threads, batch_size=args.batch_size,
+                                cameras=tuple(args.cameras.split(","))))
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
     return 0
@@ -178,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--threads", type=int, default=2)
     s.add_argument("--batch-size", type=int, default=64)
+    s.add_argument("--cameras", default="base_camera",
+                   help="views the policy sees, comma-separated (base_camera,hand_camera: multi-view)")
     s.set_defaults(func=_cmd_train)
     s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
     s.add_argument("checkpoint")

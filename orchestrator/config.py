@@ -26,8 +26,8 @@ from workers.runtime import PROJECT_ROOT
 
 # Task name -> whether it takes scene shifts. Kept in step with workers.simulators.tasks by a test, so
 # that validating a config never has to import the simulator.
-KNOWN_TASKS = {"pick_cube": False, "move_near": True, "stack_cube": True, "put_on_plate": True,
-               "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": False,
+KNOWN_TASKS = {"pick_cube": False, "move_near": True, "move_near_wrist": True, "stack_cube": True,
+               "put_on_plate": True, "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": False,
                "bridge_eggplant_basket": False, "bridge_stack_cube": False, "bridge_spoon_towel": False}
 
 

@@ -63,4 +63,6 @@ _register("beta", Study("beta-masking (share of the mask left out)", "beta", "be
 _register("multi_object", Study("Multi-object masking strategies", "strategy", "strategy"))
 _register("distractors", Study("Distractors", "shift", "scene", series=("policy", "method")))
 _register("shifts", Study("Shift factors vs the training scenes", "shift", "scene", series=("policy", "method")))
+_register("multiview", Study("Single-view vs multi-view (base + wrist camera) policies", "policy", "policy",
+                             series=("method",)))
 _register("overhead", Study("Computational overhead per decision", "method", "method", plot="overhead"))

@@ -25,14 +25,29 @@ def dry_run(cfg: SweepConfig, sample: int = 5) -> str:
     return "\n".join(lines)
 
 
+def cpus_needed(cfg: SweepConfig) -> float:
+    r = cfg.resources
+    return r.simulators * r.simulator_cpus + len(cfg.policies) * r.policy_cpus + r.masker_cpus
+
+
 def init_ray(cfg: SweepConfig) -> None:
+    import math
+
     import ray
 
     if os.environ.get("RAY_ADDRESS"):  # inside `ray job submit` or pointed at a cluster
         ray.init(address=os.environ["RAY_ADDRESS"], log_to_driver=False)
+        total = ray.cluster_resources().get("CPU", 0)
+        if total < cpus_needed(cfg):
+            print(f"warning: the sweep's actors ask for {cpus_needed(cfg):g} CPUs, the cluster has {total:g} now; "
+                  f"simulator workers wait until an autoscaler adds nodes", file=sys.stderr)
         return
     r = cfg.resources
-    ray.init(address="local", num_cpus=os.cpu_count() or 2, include_dashboard=False, log_to_driver=False,
+    # Ray's CPUs are logical. Locally, give it at least what the actors ask for (each runs one thread):
+    # several policy replicas on a 2-core machine then share the cores instead of leaving a simulator
+    # worker unplaceable for ever.
+    num_cpus = max(os.cpu_count() or 2, math.ceil(cpus_needed(cfg)))
+    ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False,
              resources={"simulator": r.simulators, "policy": len(cfg.policies), "masker": 1},
              _node_ip_address="127.0.0.1")
 

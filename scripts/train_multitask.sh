@@ -14,8 +14,8 @@ train() {  # family steps
   pcd train --family "$1" --demos "$DEMOS" --out "checkpoints/$1_multitask" --steps "$2" --seed 0 --threads "${THREADS:-1}"
 }
 if [ "${PARALLEL:-0}" = 1 ]; then
-  train flow 3000 & train ar 4000 & wait
+  train flow 3000 & train ar 7000 & wait
   train diffusion 4000
 else
-  train flow 3000; train ar 4000; train diffusion 4000
+  train flow 3000; train ar 7000; train diffusion 4000
 fi

@@ -82,7 +82,10 @@ def _obs(seed, step=0):
                        proprio=rng.normal(size=5).astype(np.float32), step=step)
 
 
-def _checkpoint(family, path):
+def _checkpoint(family, path, cameras=None):
+    """A random-weight checkpoint of ``family``'s small test config (optionally seeing ``cameras``)."""
+    from dataclasses import replace
+
     from tests.test_flow_policy import SMALL as FLOW
     from tests.test_policy import SMALL as AR
     from tests.test_policy import SMALL_DIFF as DIFF
@@ -92,6 +95,8 @@ def _checkpoint(family, path):
 
     nets = {"ar": (AR, ARPolicyNet), "diffusion": (DIFF, DiffusionPolicyNet), "flow": (FLOW, FlowPolicyNet)}
     cfg, net_cls = nets[family]
+    if cameras is not None:
+        cfg = replace(cfg, cameras=tuple(cameras))
     torch.manual_seed(0)
     write_checkpoint(path, family, cfg.to_dict(), net_cls(cfg).state_dict(), {"note": "random weights (test)"})
     return str(path)

@@ -1,6 +1,7 @@
 """End to end through the `pcd` CLI in a subprocess: real ManiSkill episodes, the shipped policy,
 GT masks, PCD decoding, a local Ray cluster, SQLite; then a re-run that has nothing left to do."""
 
+import json
 import sqlite3
 import subprocess
 import sys
@@ -63,8 +64,6 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     assert sal.returncode == 0 and "saliency for 2 episodes" in sal.stdout, sal.stderr[-2000:]
     sidecars = sorted((tmp_path / "tiny.artifacts").glob("*.saliency.json"))
     assert len(sidecars) == 2
-    import json
-
     share = json.loads(sidecars[0].read_text())["mass_in_objects"]["original"]
     assert 0 < share < 1
     with np.load(str(sidecars[0]).replace(".json", ".npz")) as d:
@@ -154,3 +153,34 @@ def test_weight_loading_stages_run_in_a_sweep(tmp_path):
     cfg.write_text(missing)
     bad = pcd("sweep", str(cfg))
     assert bad.returncode == 2 and "inpainter 'lama' needs masker_options.lama.lama_path" in bad.stderr
+
+
+def test_a_remote_policy_served_with_the_openpi_protocol_runs_in_a_sweep(tmp_path):
+    """`pcd serve`'s server (in this process, on loopback) behind a sweep's policy replica: the same
+    episodes as the local checkpoint gives, since the protocol only moves the numbers."""
+    from workers.policies import load_policy
+    from workers.remote.server import PolicyServer, serve_in_thread
+
+    server = PolicyServer(load_policy("ar", str(CHECKPOINT)), port=0)
+    stop = serve_in_thread(server)
+    try:
+        rows = {}
+        for name, ckpt in (("remote", f"ws://127.0.0.1:{server.port}"), ("local", CHECKPOINT)):
+            cfg, store = tmp_path / f"{name}.yaml", tmp_path / f"{name}.sqlite"
+            cfg.write_text(textwrap.dedent(f"""
+                name: {name}
+                store: {store}
+                tasks: [pick_cube]
+                policies: {{ar: "{ckpt}"}}
+                grid: {{method: [base, pcd], alpha: [1.0]}}
+                episodes: 1
+                tracking: {{wandb: "off"}}
+            """))
+            res = pcd("sweep", str(cfg))
+            assert res.returncode == 0, res.stderr[-3000:]
+            got = sqlite3.connect(store).execute("SELECT spec, result FROM trials WHERE status='ok'").fetchall()
+            rows[name] = sorted((json.loads(s)["method"], json.loads(r)["success_any"], json.loads(r)["changed_dims"])
+                                for s, r in got)
+        assert len(rows["remote"]) == 2 and rows["remote"] == rows["local"]
+    finally:
+        stop()

@@ -55,6 +55,10 @@ class Track2MaskConfig:
 
 
 class Track2Mask:
+    """Every camera of the observation is a view with its own annotation and tracker (multi-view
+    PCD masks and inpaints each view). A view where no task object is visible is not a failure: a
+    step is ``ok`` when at least one view has a non-empty mask, and views without one pass unmasked."""
+
     def __init__(self, cfg: Track2MaskConfig = Track2MaskConfig()):
         self.cfg = cfg
         self.tracker = TRACKERS.get(cfg.tracker)(**cfg.tracker_options)
@@ -64,46 +68,54 @@ class Track2Mask:
     def reset(self, first_obs: Observation, instruction: str, objects: tuple[str, ...],
               subtasks: tuple[tuple[str, ...], ...] = ()) -> None:
         t0 = time.perf_counter()
-        self.camera = next(iter(first_obs.images))
+        self.cameras = tuple(first_obs.images)
+        self.camera = self.cameras[0]  # the main view (annotated first: single-view runs are unchanged)
         self.rng = np.random.default_rng(self.cfg.seed)
         self.direction = float(self.rng.uniform(0, 2 * np.pi))
-        found = self.annotate(first_obs, self.camera, objects, self.rng, **self.cfg.annotator_options)
-        self.found = {noun: ann for noun, ann in found.items() if ann is not None}
-        self.missing = tuple(n for n in objects if n not in self.found)
+        self.views: dict[str, tuple] = {}
+        for cam in self.cameras:
+            found = self.annotate(first_obs, cam, objects, self.rng, **self.cfg.annotator_options)
+            found = {noun: ann for noun, ann in found.items() if ann is not None}
+            tracker = self.tracker if cam == self.camera else TRACKERS.get(self.cfg.tracker)(**self.cfg.tracker_options)
+            if found:
+                tracker.reset(first_obs, cam, found)
+            self.views[cam] = (tracker, found)
+        self.found = self.views[self.camera][1]
+        seen = {noun for _, found in self.views.values() for noun in found}
+        self.missing = tuple(n for n in objects if n not in seen)
         self.strategy = StrategyState(self.cfg.strategy, tuple(objects), subtasks)
-        if self.found:
-            self.tracker.reset(first_obs, self.camera, self.found)
         self.reset_ms = 1e3 * (time.perf_counter() - t0)
 
-    def object_masks(self, obs: Observation) -> dict[str, np.ndarray]:
-        return self.tracker.track(obs) if self.found else {}
-
-    def combine(self, obs: Observation, masks: dict[str, np.ndarray]) -> np.ndarray:
-        h, w = obs.images[self.camera].shape[:2]
-        self.strategy.update(float(obs.proprio[3]))
+    def combine(self, obs: Observation, masks: dict[str, np.ndarray], camera: str) -> np.ndarray:
+        h, w = obs.images[camera].shape[:2]
         out = np.zeros((h, w), bool)
         for noun in self.strategy.active():
             if noun in masks:
                 m = exclude_fraction(masks[noun], self.cfg.beta, self.cfg.beta_scheme, self.direction, self.rng)
                 out |= dilate(m, self.cfg.dilation)
-        if obs.robot_ids and self.camera in obs.segmentation:
-            out &= ~np.isin(obs.segmentation[self.camera], obs.robot_ids)  # the robot is never masked
+        if obs.robot_ids and camera in obs.segmentation:
+            out &= ~np.isin(obs.segmentation[camera], obs.robot_ids)  # the robot is never masked
         return out
 
     def mask(self, obs: Observation) -> MaskResult:
-        t0 = time.perf_counter()
-        masks = self.object_masks(obs)
-        t1 = time.perf_counter()
-        mask = self.combine(obs, masks)
-        t2 = time.perf_counter()
-        ok = bool(mask.any())
-        image = obs.images[self.camera]
-        masked = self.inpaint(image, mask) if ok else image
-        t3 = time.perf_counter()
-        timings = {"track_ms": 1e3 * (t1 - t0), "post_ms": 1e3 * (t2 - t1), "inpaint_ms": 1e3 * (t3 - t2)}
+        timings = {"track_ms": 0.0, "post_ms": 0.0, "inpaint_ms": 0.0}
+        self.strategy.update(float(obs.proprio[3]))
+        images, masks = dict(obs.images), {}
+        for cam, (tracker, found) in self.views.items():
+            t0 = time.perf_counter()
+            tracked = tracker.track(obs) if found else {}
+            t1 = time.perf_counter()
+            masks[cam] = self.combine(obs, tracked, cam)
+            t2 = time.perf_counter()
+            if masks[cam].any():
+                images[cam] = self.inpaint(obs.images[cam], masks[cam])
+            t3 = time.perf_counter()
+            for key, ms in (("track_ms", t1 - t0), ("post_ms", t2 - t1), ("inpaint_ms", t3 - t2)):
+                timings[key] += 1e3 * ms
         if obs.step == 0:
             timings["annotate_ms"] = self.reset_ms
-        return MaskResult(obs.with_images({**obs.images, self.camera: masked}), {self.camera: mask}, ok, timings)
+        ok = any(m.any() for m in masks.values())
+        return MaskResult(obs.with_images(images), masks, ok, timings)
 
 
 @MASKERS.register("track2mask")

@@ -123,16 +123,18 @@ def split_samples(x: np.ndarray, requests: list[SampleRequest]) -> list[np.ndarr
     return out
 
 
-def obs_tensors(obs_batch: list[Observation], instruction: str | list[str], vocab_size: int, max_words: int,
-                camera: str = "base_camera"):
-    """(images uint8 [B, H, W, 3], proprio float32 [B, P], words int64 [B, L]) for the encoders;
-    ``instruction`` is one string for the batch or one per observation."""
+def obs_tensors(obs_batch: list[Observation], instruction: str | list[str], cfg):
+    """(images uint8 [B, H, W, 3] or [B, V, H, W, 3] for V views, proprio float32 [B, P], words int64
+    [B, L]) for the encoders; ``instruction`` is one string for the batch or one per observation;
+    ``cfg``: the policy config (vocab_size, max_words, cameras)."""
     import torch
 
+    from workers.policies.cameras import view_images
     from workers.policies.tokenizer import tokenize
 
-    images = torch.from_numpy(np.stack([o.images[camera] for o in obs_batch]))
+    images = view_images(obs_batch, cfg.cameras)
     proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))
+    vocab_size, max_words = cfg.vocab_size, cfg.max_words
     if isinstance(instruction, str):
         words = torch.from_numpy(tokenize(instruction, vocab_size, max_words))[None].expand(len(obs_batch), -1)
     else:

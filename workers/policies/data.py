@@ -27,14 +27,22 @@ def demo_files(directories: str | Path | list) -> list[Path]:
     return files
 
 
-def load_demos(directories: str | Path | list) -> dict[str, np.ndarray]:
+def load_demos(directories: str | Path | list, cameras: tuple[str, ...] = ("base_camera",)) -> dict[str, np.ndarray]:
+    """Frames of every demo; ``images`` is [N, H, W, 3], or [N, V, H, W, 3] for several ``cameras``
+    (the first is the recording's main view, ``images``; the others its ``images_<camera>``)."""
     files = demo_files(directories)
     parts = {"images": [], "proprio": [], "actions": [], "words": [], "episode": []}
     for i, f in enumerate(files):
         with np.load(f) as d:
             n = len(d["actions"])
             parts["episode"].append(np.full(n, i, dtype=np.int64))
-            parts["images"].append(d["images"])
+            if len(cameras) == 1:
+                parts["images"].append(d["images"])
+            else:
+                missing = [c for c in cameras[1:] if f"images_{c}" not in d.files]
+                if missing:
+                    raise FileNotFoundError(f"{f} has no views {missing} (record a task that has them, e.g. *_wrist)")
+                parts["images"].append(np.stack([d["images"], *(d[f"images_{c}"] for c in cameras[1:])], axis=1))
             parts["proprio"].append(d["proprio"])
             parts["actions"].append(d["actions"])
             parts["words"].append(np.repeat(tokenize(str(d["instruction"]))[None], n, axis=0))
@@ -49,16 +57,25 @@ def start_training(cfg) -> tuple[torch.Generator, dict]:
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     gen = torch.Generator().manual_seed(cfg.seed)
-    data = load_demos(cfg.demos)
+    data = load_demos(cfg.demos, tuple(cfg.cameras))
     data["images"] = torch.from_numpy(data["images"])
     data["proprio"] = torch.from_numpy(data["proprio"].astype(np.float32))
     data["words"] = torch.from_numpy(data["words"])
     return gen, data
 
 
+def shape_of(data: dict, cfg) -> dict:
+    """The model-config fields the demos decide: image size, proprio size, the views."""
+    return {"image_size": int(data["images"].shape[-2]), "proprio_dim": int(data["proprio"].shape[1]),
+            "cameras": tuple(cfg.cameras)}
+
+
 def random_shift(images: torch.Tensor, shift: int, gen: torch.Generator) -> torch.Tensor:
     if shift == 0:
         return images
+    if images.ndim == 5:  # views: each view of an item gets its own shift
+        b, v = images.shape[:2]
+        return random_shift(images.reshape(b * v, *images.shape[2:]), shift, gen).reshape(images.shape)
     b, h, w, _ = images.shape
     padded = F.pad(images.permute(0, 3, 1, 2).float(), (shift,) * 4, mode="replicate")
     offs = torch.randint(0, 2 * shift + 1, (b, 2), generator=gen)

@@ -25,7 +25,8 @@ class SpatialSoftmax(nn.Module):
 
 
 def attach_obs_encoder(net: nn.Module, channels: int, keypoints: int, proprio_dim: int, vocab_size: int,
-                       width: int) -> None:
+                       width: int, views: int = 1) -> None:
+    """One CNN shared by all ``views`` (each view's keypoints are concatenated)."""
     c = channels
     net.encoder = nn.Sequential(
         nn.Conv2d(3, c // 2, 5, stride=2, padding=2), nn.GELU(),
@@ -36,11 +37,15 @@ def attach_obs_encoder(net: nn.Module, channels: int, keypoints: int, proprio_di
     )
     net.proprio = nn.Sequential(nn.Linear(proprio_dim, 64), nn.GELU())
     net.words = nn.EmbeddingBag(vocab_size, 64, mode="mean", padding_idx=0)
-    net.context = nn.Sequential(nn.Linear(2 * keypoints + 128, width), nn.GELU(), nn.Linear(width, width))
+    net.context = nn.Sequential(nn.Linear(2 * keypoints * views + 128, width), nn.GELU(), nn.Linear(width, width))
 
 
 def encode_obs(net: nn.Module, images: torch.Tensor, proprio: torch.Tensor, words: torch.Tensor) -> torch.Tensor:
-    """images uint8 [B, H, W, 3], proprio [B, P], words [B, L] -> context [B, width]."""
-    x = images.permute(0, 3, 1, 2).float() / 127.5 - 1.0
-    feats = torch.cat([net.encoder(x), net.proprio(proprio), net.words(words)], dim=1)
+    """images [B, H, W, 3] or [B, V, H, W, 3] (uint8 or float, 0..255), proprio [B, P], words [B, L]
+    -> context [B, width]."""
+    b = images.shape[0]
+    flat = images.reshape(-1, *images.shape[-3:])  # [B * V, H, W, 3]
+    x = flat.permute(0, 3, 1, 2).float() / 127.5 - 1.0
+    keypoints = net.encoder(x).reshape(b, -1)
+    feats = torch.cat([keypoints, net.proprio(proprio), net.words(words)], dim=1)
     return net.context(feats)

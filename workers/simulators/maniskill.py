@@ -66,15 +66,15 @@ class ManiSkillSimulator:
         return objects, tuple(sorted(robot))
 
     def _observation(self, raw) -> Observation:
-        cam = raw["sensor_data"][self.task.camera]
+        sensors = raw["sensor_data"]
         tcp = _np(self.unwrapped.agent.tcp.pose.p)[0]
         qpos = _np(raw["agent"]["qpos"])[0]
         proprio = np.concatenate([tcp, [qpos[-2] + qpos[-1]], [self._t / self.max_steps]]).astype(np.float32)
         return Observation(
-            images={self.task.camera: _np(cam["rgb"])[0].astype(np.uint8)},
+            images={c: _np(sensors[c]["rgb"])[0].astype(np.uint8) for c in self.task.cameras},
             proprio=proprio,
             step=self._t,
-            segmentation={self.task.camera: _np(cam["segmentation"])[0, ..., 0].astype(np.int32)},
+            segmentation={c: _np(sensors[c]["segmentation"])[0, ..., 0].astype(np.int32) for c in self.task.cameras},
             object_ids=self._object_ids,
             robot_ids=self._robot_ids,
         )

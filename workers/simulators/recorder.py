@@ -6,6 +6,8 @@ episode, so parallel recorders need no shared writer and a rename makes each fil
 | key | dtype, shape | what |
 | --- | --- | --- |
 | images | uint8 [T, H, W, 3] | the policy camera's RGB |
+| images_<camera> | uint8 [T, H, W, 3] | each further view's RGB (multi-view tasks, e.g. images_hand_camera) |
+| masks_<camera> | bool [T, K, H, W] | that view's ground-truth masks |
 | masks | bool [T, K, H, W] | ground-truth mask of each task object (``mask_names`` order) |
 | mask_names | str [K] | task-object nouns, as in the instruction |
 | proprio | float32 [T, 5] | TCP xyz, gripper width, t / max_steps |
@@ -52,12 +54,16 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
     obs = sim.reset(seed)
     act = sim.expert()
     frames, proprio, actions, masks = [], [], [], []
+    extra = {c: ([], []) for c in sim.task.extra_cameras}
     cam = sim.task.camera
     nouns = list(sim.task_objects)
     for t in range(sim.max_steps):
         label = act(obs, t)
         frames.append(obs.images[cam])
         masks.append(np.stack([np.isin(obs.segmentation[cam], obs.object_ids[n]) for n in nouns]))
+        for c, (imgs, ms) in extra.items():
+            imgs.append(obs.images[c])
+            ms.append(np.stack([np.isin(obs.segmentation[c], obs.object_ids[n]) for n in nouns]))
         proprio.append(obs.proprio)
         actions.append(label)
         executed = label.copy()
@@ -67,7 +73,9 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
             break
     if not success:  # kept only if the task is still solved at the last step
         return None
-    return dict(images=np.stack(frames), masks=np.stack(masks), mask_names=np.array(nouns),
+    views = {f"{kind}_{c}": np.stack(v) for c, (imgs, ms) in extra.items() for kind, v in (("images", imgs),
+                                                                                           ("masks", ms))}
+    return dict(images=np.stack(frames), masks=np.stack(masks), mask_names=np.array(nouns), **views,
                 proprio=np.stack(proprio), actions=np.stack(actions), seed=np.int64(seed),
                 instruction=np.str_(sim.instruction), task=np.str_(sim.task.name), shift=np.str_(sim.shift),
                 scene=np.str_(scene_json(sim)))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from workers.policies.cameras import check_cameras
+
 
 @dataclass(frozen=True)
 class ARPolicyConfig:
@@ -19,11 +21,13 @@ class ARPolicyConfig:
     proprio_dim: int = 5
     vocab_size: int = 1024
     max_words: int = 16
+    cameras: tuple[str, ...] = ("base_camera",)  # the views it sees; more than one = multi-view
     channels: int = 32
     keypoints: int = 32
     width: int = 256
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "cameras", check_cameras(self.cameras))
         for name in ("image_size", "num_dims", "num_bins", "proprio_dim", "vocab_size", "channels",
                      "keypoints", "width"):
             if getattr(self, name) <= 0:

@@ -14,7 +14,8 @@ class ARPolicyNet(nn.Module):
     def __init__(self, cfg: ARPolicyConfig):
         super().__init__()
         self.cfg = cfg
-        attach_obs_encoder(self, cfg.channels, cfg.keypoints, cfg.proprio_dim, cfg.vocab_size, cfg.width)
+        attach_obs_encoder(self, cfg.channels, cfg.keypoints, cfg.proprio_dim, cfg.vocab_size, cfg.width,
+                           views=len(cfg.cameras))
         self.dim_embed = nn.Embedding(cfg.num_dims, cfg.width)
         self.token_embed = nn.Embedding(cfg.num_dims * cfg.num_bins, cfg.width)
         self.head = nn.Sequential(nn.GELU(), nn.Linear(cfg.width, cfg.width), nn.GELU(),

@@ -11,6 +11,7 @@ import torch
 from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.base import load_net, obs_tensors
+from workers.policies.cameras import with_main_view
 from workers.simulators.base import Observation
 
 FAMILY = "ar"
@@ -45,7 +46,7 @@ class ARPolicy:
 
     @torch.no_grad()
     def encode(self, obs_batch: list[Observation], instruction: str | list[str]) -> torch.Tensor:
-        return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
+        return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg))
 
     row_instructions = True  # session() takes one instruction per observation (batched decisions)
 
@@ -74,11 +75,12 @@ class ARPolicy:
                       action: np.ndarray | None = None, seed: int = 0) -> torch.Tensor:
         """Differentiable in ``images`` (float [B, H, W, 3], 0..255): the log-probability of each dim's
         token of ``action`` (default: the greedy action), teacher-forced: [B, D] (saliency)."""
-        _, proprio, words = obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words)
+        _, proprio, words = obs_tensors(obs_batch, instruction, self.cfg)
         if action is None:
             action = self.tokens_to_action(self.action_distribution(obs_batch[:1], instruction)[0].argmax(-1))
         tokens = torch.from_numpy(action_to_tokens(np.asarray(action), self.num_bins))[None].expand(len(obs_batch), -1)
-        logits = self.net.teacher_forced_logits(self.net.encode(images, proprio, words), tokens)
+        views = with_main_view(images, obs_batch, self.cfg.cameras)
+        logits = self.net.teacher_forced_logits(self.net.encode(views, proprio, words), tokens)
         return torch.log_softmax(logits, -1).gather(-1, tokens[..., None])[..., 0]
 
     def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray:

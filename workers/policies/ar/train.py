@@ -15,7 +15,7 @@ from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.ar.policy import FAMILY, action_to_tokens
 from workers.policies.base import write_checkpoint
-from workers.policies.data import fit, random_shift, start_training
+from workers.policies.data import fit, random_shift, shape_of, start_training
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,7 @@ class TrainConfig:
     sigma_bins: float = 2.0
     shift: int = 4
     log_every: int = 200
+    cameras: tuple[str, ...] = ("base_camera",)  # several = a multi-view policy (demos must have the views)
 
 
 def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:
@@ -41,7 +42,7 @@ def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Ten
 
 def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:
     gen, data = start_training(cfg)
-    model_cfg = model_cfg or ARPolicyConfig(image_size=data["images"].shape[1], proprio_dim=data["proprio"].shape[1])
+    model_cfg = model_cfg or ARPolicyConfig(**shape_of(data, cfg))
     net = ARPolicyNet(model_cfg)
     images, proprio, words = data["images"], data["proprio"], data["words"]
     tokens = torch.from_numpy(action_to_tokens(data["actions"], model_cfg.num_bins))

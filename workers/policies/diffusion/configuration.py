@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from workers.policies.cameras import check_cameras
+
 
 @dataclass(frozen=True)
 class DiffusionPolicyConfig:
@@ -16,6 +18,7 @@ class DiffusionPolicyConfig:
     proprio_dim: int = 5
     vocab_size: int = 1024
     max_words: int = 16
+    cameras: tuple[str, ...] = ("base_camera",)  # the views it sees; more than one = multi-view
     channels: int = 32
     keypoints: int = 32
     width: int = 256
@@ -23,8 +26,9 @@ class DiffusionPolicyConfig:
     sample_steps: int = 10
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "cameras", check_cameras(self.cameras))
         for name, value in asdict(self).items():
-            if value <= 0:
+            if name != "cameras" and value <= 0:
                 raise ValueError(f"DiffusionPolicyConfig.{name} must be > 0, got {value!r}")
         if self.sample_steps > self.train_steps:
             raise ValueError("sample_steps must not exceed train_steps")

@@ -32,7 +32,8 @@ class DiffusionPolicyNet(nn.Module):
     def __init__(self, cfg: DiffusionPolicyConfig):
         super().__init__()
         self.cfg = cfg
-        attach_obs_encoder(self, cfg.channels, cfg.keypoints, cfg.proprio_dim, cfg.vocab_size, cfg.width)
+        attach_obs_encoder(self, cfg.channels, cfg.keypoints, cfg.proprio_dim, cfg.vocab_size, cfg.width,
+                           views=len(cfg.cameras))
         flat = cfg.horizon * cfg.action_dim
         self.denoiser = nn.Sequential(
             nn.Linear(flat + cfg.width + 64, 512), nn.GELU(), nn.Linear(512, 512), nn.GELU(),

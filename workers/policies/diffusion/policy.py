@@ -14,6 +14,7 @@ import numpy as np
 import torch
 
 from workers.policies.base import SampleRequest, flatten_requests, load_net, obs_tensors, paired_noise, split_samples
+from workers.policies.cameras import with_main_view
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.diffusion.modeling import DiffusionPolicyNet
 from workers.simulators.base import Observation
@@ -34,7 +35,7 @@ class DiffusionPolicy:
 
     @torch.no_grad()
     def _context(self, obs_batch: list[Observation], instruction) -> torch.Tensor:
-        return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words))
+        return self.net.encode(*obs_tensors(obs_batch, instruction, self.cfg))
 
     @torch.no_grad()
     def sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
@@ -62,6 +63,7 @@ class DiffusionPolicy:
                       action: np.ndarray | None = None, seed: int = 0) -> torch.Tensor:
         """Differentiable in ``images`` (float [B, H, W, 3], 0..255): the first denoised action [B, D]
         from the seeded noise (saliency; ``action`` is not needed: the sample is a function of the image)."""
-        _, proprio, words = obs_tensors(obs_batch, instruction, self.cfg.vocab_size, self.cfg.max_words)
+        _, proprio, words = obs_tensors(obs_batch, instruction, self.cfg)
         noise = paired_noise(len(obs_batch), 1, seed, self.cfg.horizon, self.cfg.action_dim)
-        return self.net.sample(self.net.encode(images, proprio, words), noise)[:, 0]
+        views = with_main_view(images, obs_batch, self.cfg.cameras)
+        return self.net.sample(self.net.encode(views, proprio, words), noise)[:, 0]

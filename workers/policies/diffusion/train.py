@@ -13,7 +13,7 @@ import torch
 
 from workers.policies.ar.train import TrainConfig
 from workers.policies.base import write_checkpoint
-from workers.policies.data import action_chunks, fit, random_shift, start_training
+from workers.policies.data import action_chunks, fit, random_shift, shape_of, start_training
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.diffusion.modeling import DiffusionPolicyNet
 from workers.policies.diffusion.policy import FAMILY
@@ -21,8 +21,7 @@ from workers.policies.diffusion.policy import FAMILY
 
 def train(cfg: TrainConfig, model_cfg: DiffusionPolicyConfig | None = None) -> dict:
     gen, data = start_training(cfg)
-    model_cfg = model_cfg or DiffusionPolicyConfig(image_size=data["images"].shape[1],
-                                                   proprio_dim=data["proprio"].shape[1])
+    model_cfg = model_cfg or DiffusionPolicyConfig(**shape_of(data, cfg))
     net = DiffusionPolicyNet(model_cfg)
     images, proprio, words = data["images"], data["proprio"], data["words"]
     chunks = torch.from_numpy(action_chunks(data["actions"], data["episode"], model_cfg.horizon).astype(np.float32))

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
+from workers.policies.cameras import check_cameras
+
 
 @dataclass(frozen=True)
 class FlowPolicyConfig:
@@ -19,6 +21,7 @@ class FlowPolicyConfig:
     proprio_dim: int = 5
     vocab_size: int = 1024
     max_words: int = 16
+    cameras: tuple[str, ...] = ("base_camera",)  # the views it sees; more than one = multi-view
     hidden: int = 128
     layers: int = 2
     heads: int = 4
@@ -27,8 +30,9 @@ class FlowPolicyConfig:
     sample_steps: int = 10
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "cameras", check_cameras(self.cameras))
         for name, value in asdict(self).items():
-            if value <= 0:
+            if name != "cameras" and value <= 0:
                 raise ValueError(f"FlowPolicyConfig.{name} must be > 0, got {value!r}")
         if self.image_size % self.patch_size:
             raise ValueError(f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}")

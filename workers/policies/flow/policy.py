@@ -12,6 +12,7 @@ import numpy as np
 import torch
 
 from workers.policies.base import SampleRequest, flatten_requests, load_net, obs_tensors, paired_noise, split_samples
+from workers.policies.cameras import with_main_view
 from workers.policies.flow.configuration import FlowPolicyConfig
 from workers.policies.flow.modeling import FlowPolicyNet
 from workers.simulators.base import Observation
@@ -31,7 +32,7 @@ class FlowPolicy:
         return cls(load_net(directory, FAMILY, FlowPolicyConfig, FlowPolicyNet))
 
     def _tensors(self, obs_batch: list[Observation], instructions):
-        return obs_tensors(obs_batch, instructions, self.cfg.vocab_size, self.cfg.max_words)
+        return obs_tensors(obs_batch, instructions, self.cfg)
 
     @torch.no_grad()
     def sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
@@ -64,4 +65,5 @@ class FlowPolicy:
         _, proprio, words = self._tensors(obs_batch, instruction)
         b = len(obs_batch)
         noise = paired_noise(b, 1, seed, self.cfg.horizon, self.cfg.action_dim)
-        return self.net.sample(self.net.prefix(images, words), proprio, torch.arange(b), noise)[:, 0]
+        views = with_main_view(images, obs_batch, self.cfg.cameras)
+        return self.net.sample(self.net.prefix(views, words), proprio, torch.arange(b), noise)[:, 0]

@@ -25,7 +25,8 @@ class TaskInfo:
     env_kwargs: dict = field(default_factory=dict)
     subtasks: tuple[tuple[str, ...], ...] = ()  # per stage, the nouns to mask (long-horizon tasks)
     shifts: bool = False  # whether the task takes a scene shift (workers.simulators.scenes)
-    camera: str = "base_camera"
+    camera: str = "base_camera"  # the policy's main view (and the one masks and recordings start from)
+    extra_cameras: tuple[str, ...] = ()  # further views (e.g. the wrist's "hand_camera"), multi-view policies
     robot: str = "panda"
     control_mode: str = "pd_ee_delta_pose"
     needs_assets: bool = False  # downloaded ManiSkill assets (user-supplied, see tasks/simpler.py)
@@ -33,6 +34,10 @@ class TaskInfo:
     @property
     def task_objects(self) -> tuple[str, ...]:
         return tuple(self.objects)
+
+    @property
+    def cameras(self) -> tuple[str, ...]:
+        return (self.camera, *self.extra_cameras)
 
 
 TASKS: Registry[TaskInfo] = Registry("task")

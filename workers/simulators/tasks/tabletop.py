@@ -97,18 +97,18 @@ def _cylinder(scene, name, radius, half_height, color):
 
 
 class TabletopEnv(BaseEnv):
-    SUPPORTED_ROBOTS = ["panda"]
+    SUPPORTED_ROBOTS = ["panda", "panda_wristcam"]  # panda_wristcam adds the "hand_camera" (multi-view)
     agent: Panda
 
     def __init__(self, *args, layout: str = "pick_place", shift: str = "train", robot_init_qpos_noise=0.02,
-                 **kwargs):
+                 robot: str = "panda", **kwargs):
         objects, stages = LAYOUTS.get(layout)
         self.objects_def = {o.name: o for o in objects}
         self.stages = stages
         self.scene_config = SHIFTS.get(shift)
         self.robot_init_qpos_noise = robot_init_qpos_noise
         self._camera_offset = np.asarray(self.scene_config.camera_offset, dtype=float)
-        super().__init__(*args, robot_uids="panda", **kwargs)
+        super().__init__(*args, robot_uids=robot, **kwargs)
 
     # -- sensors and lights ----------------------------------------------------------------
     @property

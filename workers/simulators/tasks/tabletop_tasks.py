@@ -13,6 +13,8 @@ Each task runs in the training distribution or any shift of ``workers.simulators
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from mani_skill.utils.registration import REGISTERED_ENVS, register_env
 
@@ -84,17 +86,24 @@ def waypoint_expert(sim):
     return act
 
 
-def _task(name, instruction, layout, objects, stages):
+def _task(name, instruction, layout, objects, stages, wrist: bool = False):
+    """A tabletop task; ``wrist`` also registers ``<name>_wrist``: the same task seen by the base
+    camera and the panda_wristcam's hand camera (multi-view policies)."""
     LAYOUTS.register(layout)((objects, stages))
     nouns = {NOUNS[o.name]: o.name for o in objects}
     subtasks = tuple(tuple(NOUNS[n] for n in (s.pick, s.place)) for s in stages)
-    TASKS.register(name)(TaskInfo(name=name, env_id=ENV_ID, instruction=instruction, objects=nouns,
-                                  max_steps=STAGE_STEPS * len(stages) + 10, expert=waypoint_expert,
-                                  env_kwargs={"layout": layout}, subtasks=subtasks, shifts=True))
+    info = TaskInfo(name=name, env_id=ENV_ID, instruction=instruction, objects=nouns,
+                    max_steps=STAGE_STEPS * len(stages) + 10, expert=waypoint_expert,
+                    env_kwargs={"layout": layout}, subtasks=subtasks, shifts=True)
+    TASKS.register(name)(info)
+    if wrist:
+        TASKS.register(f"{name}_wrist")(replace(info, name=f"{name}_wrist", robot="panda_wristcam",
+                                                extra_cameras=("hand_camera",),
+                                                env_kwargs={"layout": layout, "robot": "panda_wristcam"}))
 
 
 _task("move_near", "move the red cube near the green cube", "move_near", (RED, GREEN),
-      (Stage("red_cube", "green_cube", "near"),))
+      (Stage("red_cube", "green_cube", "near"),), wrist=True)
 _task("stack_cube", "stack the red cube on the green cube", "stack_cube", (RED, GREEN),
       (Stage("red_cube", "green_cube", "on"),))
 _task("put_on_plate", "put the red cube on the white plate", "put_on_plate", (RED, PLATE),

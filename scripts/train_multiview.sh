@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# Reproduces checkpoints/ar_wrist_single and ar_wrist_multi (#8): scripted-expert demos of
+# move_near_wrist (base + hand camera), then one token policy per view set. Resumable.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/env.sh
+pcd record --task move_near_wrist --episodes "${EPISODES:-150}" --workers "${WORKERS:-1}"
+train() {  # name cameras
+  [ -f "checkpoints/$1/model.safetensors" ] && return 0
+  pcd train --family ar --demos .cache/demos/move_near_wrist --cameras "$2" --out "checkpoints/$1" \
+    --steps "${STEPS:-3000}" --seed 0 --threads "${THREADS:-2}"
+}
+train ar_wrist_single base_camera
+train ar_wrist_multi base_camera,hand_camera

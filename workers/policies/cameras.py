@@ -1,0 +1,35 @@
+"""Which camera views a policy sees, and their tensors. One view: images [B, H, W, 3]; several
+(multi-view, e.g. base + wrist): [B, V, H, W, 3], in the config's order."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def check_cameras(cameras) -> tuple[str, ...]:
+    cameras = tuple(cameras)
+    if not cameras or not all(isinstance(c, str) and c for c in cameras) or len(set(cameras)) != len(cameras):
+        raise ValueError(f"cameras must be distinct non-empty names, got {cameras!r}")
+    return cameras
+
+
+def view_images(obs_batch, cameras: tuple[str, ...]):
+    import torch
+
+    missing = [c for c in cameras if c not in obs_batch[0].images]
+    if missing:
+        raise KeyError(f"the policy sees cameras {list(cameras)}, the observation has {list(obs_batch[0].images)} "
+                       f"(missing {missing}; a multi-view policy needs a task with those views, e.g. *_wrist)")
+    views = [torch.from_numpy(np.stack([o.images[c] for o in obs_batch])) for c in cameras]
+    return views[0] if len(views) == 1 else torch.stack(views, dim=1)
+
+
+def with_main_view(main, obs_batch, cameras: tuple[str, ...]):
+    """``main`` (a float [B, H, W, 3] tensor, e.g. one saliency differentiates) as the first view, the
+    other views from the observations."""
+    import torch
+
+    if len(cameras) == 1:
+        return main
+    rest = [torch.from_numpy(np.stack([o.images[c] for o in obs_batch])).float() for c in cameras[1:]]
+    return torch.stack([main, *rest], dim=1)
