@@ -108,6 +108,7 @@ class TabletopEnv(BaseEnv):
         self.scene_config = SHIFTS.get(shift)
         self.robot_init_qpos_noise = robot_init_qpos_noise
         self._camera_offset = np.asarray(self.scene_config.camera_offset, dtype=float)
+        self.near_offset = 0.085 if robot == "panda_wristcam" else 0.07  # the expert's "near" placement
         super().__init__(*args, robot_uids=robot, **kwargs)
 
     # -- sensors and lights ----------------------------------------------------------------

@@ -39,7 +39,8 @@ def waypoint_expert(sim):
     """Time-indexed pick-and-place per stage (50 steps each) on the TCP, with the true object poses.
 
     hover (0-7), descend (8-14), close (15-19), lift (20-26), carry (27-36), lower (37-41),
-    open (42-45), retreat (46-49). ``near`` places 7 cm from the target, toward the robot.
+    open (42-45), retreat (46-49). ``near`` places 7 cm from the target, toward the robot (8.5 cm with
+    the wrist camera, whose mount would otherwise knock the target over).
     """
     env = sim.unwrapped
 
@@ -51,8 +52,8 @@ def waypoint_expert(sim):
         tcp = env.agent.tcp.pose.p[0].cpu().numpy()
         half = env.objects_def[stage.pick].size
         place = tgt.copy()
-        if stage.relation == "near":  # 7 cm on the robot's side: the opening fingers (along y) stay clear
-            place[0] -= 0.07
+        if stage.relation == "near":  # on the robot's side: the opening fingers (along y) stay clear
+            place[0] -= env.near_offset
             place[2] = half + 0.01
         elif stage.relation == "on":
             target = env.objects_def[stage.place]
