@@ -68,7 +68,7 @@ def study_rows(results, study: Study, saliency: dict[str, float] | None = None) 
         res = [r for _, r in members]
         n, steps = len(res), sum(r["steps"] for r in res)
         row = {f: getattr(spec, f) for f in CELL_FIELDS}
-        keeps_x = callable(study.x) or study.x in ("shift", "method")
+        keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
         row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
         row["setting"] = setting(spec)
         row["series"] = " / ".join(_label(getattr(spec, f)) for f in study.series)

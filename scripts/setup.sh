@@ -13,7 +13,8 @@ STAMP="$VENV/.pcd-setup-stamp"
 want=$(cat requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
 
 bash scripts/setup_vulkan.sh >/dev/null
-bash scripts/setup_chromium.sh >/dev/null
+# Headless Chromium for the dashboard's browser tests; without it those tests are skipped (and say so).
+bash scripts/setup_chromium.sh >/dev/null || echo "[setup] no chromium: the dashboard browser tests will be skipped" >&2
 
 if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$want" ] && [ -x "$VENV/bin/python" ]; then
   exit 0
@@ -41,8 +42,10 @@ fi
   || { echo "[setup] import check failed" >&2; exit 1; }
 # openpi's own client (numpy<2) in a side venv, for the protocol interoperability test (~10 s).
 OPENPI_VENV="$ROOT/.venv-openpi"
-[ -x "$OPENPI_VENV/bin/python" ] || "$PY" -m venv "$OPENPI_VENV"
-"$OPENPI_VENV/bin/python" -m pip --disable-pip-version-check -q install -r requirements/openpi-client.txt
-"$OPENPI_VENV/bin/python" -c "import openpi_client" || { echo "[setup] openpi-client check failed" >&2; exit 1; }
+if ! { { [ -x "$OPENPI_VENV/bin/python" ] || "$PY" -m venv "$OPENPI_VENV"; } &&
+       "$OPENPI_VENV/bin/python" -m pip --disable-pip-version-check -q install -r requirements/openpi-client.txt &&
+       "$OPENPI_VENV/bin/python" -c "import openpi_client"; }; then
+  echo "[setup] openpi-client could not be installed: its interoperability test will be skipped" >&2
+fi
 echo "$want" > "$STAMP"
 echo "[setup] done" >&2

@@ -4,11 +4,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
-pcd record --task move_near_wrist --episodes "${EPISODES:-150}" --workers "${WORKERS:-1}"
-train() {  # name cameras
+pcd record --task move_near_wrist --episodes "${EPISODES:-100}" --workers "${WORKERS:-1}"
+train() {  # name cameras steps
   [ -f "checkpoints/$1/model.safetensors" ] && return 0
   pcd train --family ar --demos .cache/demos/move_near_wrist --cameras "$2" --out "checkpoints/$1" \
-    --steps "${STEPS:-3000}" --seed 0 --threads "${THREADS:-2}"
+    --steps "$3" --seed 0 --threads "${THREADS:-1}"
 }
-train ar_wrist_single base_camera
-train ar_wrist_multi base_camera,hand_camera
+train ar_wrist_single base_camera 2500 &
+train ar_wrist_multi base_camera,hand_camera 1500 &  # two images per step: fewer steps in the time
+wait

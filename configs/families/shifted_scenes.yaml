@@ -9,7 +9,7 @@ policies:
 grid:
   method: [base]
   shift: [cue_broken, dim, bright, table_color, table_texture, distractors_few, distractors_many, spatial_unseen, camera]
-episodes: 10
+episodes: 4
 resources: {simulators: 2}
 scales:
   smoke: {episodes: 1}

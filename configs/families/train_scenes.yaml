@@ -7,7 +7,7 @@ policies:
   diffusion_multitask: checkpoints/diffusion_multitask
   flow_multitask: checkpoints/flow_multitask
 grid: {method: [base]}
-episodes: 20
+episodes: 10
 resources: {simulators: 2}
 scales:
   smoke: {episodes: 1}

@@ -14,3 +14,5 @@ resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
   smoke: {episodes: 1}
+  # the table in BENCHMARKS.md (paired seeds; the full 100 is the study proper)
+  measured: {episodes: 10, store: runs/study_multiview.sqlite}
