@@ -96,6 +96,19 @@ def memory_child(family: str, ckpt: str, method: str) -> None:
     print(json.dumps({"loaded_mb": loaded, "peak_mb": peak}))
 
 
+def allocated_mb(family: str, ckpt: str, method: str) -> float:
+    """MB that torch allocates during one decision (the profiler's CPU memory events; the sum of the
+    allocations, a measure of activation memory that process RSS is too coarse to show)."""
+    from torch.profiler import ProfilerActivity, profile
+
+    agent, base, pcd = agent_and_decoders(family, ckpt)
+    o, m = obs(0), obs(1)
+    agent.act(o, m, INSTR, pcd)
+    with profile(activities=[ProfilerActivity.CPU], profile_memory=True) as prof:
+        agent.act(o, m if method == "pcd" else None, INSTR, pcd if method == "pcd" else base)
+    return sum(max(e.self_cpu_memory_usage, 0) for e in prof.key_averages()) / 2**20
+
+
 def memory(family: str, ckpt: str, method: str) -> dict:
     out = subprocess.run([sys.executable, __file__, "--memory-child", family, ckpt, method],
                          capture_output=True, text=True, check=True, cwd=ROOT)
@@ -135,6 +148,7 @@ def main() -> None:
     ap.add_argument("--env-ms", type=float, default=30.0, help="emulated simulator step (ManiSkill: 23-36 ms)")
     ap.add_argument("--families", default="ar,diffusion,flow")
     ap.add_argument("--memory-child", nargs=3, metavar=("FAMILY", "CKPT", "METHOD"))
+    ap.add_argument("--memory-only", action="store_true", help="skip latency and throughput")
     args = ap.parse_args()
     if args.memory_child:
         memory_child(*args.memory_child)
@@ -148,22 +162,31 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for family in args.families.split(","):
             ckpt, label = checkpoint(family, Path(tmp))
-            lat = latency(family, ckpt, args.rounds)
-            mem = {m: memory(family, ckpt, m) for m in ("base", "pcd")}
+            lat = None if args.memory_only else latency(family, ckpt, args.rounds)
+            mem = {m: {**memory(family, ckpt, m), "alloc_mb": allocated_mb(family, ckpt, m)} for m in ("base", "pcd")}
+            if args.memory_only:
+                rows.append((family, label, None, mem, None))
+                continue
             thr = {(k, b): throughput(family, ckpt, k, b, args.steps, args.env_ms)
                    for k in (2, 4) for b in (False, True)}
             rows.append((family, label, lat, mem, thr))
-    print(f"\nper-decision latency (median of {args.rounds} interleaved rounds, 1 torch thread)")
-    print("| family | checkpoint | base ms | PCD ms | PCD / base |\n|---|---|---|---|---|")
-    for family, label, lat, _, _ in rows:
-        print(f"| {family} | {label} | {lat['base']:.2f} | {lat['pcd']:.2f} | {lat['pcd'] / lat['base']:.2f}x |")
+    if not args.memory_only:
+        print(f"\nper-decision latency (median of {args.rounds} interleaved rounds, 1 torch thread)")
+        print("| family | checkpoint | base ms | PCD ms | PCD / base |\n|---|---|---|---|---|")
+        for family, label, lat, _, _ in rows:
+            print(f"| {family} | {label} | {lat['base']:.2f} | {lat['pcd']:.2f} | {lat['pcd'] / lat['base']:.2f}x |")
     print("\npeak RSS (fresh process per cell; 'growth' = peak minus RSS right after loading the policy)")
-    print("| family | base peak MB | PCD peak MB | peak ratio | base growth MB | PCD growth MB |")
-    print("|---|---|---|---|---|---|")
+    print("and torch's allocations during one decision (profiler)")
+    print("| family | base peak MB | PCD peak MB | peak ratio | base growth MB | PCD growth MB | base alloc MB "
+          "| PCD alloc MB | alloc ratio |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for family, _, _, mem, _ in rows:
         b, p = mem["base"], mem["pcd"]
         print(f"| {family} | {b['peak_mb']:.0f} | {p['peak_mb']:.0f} | {p['peak_mb'] / b['peak_mb']:.2f}x | "
-              f"{b['peak_mb'] - b['loaded_mb']:.1f} | {p['peak_mb'] - p['loaded_mb']:.1f} |")
+              f"{b['peak_mb'] - b['loaded_mb']:.1f} | {p['peak_mb'] - p['loaded_mb']:.1f} | {b['alloc_mb']:.1f} | "
+              f"{p['alloc_mb']:.1f} | {p['alloc_mb'] / b['alloc_mb']:.2f}x |")
+    if args.memory_only:
+        return
     print(f"\nPCD decisions/s, dynamic batching off vs on ({args.steps} steps per emulated simulator, "
           f"{args.env_ms:.0f} ms env step)")
     print("| family | simulators | off dec/s | on dec/s | on / off | mean batch (on) |\n|---|---|---|---|---|---|")
