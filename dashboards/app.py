@@ -78,21 +78,40 @@ class Dashboard:
         return ResultStore(self.store_path, readonly=True)
 
     def summary(self) -> dict:
+        """Progress only (polled every 2 s): counts per sweep, no aggregation."""
         from orchestrator.report import report_data
+        from orchestrator.studies import STUDIES
 
         store = self._store()
         try:
             counts = dict(store.counts())
+            sweeps = store.sweeps()
+            if sweeps:
+                studies = []
+                for sw in sweeps:
+                    c = dict(store.sweep_counts(sw["name"]))
+                    kind = sw["study"] or "main"
+                    studies.append({"name": sw["name"], "study": kind, "title": STUDIES.get(kind).title,
+                                    "counts": c, "total": sum(c.values())})
+            else:  # a store from before sweeps were recorded
+                keys = ("name", "study", "title", "counts", "total")
+                studies = [{k: d[k] for k in keys} for d in report_data(self.store_path)]
         finally:
             store.close()
-        keys = ("name", "study", "title", "counts", "total")
-        studies = [{k: d[k] for k in keys} for d in report_data(self.store_path)]
         return {"store": self.store_path.name, "counts": counts, "total": sum(counts.values()), "studies": studies}
 
     def study(self, name: str) -> dict:
-        from orchestrator.report import chart_series, report_data
+        from orchestrator.report import chart_series, report_data, study_data
 
-        for data in report_data(self.store_path):
+        store = self._store()
+        try:
+            sweeps = {sw["name"]: sw for sw in store.sweeps()}
+            if name in sweeps:
+                data = study_data(store, sweeps[name])
+                return {**data, "chart": chart_series(data)}
+        finally:
+            store.close()
+        for data in report_data(self.store_path):  # older stores
             if data["name"] == name:
                 return {**data, "chart": chart_series(data)}
         raise NotFound(name)
