@@ -37,3 +37,19 @@ def test_every_family_gives_a_normalised_map(tmp_path, family):
     assert sal.shape == (32, 32) and np.all(sal >= 0) and sal.sum() == pytest.approx(1.0)
     again = saliency(policy, obs, "pick up the red cube", action=np.zeros(7, np.float32), seed=3)
     np.testing.assert_allclose(sal, again, atol=1e-8)
+
+
+def test_episode_saliency_feeds_every_saved_view_to_a_multi_view_policy(tmp_path):
+    from workers.saliency import episode_saliency
+
+    policy = load_policy("ar", _checkpoint("ar", tmp_path, cameras=("base_camera", "hand_camera")))
+    rng = np.random.default_rng(0)
+    frames = {f"{v}/{k}": rng.integers(0, 255, (2, 32, 32, 3), dtype=np.uint8)
+              for v in ("base_camera", "hand_camera") for k in ("original", "masked")}
+    gt = np.zeros((2, 32, 32), bool)
+    gt[:, :16] = True
+    frames.update({"base_camera/gt_mask": gt, "proprio": rng.normal(size=(2, 5)).astype(np.float32),
+                   "action": np.zeros((2, 7), np.float32)})
+    out = episode_saliency(policy, frames, "move the red cube near the green cube", seed=0)
+    assert out["maps"]["original"].shape == (2, 32, 32) and set(out["mass_in_objects"]) == {"original", "masked"}
+    assert all(0 < m < 1 for m in out["mass_in_objects"]["original"])

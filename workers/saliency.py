@@ -59,9 +59,11 @@ def episode_saliency(policy, frames: dict, instruction: str, seed: int, camera: 
     maps = {k: np.zeros((steps, *frames[f"{camera}/original"].shape[1:3]), np.float32) for k in kinds}
     mass = {k: [] for k in kinds}
     gt = frames.get(f"{camera}/gt_mask")
+    views = sorted({key.split("/")[0] for key in frames if key.endswith("/original")})
     for t in range(steps):
-        for k in kinds:
-            obs = Observation(images={camera: frames[f"{camera}/{k}"][t]}, proprio=frames["proprio"][t], step=t)
+        for k in kinds:  # every saved view (multi-view policies), each as original or masked frame
+            images = {v: frames.get(f"{v}/{k}", frames[f"{v}/original"])[t] for v in views}
+            obs = Observation(images=images, proprio=frames["proprio"][t], step=t)
             m = saliency(policy, obs, instruction, camera, action=frames["action"][t], seed=seed * 100_003 + t)
             maps[k][t] = m
             if gt is not None:
