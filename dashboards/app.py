@@ -19,6 +19,7 @@ import json
 import re
 import threading
 import urllib.parse
+from collections.abc import Callable
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
@@ -286,7 +287,7 @@ def serve(store_path: str | Path, host: str = "127.0.0.1", port: int = 8365) -> 
     return 0
 
 
-def serve_in_thread(store_path: str | Path) -> tuple[str, callable]:
+def serve_in_thread(store_path: str | Path) -> tuple[str, Callable[[], None]]:
     """(base URL, stop) of a dashboard on a free loopback port (tests, screenshots)."""
     server = make_server(store_path)
     thread = threading.Thread(target=server.serve_forever, daemon=True, name="dashboard")

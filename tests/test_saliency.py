@@ -26,7 +26,7 @@ def test_toy_model_saliency_lies_exactly_where_the_answer_is():
     assert sal.shape == (32, 32) and sal.sum() == pytest.approx(1.0)
     assert mass_inside(sal, quadrant) == pytest.approx(1.0)
     assert np.allclose(sal[quadrant], 1 / 64)  # uniform inside: every pixel of the patch counts the same
-    assert mass_inside(np.zeros((4, 4)), np.ones((4, 4))) != mass_inside(np.zeros((4, 4)), np.ones((4, 4)))  # nan
+    assert np.isnan(mass_inside(np.zeros((4, 4)), np.ones((4, 4))))  # no saliency at all: undefined, not 0
 
 
 @pytest.mark.parametrize("family", ["ar", "diffusion", "flow"])

@@ -48,6 +48,7 @@ class RemotePolicy:
 
     # -- transport ---------------------------------------------------------------------------------
     def _connect(self) -> dict:
+        from websockets.exceptions import WebSocketException
         from websockets.sync.client import connect
 
         last = None
@@ -59,17 +60,10 @@ class RemotePolicy:
                 if not isinstance(meta, dict):
                     raise RemotePolicyError(f"{self.uri}: the server's first message is not a metadata map")
                 return meta
-            except (OSError, TimeoutError) as err:
+            except (OSError, TimeoutError, WebSocketException) as err:
                 last = err
                 self.close()
                 time.sleep(min(0.2 * 2**attempt, 2.0))
-            except Exception as err:
-                if type(err).__module__.startswith("websockets"):
-                    last = err
-                    self.close()
-                    time.sleep(min(0.2 * 2**attempt, 2.0))
-                else:
-                    raise
         raise RemotePolicyError(f"cannot reach the policy server at {self.uri} after {self.max_reconnects + 1} "
                                 f"attempts: {type(last).__name__}: {last}")
 
