@@ -15,9 +15,12 @@ alphas = st.floats(0.0, 3.0)
 
 
 def naive_reference(x, xm, alpha, factor, keep):
-    """The authors' KDE-PM, element by element, with no vectorisation."""
+    """The authors' KDE-PM, element by element, with no vectorisation.
+
+    Returns, per (t, d), the score of every sample; the decoded value must be a sample whose score ties
+    the maximum (symmetric samples give exactly tied densities that differ only by rounding)."""
     n = x.shape[0]
-    out = np.zeros(x.shape[1:])
+    scores = np.zeros(x.shape)
     for t in range(x.shape[1]):
         for d in range(x.shape[2]):
             h = factor * 1.06 * np.std(x[:, t, d], ddof=1) * n ** (-0.2)
@@ -28,9 +31,17 @@ def naive_reference(x, xm, alpha, factor, keep):
                            for xj in x[:, t, d]])
             star = p * (p / pm) ** alpha
             star[p < keep * p.max()] = 0
-            j = int(np.argmax(star)) if d < 6 else int(np.argmax(p))
-            out[t, d] = x[j, t, d]
-    return out
+            scores[:, t, d] = star if d < 6 else p
+    return scores
+
+
+def assert_picks_a_best_sample(got, x, scores, rtol=1e-9):
+    for t in range(x.shape[1]):
+        for d in range(x.shape[2]):
+            s = scores[:, t, d]
+            best = s.max()
+            tied = np.isclose(s, best, rtol=rtol, atol=0) | (s == best)
+            assert got[t, d] in x[tied, t, d], (t, d, got[t, d], x[:, t, d], s)
 
 
 @settings(max_examples=60)
@@ -40,8 +51,22 @@ def test_reference_preset_matches_the_reference_formula(x, xm, alpha):
     x, xm = x + spread, xm + spread[::-1]
     cfg = KDEConfig.reference_octo(alpha=alpha)
     with np.errstate(all="ignore"):
-        want = naive_reference(x, xm, alpha, 2.0, 0.5)
-    np.testing.assert_allclose(decode_samples(x, xm, cfg), want)
+        scores = naive_reference(x, xm, alpha, 2.0, 0.5)
+    assert_picks_a_best_sample(decode_samples(x, xm, cfg), x, scores)
+
+
+def test_a_rounding_tie_between_symmetric_samples_is_not_a_mismatch():
+    """The case CI's hypothesis run found: densities at 0.2 and 0.3 tie exactly in real arithmetic."""
+    x = np.full((N, T, D), 2.220446049250313e-16)
+    x[0, 0, 0] = 0.0
+    spread = np.linspace(0, 0.5, N)[:, None, None]
+    x, xm = x + spread, x + spread[::-1]
+    with np.errstate(all="ignore"):
+        scores = naive_reference(x, xm, 1.0, 2.0, 0.5)
+    got = decode_samples(x, xm, KDEConfig.reference_octo(alpha=1.0))
+    assert_picks_a_best_sample(got, x, scores)
+    with pytest.raises(AssertionError):
+        assert_picks_a_best_sample(np.full((T, D), 0.5), x, scores)  # a non-best sample is still caught
 
 
 @given(samples, samples)
