@@ -8,7 +8,8 @@ digits; every string from configs or the store reaches the page through ``textCo
 never builds HTML from data), and JSON is served as ``application/json`` with ``nosniff``.
 
 Routes: ``/`` (the app), ``/static/<file>``, ``/api/summary`` (live progress), ``/api/study/<name>``,
-``/api/episodes``, ``/api/episode/<id>``, ``/frame/<id>/<camera>/<kind>/<step>.png`` (kind: original,
+``/api/episodes``, ``/api/episode/<id>``, ``/api/reliance`` (object-reliance checks),
+``/frame/<id>/<camera>/<kind>/<step>.png`` (kind: original,
 masked, mask, overlay), ``/artifacts/<path>`` (raw artifact files, e.g. Parquet traces).
 """
 
@@ -116,6 +117,15 @@ class Dashboard:
             if data["name"] == name:
                 return {**data, "chart": chart_series(data)}
         raise NotFound(name)
+
+    def reliance(self) -> dict:
+        """The stored object-reliance checks (`pcd reliance`), as the report tables them."""
+        from orchestrator.reliance import HEADERS, reliance_data, table_rows
+
+        checks = reliance_data(self.store_path)
+        row_flags = [bool(r["flag"]) for r in checks for _ in r["fits"]]  # every row of a flagged policy
+        return {"headers": HEADERS, "rows": table_rows(checks), "row_flags": row_flags,
+                "flagged": sorted({f"{r['task']}/{r['shift']}/{r['policy']}" for r in checks if r["flag"]})}
 
     def episodes(self) -> list[dict]:
         store = self._store()
@@ -247,6 +257,8 @@ class Handler(BaseHTTPRequestHandler):
                 return self._json(self.app.summary())
             if head == "api" and len(rest) == 2 and rest[0] == "study":
                 return self._json(self.app.study(rest[1]))
+            if head == "api" and rest == ["reliance"]:
+                return self._json(self.app.reliance())
             if head == "api" and rest == ["episodes"]:
                 return self._json(self.app.episodes())
             if head == "api" and len(rest) == 2 and rest[0] == "episode":
@@ -315,7 +327,7 @@ def export_static(store_path: str | Path, out_dir: str | Path) -> Path:
             shutil.copy2(f, dest)
     summary = app.summary()
     data = {"summary": summary, "studies": {s["name"]: app.study(s["name"]) for s in summary["studies"]},
-            "episodes": app.episodes()}
+            "episodes": app.episodes(), "reliance": app.reliance()}
     # JSON in a data file the page loads with a <script> tag (no inline script: the CSP stays strict).
     text = to_json(data).replace("</", "<\\/")
     (out / "static" / "static-data.js").write_text(f"window.PCD_STATIC = {text};\n")

@@ -59,6 +59,15 @@ def _cmd_saliency(args) -> int:
     return 0
 
 
+def _cmd_reliance(args) -> int:
+    from orchestrator.reliance import run
+
+    alphas = tuple(float(a) for a in args.alphas.split(",") if a.strip())
+    n = run(args.config, args.scale, args.seeds, args.shift, alphas, args.seed_base, args.workers, args.threads)
+    print(f"{n} object-reliance results in the store (`pcd report` / `pcd dashboard` show them)")
+    return 0
+
+
 def _cmd_dashboard(args) -> int:
     from dashboards.app import serve
 
@@ -154,6 +163,18 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--limit", type=int, help="at most this many episodes this run")
     s.add_argument("--threads", type=int, default=2)
     s.set_defaults(func=_cmd_saliency)
+
+    s = sub.add_parser("reliance", help="pre-study check: does each policy use the object, the cue, both? (resumable)")
+    s.add_argument("config")
+    s.add_argument("--scale", help="one of the config's scales (its tasks, policies and store)")
+    s.add_argument("--seeds", type=int, default=100, help="seeded probe scenes per task (default 100)")
+    s.add_argument("--seed-base", type=int, default=0)
+    s.add_argument("--shift", default="cue_broken",
+                   help="scene (default cue_broken: object and cue directions independent)")
+    s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
+    s.add_argument("--workers", type=int, default=1, help="tasks diagnosed in parallel processes")
+    s.add_argument("--threads", type=int, default=1, help="torch threads per process")
+    s.set_defaults(func=_cmd_reliance)
 
     s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")
     s.add_argument("store")

@@ -267,6 +267,13 @@ def plot(data: dict, out_stem: Path) -> list[Path]:
         ax.set_ylim(0, 1.05)
     ax.set_title(data["title"], fontsize=10)
     ax.legend(fontsize=7)
+    return save_figure(fig, out_stem)
+
+
+def save_figure(fig, out_stem: Path) -> list[Path]:
+    """PNG and SVG beside each other; the figure is closed."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     paths = [out_stem.with_suffix(".png"), out_stem.with_suffix(".svg")]
     for p in paths:
@@ -287,8 +294,20 @@ def write_report(store_path: str | Path, out_dir: str | Path) -> list[Path]:
             written.append(stem.with_suffix(suffix))
         if data["rows"]:
             written += plot(data, stem)
+    from orchestrator import reliance
+
+    checks = reliance.reliance_data(store_path)
+    if checks:
+        stem = out_dir / "object_reliance"
+        for suffix, text in ((".md", reliance.markdown(checks)), (".csv", reliance.csv_text(checks))):
+            stem.with_suffix(suffix).write_text(text)
+            written.append(stem.with_suffix(suffix))
+        written += reliance.plot(checks, stem)
+        (out_dir / "object_reliance.json").write_text(json.dumps(checks, indent=1))
+        written.append(out_dir / "object_reliance.json")
     (out_dir / "report.json").write_text(json.dumps(studies, indent=1, default=str))
-    (out_dir / "README.md").write_text("\n".join(markdown(d) for d in studies))
+    (out_dir / "README.md").write_text("\n".join([reliance.markdown(checks)] * bool(checks)
+                                                 + [markdown(d) for d in studies]))
     return written + [out_dir / "report.json", out_dir / "README.md"]
 
 

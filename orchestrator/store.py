@@ -46,6 +46,12 @@ CREATE TABLE IF NOT EXISTS sweep_trials (
     trial_id    TEXT NOT NULL,
     PRIMARY KEY (sweep, trial_id)
 );
+CREATE TABLE IF NOT EXISTS diagnostics (
+    key         TEXT PRIMARY KEY,
+    kind        TEXT NOT NULL,
+    result      TEXT NOT NULL,
+    updated_at  REAL NOT NULL
+);
 """
 
 
@@ -87,6 +93,29 @@ class ResultStore:
             self.db.execute("DELETE FROM sweep_trials WHERE sweep=?", (name,))  # the config as it is now
             self.db.executemany("INSERT OR IGNORE INTO sweep_trials (sweep, trial_id) VALUES (?, ?)",
                                 [(name, t) for t in trial_ids])
+
+    def put_diagnostic(self, key: str, kind: str, result: dict) -> None:
+        """A pre-study diagnostic (e.g. object reliance), keyed by everything it depends on; rewriting a
+        key replaces it, in one statement, so a reader sees the old or the new result, never half."""
+        self.db.execute("INSERT OR REPLACE INTO diagnostics (key, kind, result, updated_at) VALUES (?, ?, ?, ?)",
+                        (key, kind, json.dumps(result), time.time()))
+
+    def diagnostics(self, kind: str | None = None) -> list[dict]:
+        """Stored diagnostics (oldest first); a store written before diagnostics existed has none."""
+        try:
+            rows = self.db.execute("SELECT key, kind, result FROM diagnostics" + (" WHERE kind = ?" if kind else "")
+                                   + " ORDER BY updated_at, key", (kind,) if kind else ()).fetchall()
+        except sqlite3.OperationalError as err:
+            if "no such table" in str(err):
+                return []
+            raise
+        return [{"key": r["key"], "kind": r["kind"], **json.loads(r["result"])} for r in rows]
+
+    def has_diagnostic(self, key: str) -> bool:
+        try:
+            return self.db.execute("SELECT 1 FROM diagnostics WHERE key = ?", (key,)).fetchone() is not None
+        except sqlite3.OperationalError:
+            return False
 
     def sweeps(self) -> list[dict]:
         """Recorded sweeps (name, study, config), oldest first; [] for a store written before sweeps were."""

@@ -31,6 +31,25 @@ def result(success: bool, steps: int = 10) -> dict:
             "timings_ms": {"policy_ms": 4.0, "mask_ms": 1.0, "env_ms": 30.0, "reset_ms": 20.0}}
 
 
+def reliance_checks() -> list[dict]:
+    """Two object-reliance results from known synthetic actions: one policy follows the object (0.8)
+    and the cue (0.3), and PCD raises the object weight; the other follows the cue only (flagged)."""
+    from workers.reliance import summarize
+
+    rng = np.random.default_rng(1)
+    obj, cue = rng.uniform(-1, 1, (40, 2)), rng.uniform(-1, 1, (40, 2))
+    noise = lambda: 0.02 * rng.normal(size=(40, 2))  # noqa: E731
+    both = {"original": 0.8 * obj + 0.3 * cue + noise(), "masked": 0.1 * obj + 0.3 * cue + noise(),
+            "pcd_1": 1.2 * obj + 0.1 * cue + noise()}
+    cue_only = {k: 0.5 * cue + noise() for k in ("original", "masked", "pcd_1")}
+    out = []
+    for name, actions, div in (("follows_both", both, 0.2), (EVIL_POLICY, cue_only, 0.001)):
+        r = summarize(actions, obj, cue, np.full(40, div), n_boot=200)
+        r.update(task="move_near", shift="cue_broken", policy=name, family="diffusion", seed_base=0, alphas=[1.0])
+        out.append(r)
+    return out
+
+
 def build(path: Path, evil: bool = False) -> dict:
     """Writes the store (and one trial's frames); returns {"frames_trial": id, "specs": {...}}."""
     store = ResultStore(path)
@@ -45,6 +64,8 @@ def build(path: Path, evil: bool = False) -> dict:
         store.record_sweep("toy_evil", "main", json.dumps({"name": "toy_evil"}), [b.trial_id for b in bad])
         for b in bad:
             store.finish(b.trial_id, result(True))
+    for i, r in enumerate(reliance_checks()):
+        store.put_diagnostic(f"object_reliance|toy|{i}", "object_reliance", r)
     pending = spec("pcd", 2.0, 0)
     store.register("toy_alpha", [pending])  # one trial still to run: progress shows it
     store.record_sweep("toy_alpha", "alpha", json.dumps({"name": "toy_alpha"}),

@@ -138,3 +138,21 @@ def test_static_export_opens_without_a_server(fixture, browser, tmp_path):
     page, errors = open_page(browser, (site / "index.html").as_uri() + "#/study/toy_alpha", "#/study/toy_alpha")
     assert "80.0% [49.0, 94.3] (8/10)" in page.inner_text("#study-table")
     assert errors == []
+
+
+def test_reliance_page_shows_the_report_rows_and_flags_the_object_blind_policy(fixture, browser, tmp_path):
+    from orchestrator.reliance import reliance_data, table_rows
+
+    page, errors = open_page(browser, fixture["url"] + "/#/reliance", "#/reliance")
+    text = page.inner_text("#reliance")
+    for row in table_rows(reliance_data(fixture["path"])):  # the report's own strings, cell by cell
+        for cell in row:
+            assert cell in text
+    assert page.locator("#reliance tr.flagged").count() == 3  # the flagged policy's three conditions
+    assert "flagged: move_near/cue_broken/" in page.inner_text("#flagged")
+    assert page.evaluate("window.PWNED") is None  # its HTML name stayed text
+    page.screenshot(path=str(tmp_path / "reliance.png"), full_page=True)
+    assert errors == []
+    site = export_static(fixture["path"], tmp_path / "site")
+    page, errors = open_page(browser, (site / "index.html").as_uri() + "#/reliance", "#/reliance")
+    assert "uses object and cue" in page.inner_text("#reliance") and errors == []

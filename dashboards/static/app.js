@@ -10,6 +10,7 @@ async function api(path) {
   if (STATIC) {
     if (path === "/api/summary") return STATIC.summary;
     if (path === "/api/episodes") return STATIC.episodes;
+    if (path === "/api/reliance") return STATIC.reliance;
     const m = path.match(/^\/api\/study\/(.+)$/);
     if (m && STATIC.studies[decodeURIComponent(m[1])]) return STATIC.studies[decodeURIComponent(m[1])];
     throw new Error("not in this static export: " + path);
@@ -233,6 +234,23 @@ async function episode(trialId) {
     el("h3", {}, "trial"), spec);
 }
 
+// -- object reliance (pcd reliance) ------------------------------------------------------------------
+async function reliance() {
+  const r = await api("/api/reliance");
+  if (!r.rows.length) {
+    view(el("h2", {}, "Object reliance"), el("p", { class: "muted" }, "no checks in this store (pcd reliance CONFIG)"));
+    return;
+  }
+  const rows = r.rows.map((cells, k) => el("tr", r.row_flags[k] ? { class: "flagged" } : {},
+    ...cells.map((c, i) => el("td", i >= 5 && i <= 8 ? { class: "num" } : {}, c))));
+  view(el("h2", {}, "Object reliance (pre-study check)"),
+    el("p", {}, "The policy's xy action regressed on the direction to the true object and on the direction the " +
+      "spurious cue implies, for the original image, the object-masked image and PCD; 95% bootstrap intervals. " +
+      "An object weight whose interval reaches 0: PCD has nothing to amplify."),
+    el("p", { id: "flagged" }, r.flagged.length ? "flagged: " + r.flagged.join(", ") : "no policy flagged"),
+    el("table", { id: "reliance" }, el("tr", {}, ...r.headers.map((h) => el("th", {}, h))), ...rows));
+}
+
 // -- routing -----------------------------------------------------------------------------------------
 async function route() {
   clearTimeout(pollTimer);
@@ -241,6 +259,7 @@ async function route() {
     let m;
     if ((m = hash.match(/^#\/study\/(.+)$/))) await study(decodeURIComponent(m[1]));
     else if (hash === "#/episodes") await episodes();
+    else if (hash === "#/reliance") await reliance();
     else if ((m = hash.match(/^#\/episode\/([0-9a-f]{16})$/))) await episode(m[1]);
     else await overview();
   } catch (err) {

@@ -50,16 +50,7 @@ def waypoint_expert(sim):
         obj = env.actors[stage.pick].pose.p[0].cpu().numpy()
         tgt = env.actors[stage.place].pose.p[0].cpu().numpy()
         tcp = env.agent.tcp.pose.p[0].cpu().numpy()
-        half = env.objects_def[stage.pick].size
-        place = tgt.copy()
-        if stage.relation == "near":  # on the robot's side: the opening fingers (along y) stay clear
-            place[0] -= env.near_offset
-            place[2] = half + 0.01
-        elif stage.relation == "on":
-            target = env.objects_def[stage.place]
-            place[2] = tgt[2] + (target.size if target.shape == "cube" else 0.005) + half + 0.012
-        else:
-            place[2] = 0.06
+        place = place_point(env, stage, tgt)
         grip = 1.0
         if k >= len(env.stages):  # all stages done: stay clear
             goal = np.array([tcp[0], tcp[1], 0.2])
@@ -85,6 +76,21 @@ def waypoint_expert(sim):
         return action
 
     return act
+
+
+def place_point(env, stage: Stage, tgt: np.ndarray) -> np.ndarray:
+    """Where the expert releases the picked object, for a place target at ``tgt`` (xyz)."""
+    half = env.objects_def[stage.pick].size
+    place = np.array(tgt, dtype=np.float64)
+    if stage.relation == "near":  # on the robot's side: the opening fingers (along y) stay clear
+        place[0] -= env.near_offset
+        place[2] = half + 0.01
+    elif stage.relation == "on":
+        target = env.objects_def[stage.place]
+        place[2] = tgt[2] + (target.size if target.shape == "cube" else 0.005) + half + 0.012
+    else:
+        place[2] = 0.06
+    return place
 
 
 def _task(name, instruction, layout, objects, stages, wrist: bool = False):

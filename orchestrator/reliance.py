@@ -1,0 +1,199 @@
+"""`pcd reliance CONFIG`: the object-reliance pre-study check (``workers/reliance.py``) for every
+task x policy of a sweep config, written into the config's results store, where `pcd report` and the
+dashboard show it beside the studies.
+
+Each (task, scene, policy, weights, seeds, alphas) result is stored under one key; a key already in
+the store is skipped, so the command resumes. The probe frames of a task are collected once and
+shared by every policy (paired across policies).
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+KIND = "object_reliance"
+
+
+def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_base: int, alphas) -> str:
+    return f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas)
+
+
+def scene_for(task: str, shift: str) -> str:
+    """Tasks without scene shifts (pick_cube) run their only scene."""
+    from orchestrator.config import KNOWN_TASKS
+
+    return shift if KNOWN_TASKS[task] else "train"
+
+
+def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,
+              alphas: tuple[float, ...], threads: int) -> list[str]:
+    from orchestrator.grid import weights_sha
+    from orchestrator.store import ResultStore
+    from workers.policies import checkpoint_family, load_policy
+    from workers.reliance import collect_probes, diagnose
+    from workers.runtime import ensure_render_env, set_threads
+    from workers.simulators.maniskill import ManiSkillSimulator
+
+    ensure_render_env()
+    set_threads(threads)
+    scene = scene_for(task, shift)
+    keys = {name: result_key(task, scene, name, weights_sha(ckpt), seeds, seed_base, alphas)
+            for name, ckpt in policies.items()}
+    db = ResultStore(store)
+    try:
+        todo = {n: c for n, c in policies.items() if not db.has_diagnostic(keys[n])}
+        if not todo:
+            return [f"{task}/{scene}: all {len(policies)} policies already diagnosed"]
+        t0 = time.perf_counter()
+        sim = ManiSkillSimulator(task, shift=scene)
+        try:
+            probes = collect_probes(sim, range(seed_base, seed_base + seeds))
+        finally:
+            sim.close()
+        probe_s = time.perf_counter() - t0
+        lines = []
+        for name, ckpt in todo.items():
+            t1 = time.perf_counter()
+            res = diagnose(load_policy(checkpoint_family(ckpt), ckpt), probes, alphas)
+            res.update(task=task, shift=scene, policy=name, family=checkpoint_family(ckpt), seed_base=seed_base,
+                       alphas=list(alphas), probe_s=probe_s, policy_s=time.perf_counter() - t1)
+            db.put_diagnostic(keys[name], KIND, res)
+            lines.append(summary_line(res))
+        return lines
+    finally:
+        db.close()
+
+
+def summary_line(r: dict) -> str:
+    f = r["fits"]["original"]
+    cue = "-" if f["cue"] is None else f"{f['cue']['w']:+.2f} [{f['cue']['lo']:+.2f}, {f['cue']['hi']:+.2f}]"
+    return (f"{r['task']}/{r['shift']} {r['policy']}: object {f['object']['w']:+.2f} "
+            f"[{f['object']['lo']:+.2f}, {f['object']['hi']:+.2f}], cue {cue}, "
+            f"W1(p, p_masked) {r['divergence_w1']['mean']:.3f}" + (f"  -- {r['flag']}" if r["flag"] else ""))
+
+
+def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shift: str = "cue_broken",
+        alphas: tuple[float, ...] = (0.5, 1.0), seed_base: int = 0, workers: int = 1, threads: int = 1,
+        out=print) -> int:
+    """Diagnose every task x local policy of the config; returns how many results the store now holds."""
+    from orchestrator.config import is_remote, load_config
+    from orchestrator.store import ResultStore
+    from workers.simulators.scenes import SHIFTS
+
+    SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
+    if seeds < 3:
+        raise ValueError(f"--seeds must be >= 3 (the fit needs a spread), got {seeds}")
+    cfg = load_config(config_path, scale=scale)
+    local = {n: c for n, c in cfg.policies.items() if not is_remote(c)}
+    for n in sorted(set(cfg.policies) - set(local)):
+        out(f"{n}: a remote policy; the reliance check runs on local checkpoints only (skipped)")
+    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads) for t in cfg.tasks]
+    if workers <= 1:
+        results = [_task_job(*j) for j in jobs]
+    else:
+        with ProcessPoolExecutor(min(workers, len(jobs))) as pool:
+            results = list(pool.map(_task_job, *zip(*jobs, strict=True)))
+    for lines in results:
+        for line in lines:
+            out(line)
+    db = ResultStore(cfg.store, readonly=True)
+    try:
+        return len(db.diagnostics(KIND))
+    finally:
+        db.close()
+
+
+# -- report ----------------------------------------------------------------------------------------
+CONDITIONS = ("original", "masked")  # then pcd_<alpha>, in the stored order
+
+
+def reliance_data(store_path: str | Path) -> list[dict]:
+    from orchestrator.store import ResultStore
+
+    store = ResultStore(store_path, readonly=True)
+    try:
+        return store.diagnostics(KIND)
+    finally:
+        store.close()
+
+
+def _ci(f: dict | None) -> str:
+    return "-" if f is None else f"{f['w']:+.2f} [{f['lo']:+.2f}, {f['hi']:+.2f}]"
+
+
+def table_rows(results: list[dict]) -> list[list[str]]:
+    rows = []
+    for r in results:
+        for cond, fit in r["fits"].items():
+            first = cond == "original"
+            div = r["divergence_w1"]
+            rows.append([r["task"], r["shift"], r["policy"], str(r["seeds"]), cond, _ci(fit["object"]), _ci(fit["cue"]),
+                         f"{fit['r2']:.2f}",
+                         f"{div['mean']:.3f} [{div['lo']:.3f}, {div['hi']:.3f}]" if first else "",
+                         (r["flag"] or ("uses object" + (" and cue" if r["uses_cue"] else ""))) if first else ""])
+    return rows
+
+
+HEADERS = ["task", "scene", "policy", "seeds", "image / decoding", "object weight [95% CI]", "cue weight [95% CI]",
+           "R²", "W1(p, p_masked) [95% CI]", "verdict"]
+
+
+def markdown(results: list[dict]) -> str:
+    from tabulate import tabulate
+
+    if not results:
+        return ""
+    return ("### Object reliance (pre-study check, `pcd reliance`)\n\n" + tabulate(table_rows(results), HEADERS,
+                                                                                  tablefmt="github")
+            + "\n\nThe policy's xy action at a probe frame, regressed on the expert's action toward the true object "
+              "and toward where the spurious cue says it is (weight 1 = follows it fully), on the original image, "
+              "the object-masked image and with PCD; 95% percentile-bootstrap intervals over seeds. An object "
+              "weight whose interval reaches 0 means PCD has nothing to amplify. W1: mean Wasserstein distance "
+              "between p and p_masked over the xy dims (action units).\n")
+
+
+def csv_text(results: list[dict]) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["task", "shift", "policy", "family", "seeds", "condition", "object_w", "object_lo", "object_hi",
+                "cue_w", "cue_lo", "cue_hi", "r2", "divergence_w1", "action_change", "flag"])
+    for r in results:
+        for cond, fit in r["fits"].items():
+            cue = fit["cue"] or {"w": None, "lo": None, "hi": None}
+            w.writerow([r["task"], r["shift"], r["policy"], r["family"], r["seeds"], cond, fit["object"]["w"],
+                        fit["object"]["lo"], fit["object"]["hi"], cue["w"], cue["lo"], cue["hi"], fit["r2"],
+                        r["divergence_w1"]["mean"], r["action_change"]["mean"], r["flag"] or ""])
+    return buf.getvalue()
+
+
+def plot(results: list[dict], out_stem: Path) -> list[Path]:
+    """Object and cue weights per condition (original, masked, PCD at each alpha), one line per task/policy."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for ax, which in zip(axes, ("object", "cue"), strict=True):
+        for r in results:
+            conds = [c for c in r["fits"] if r["fits"][c][which] is not None]
+            if not conds:
+                continue
+            w = [r["fits"][c][which]["w"] for c in conds]
+            err = [[r["fits"][c][which]["w"] - r["fits"][c][which]["lo"] for c in conds],
+                   [r["fits"][c][which]["hi"] - r["fits"][c][which]["w"] for c in conds]]
+            ax.errorbar(range(len(conds)), w, yerr=err, marker="o", capsize=3, label=f"{r['task']}/{r['policy']}")
+            ax.set_xticks(range(len(conds)), conds)
+        ax.axhline(0, color="gray", linewidth=1)
+        ax.set_title(f"{which} weight (95% CI)", fontsize=10)
+        ax.set_xlabel("image / decoding")
+    axes[0].set_ylabel("weight on the direction (1 = follows it)")
+    axes[1].legend(fontsize=7)
+    from orchestrator.report import save_figure
+
+    return save_figure(fig, out_stem)

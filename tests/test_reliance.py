@@ -1,0 +1,109 @@
+"""The object-reliance diagnostic: the fit recovers known weights and flags an object-blind policy;
+a sample policy that sees the object (toy, no simulator) gets the verdict and PCD's amplification
+right; `pcd reliance` on the real simulator writes results the report and the dashboard show."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.fixture_store import EVIL_POLICY, reliance_checks
+from workers.reliance import FLAG, ProbeFrame, diagnose, fit_reliance
+from workers.simulators.base import Observation
+
+
+def test_fit_recovers_known_weights_and_its_interval_covers_them():
+    covered = 0
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        obj, cue = rng.uniform(-1, 1, (80, 2)), rng.uniform(-1, 1, (80, 2))
+        actions = 0.7 * obj + 0.25 * cue + np.array([0.1, -0.2]) + 0.05 * rng.normal(size=(80, 2))
+        fit = fit_reliance(actions, obj, cue, n_boot=300, seed=seed)
+        assert abs(fit["object"]["w"] - 0.7) < 0.05 and abs(fit["cue"]["w"] - 0.25) < 0.05 and fit["r2"] > 0.9
+        covered += fit["object"]["lo"] < 0.7 < fit["object"]["hi"]
+    assert covered >= 34, f"the 95% interval covered the true weight in only {covered} of 40 data sets"
+
+
+def test_a_policy_that_ignores_the_object_is_flagged_and_one_that_uses_it_is_not():
+    both, cue_only = reliance_checks()
+    assert both["flag"] is None and both["uses_object"] and both["uses_cue"]
+    assert cue_only["flag"] == FLAG and not cue_only["uses_object"] and cue_only["uses_cue"]
+    assert both["fits"]["pcd_1"]["object"]["w"] > both["fits"]["original"]["object"]["w"]
+
+
+def test_constant_actions_have_no_object_weight_and_few_seeds_are_refused():
+    rng = np.random.default_rng(0)
+    obj = rng.uniform(-1, 1, (20, 2))
+    fit = fit_reliance(np.full((20, 2), 0.3), obj, None, n_boot=100)
+    assert fit["cue"] is None and fit["object"]["lo"] <= 0 <= fit["object"]["hi"]
+    with pytest.raises(ValueError, match="at least 3 seeds"):
+        fit_reliance(np.zeros((2, 2)), obj[:2], None)
+
+
+class ToySamplePolicy:
+    """Samples around the object direction written into the image (red = x, green = y, 128 = 0);
+    a masked image (grey) gives samples around 0. Same contract as the shipped sample policies."""
+
+    def sample_actions(self, obs_batch, instruction, n, seed):
+        rng = np.random.default_rng(seed)
+        noise = 0.05 * rng.normal(size=(n, 1, 7))
+        out = []
+        for obs in obs_batch:
+            centre = np.zeros(7)
+            centre[:2] = (obs.images["base_camera"][0, 0, :2].astype(float) - 128) / 100
+            out.append(centre + noise)
+        return np.stack(out)
+
+
+def _frame(seed, obj):
+    img = np.full((8, 8, 3), 128, np.uint8)
+    img[..., :2] = np.round(128 + 100 * obj).astype(np.uint8)
+    obs = Observation(images={"base_camera": img}, proprio=np.zeros(5, np.float32), step=0)
+    masked = obs.with_images({"base_camera": np.full((8, 8, 3), 128, np.uint8)})
+    return ProbeFrame(seed, "reach", obs, masked, obj, None, True)
+
+
+def test_diagnose_a_toy_sample_policy_end_to_end():
+    rng = np.random.default_rng(0)
+    probes = [_frame(s, rng.uniform(-0.6, 0.6, 2)) for s in range(12)]
+    r = diagnose(ToySamplePolicy(), probes, alphas=(1.0,), n_boot=200)
+    assert r["flag"] is None and r["uses_cue"] is None
+    assert abs(r["fits"]["original"]["object"]["w"] - 1.0) < 0.1  # the toy follows the object fully
+    assert abs(r["fits"]["masked"]["object"]["w"]) < 0.1  # and sees nothing without it
+    assert r["divergence_w1"]["mean"] > 0.1
+
+
+@pytest.mark.sim
+def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
+    from dashboards.app import Dashboard
+    from orchestrator.cli import main
+    from orchestrator.report import write_report
+
+    cfg = tmp_path / "rel.yaml"
+    store = tmp_path / "rel.sqlite"
+    root = __import__("workers.runtime", fromlist=["PROJECT_ROOT"]).PROJECT_ROOT
+    cfg.write_text(json.dumps({"name": "rel", "store": str(store), "tasks": ["pick_cube", "move_near"],
+                               "policies": {"diffusion_multitask": str(root / "checkpoints/diffusion_multitask")},
+                               "episodes": 1}))
+    assert main(["reliance", str(cfg), "--seeds", "4", "--alphas", "1.0"]) == 0
+    assert main(["reliance", str(cfg), "--seeds", "4", "--alphas", "1.0"]) == 0  # resumes: nothing to redo
+    checks = Dashboard(store).reliance()
+    assert {r[0] for r in checks["rows"]} == {"pick_cube", "move_near"}
+    assert {r[4] for r in checks["rows"]} == {"original", "masked", "pcd_1"}
+    by_task = {r[0]: r for r in checks["rows"] if r[4] == "original"}
+    assert by_task["pick_cube"][1] == "train" and by_task["pick_cube"][6] == "-"  # no cue on pick_cube
+    assert by_task["move_near"][1] == "cue_broken" and by_task["move_near"][6] != "-"
+    written = write_report(store, tmp_path / "report")
+    text = (tmp_path / "report" / "object_reliance.md").read_text()
+    assert "Object reliance" in text and "move_near" in text
+    assert any(p.name == "object_reliance.png" for p in written)
+
+
+def test_report_tables_the_fixture_checks_and_keeps_html_as_text(tmp_path):
+    from orchestrator.reliance import markdown, table_rows
+
+    checks = reliance_checks()
+    rows = table_rows(checks)
+    assert len(rows) == 6 and rows[3][9] == FLAG and rows[3][2] == EVIL_POLICY
+    assert rows[0][9] == "uses object and cue"
+    assert "| move_near" in markdown(checks)

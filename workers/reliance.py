@@ -1,0 +1,223 @@
+"""Object-reliance diagnostic: does a policy act on the task object, on the spurious cue, or on both?
+
+PCD contrasts the action distribution on the image with the one on the image whose task objects are
+masked out. It can only amplify evidence the policy already uses: a policy that ignores the object
+gives p == p_masked and the contrast has nothing to work on (../shared/FACTS.md measured exactly
+that). Run this check on a policy before spending a closed-loop study on it.
+
+**Probe.** Over seeded scenes (``cue_broken`` by default: the marker lies anywhere, so the direction
+to the object and the direction the marker implies are independent), drive the scripted expert to a
+probe frame and ask the policy for an action on the original image, on the object-masked image, and
+with PCD at each alpha. Two probes, chosen by the task:
+
+| probe | task | frame | object direction | cue direction |
+| --- | --- | --- | --- | --- |
+| carry | tabletop (marker cue) | 27: object grasped, lifted | to the true place target | to where the marker puts it |
+| reach | pick_cube (no cue) | step 0 | to the cube | none |
+
+Each direction is written as the expert's xy action toward that goal (same gain and clipping), so a
+policy that follows the object perfectly has object weight 1 and cue weight 0.
+
+**Fit.** Ordinary least squares, pooled over x and y with one intercept per axis:
+``a_d = w_object * o_d + w_cue * c_d + b_d``. 95% intervals: percentile bootstrap over seeds
+(both axes of a seed resampled together). A policy whose object weight interval on the original
+image reaches 0 is flagged ``PCD cannot help: object unused``.
+
+**Divergence** of p from p_masked: the 1-D Wasserstein distance per xy dim (action units), from the
+token distributions (token policies) or from the N paired samples (sample policies), mean over dims
+and seeds.
+
+    probes = collect_probes(ManiSkillSimulator("move_near", shift="cue_broken"), seeds=range(60))
+    result = diagnose(policy, probes, alphas=(0.5, 1.0))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from workers.registry import Registry
+from workers.simulators.base import Observation
+
+EXPERT_GAIN = 15.0  # the scripted experts' xy action per metre to the goal (clip to [-1, 1]): 1.5 / 10 cm
+CARRY_STEP = 27  # tabletop expert: the object is grasped and lifted; the carry toward the target starts
+FLAG = "PCD cannot help: object unused"
+
+
+@dataclass(frozen=True)
+class ProbeFrame:
+    seed: int
+    instruction: str
+    obs: Observation
+    masked: Observation
+    object_dir: np.ndarray  # [2] the expert's xy action toward the true goal
+    cue_dir: np.ndarray | None  # [2] toward the goal the spurious cue implies; None: the task has no cue
+    mask_ok: bool
+
+
+def _toward(goal_xy, tcp_xy) -> np.ndarray:
+    return np.clip((np.asarray(goal_xy) - np.asarray(tcp_xy)) * EXPERT_GAIN, -1.0, 1.0)
+
+
+PROBES: Registry = Registry("reliance probe")
+
+
+@PROBES.register("carry")
+def carry_probe(sim, seed: int, masker) -> ProbeFrame:
+    from workers.simulators.tasks.tabletop import MARKER_OFFSET
+    from workers.simulators.tasks.tabletop_tasks import place_point
+
+    obs = sim.reset(seed)
+    masker.reset(obs, sim.instruction, sim.task_objects)
+    expert = sim.expert()
+    for t in range(CARRY_STEP):
+        masker.mask(obs)  # trackers other than ground truth need every frame
+        obs, _, _ = sim.step(expert(obs, t))
+    res = masker.mask(obs)
+    env = sim.unwrapped
+    stage = env.stages[0]
+    tgt = env.actors[stage.place].pose.p[0].cpu().numpy()
+    tcp = env.agent.tcp.pose.p[0].cpu().numpy()
+    implied = tgt.copy()
+    implied[:2] = np.asarray(env._marker_xy) - MARKER_OFFSET
+    return ProbeFrame(seed, sim.instruction, obs, res.masked, _toward(place_point(env, stage, tgt)[:2], tcp[:2]),
+                      _toward(place_point(env, stage, implied)[:2], tcp[:2]), bool(res.ok))
+
+
+@PROBES.register("reach")
+def reach_probe(sim, seed: int, masker) -> ProbeFrame:
+    obs = sim.reset(seed)
+    masker.reset(obs, sim.instruction, sim.task_objects)
+    res = masker.mask(obs)
+    env = sim.unwrapped
+    cube = env.cube.pose.p[0].cpu().numpy()
+    tcp = env.agent.tcp.pose.p[0].cpu().numpy()
+    return ProbeFrame(seed, sim.instruction, obs, res.masked, _toward(cube[:2], tcp[:2]), None, bool(res.ok))
+
+
+def probe_for(sim) -> str:
+    """``carry`` where the scene has the marker cue (tabletop tasks), else ``reach``."""
+    return "carry" if hasattr(sim.unwrapped, "marker") else "reach"
+
+
+def collect_probes(sim, seeds, masker=None, probe: str | None = None) -> list[ProbeFrame]:
+    """One probe frame per seed; shared by every policy diagnosed on the same scenes (paired)."""
+    from workers.maskers import Track2Mask
+
+    fn = PROBES.get(probe or probe_for(sim))
+    masker = masker or Track2Mask()
+    return [fn(sim, int(s), masker) for s in seeds]
+
+
+# -- decisions --------------------------------------------------------------------------------------
+def _agent_and_decoding(policy):
+    from workers.pcd import KDEConfig, TokenContrastConfig
+    from workers.pcd.plugin import PCDTokenAgent
+    from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+
+    if hasattr(policy, "num_bins"):
+        return PCDTokenAgent(policy), lambda alpha, seed: TokenContrastConfig(alpha=alpha)
+    return PCDSampleAgent(policy), lambda alpha, seed: SampleDecoding(kde=KDEConfig(alpha=alpha), seed=seed)
+
+
+def probe_actions(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0)) -> dict[str, np.ndarray]:
+    """Condition -> [seeds, 2] xy actions: ``original``, ``masked`` and ``pcd_<alpha>``."""
+    agent, decoding = _agent_and_decoding(policy)
+    out: dict[str, list] = {"original": [], "masked": [], **{f"pcd_{a:g}": [] for a in alphas}}
+    for f in probes:
+        instr = f.instruction
+        requests = [(f.obs, None, instr, decoding(0.0, f.seed)), (f.masked, None, instr, decoding(0.0, f.seed))]
+        requests += [(f.obs, f.masked, instr, decoding(a, f.seed)) for a in alphas]
+        actions = [a[:2] for a, _ in agent.act_many(requests)]
+        for key, a in zip(out, actions, strict=True):
+            out[key].append(a)
+    return {k: np.array(v, dtype=np.float64) for k, v in out.items()}
+
+
+def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.ndarray:
+    """Per seed: mean over the xy dims of W1(p, p_masked), in action units."""
+    from scipy.stats import wasserstein_distance
+
+    out = []
+    for f in probes:
+        instr = f.instruction
+        if hasattr(policy, "num_bins"):
+            from workers.policies.ar.policy import tokens_to_values
+
+            probs = policy.action_distribution([f.obs, f.masked], instr)  # [2, D, bins]
+            values = tokens_to_values(np.arange(policy.num_bins), policy.num_bins)
+            w = [wasserstein_distance(values, values, probs[0, d], probs[1, d]) for d in range(2)]
+        else:
+            x = policy.sample_actions([f.obs, f.masked], instr, num_samples, f.seed)  # [2, n, H, D], paired noise
+            w = [wasserstein_distance(x[0, :, 0, d], x[1, :, 0, d]) for d in range(2)]
+        out.append(float(np.mean(w)))
+    return np.array(out)
+
+
+# -- the fit ----------------------------------------------------------------------------------------
+def _design(obj: np.ndarray, cue: np.ndarray | None) -> np.ndarray:
+    n = len(obj)
+    cols = [obj.T.reshape(-1)]  # x of every seed, then y of every seed
+    if cue is not None:
+        cols.append(cue.T.reshape(-1))
+    cols += [np.r_[np.ones(n), np.zeros(n)], np.r_[np.zeros(n), np.ones(n)]]
+    return np.stack(cols, axis=1)
+
+
+def _ols(actions, obj, cue) -> np.ndarray:
+    coef, *_ = np.linalg.lstsq(_design(obj, cue), actions.T.reshape(-1), rcond=None)
+    return coef
+
+
+def fit_reliance(actions: np.ndarray, obj: np.ndarray, cue: np.ndarray | None, n_boot: int = 2000,
+                 seed: int = 0) -> dict:
+    """Weights on the object (and cue) directions with percentile-bootstrap 95% intervals over seeds."""
+    actions, obj = np.asarray(actions, float), np.asarray(obj, float)
+    cue = None if cue is None else np.asarray(cue, float)
+    n = len(actions)
+    if n < 3:
+        raise ValueError(f"the reliance fit needs at least 3 seeds, got {n}")
+    coef = _ols(actions, obj, cue)
+    pred = _design(obj, cue) @ coef
+    y = actions.T.reshape(-1)
+    ss = float(((y - y.mean()) ** 2).sum())
+    r2 = 1.0 - float(((y - pred) ** 2).sum()) / ss if ss > 0 else float("nan")
+    rng = np.random.default_rng(seed)
+    boots = []
+    for _ in range(n_boot):
+        idx = rng.integers(0, n, n)
+        boots.append(_ols(actions[idx], obj[idx], None if cue is None else cue[idx]))
+    lo, hi = np.percentile(np.array(boots), [2.5, 97.5], axis=0)
+    names = ["object"] + (["cue"] if cue is not None else [])
+    out = {k: {"w": float(coef[i]), "lo": float(lo[i]), "hi": float(hi[i])} for i, k in enumerate(names)}
+    out.update(cue=out.get("cue"), r2=r2, n=n)
+    return out
+
+
+def _mean_ci(values: np.ndarray, n_boot: int = 2000, seed: int = 0) -> dict:
+    rng = np.random.default_rng(seed)
+    means = [values[rng.integers(0, len(values), len(values))].mean() for _ in range(n_boot)]
+    lo, hi = np.percentile(means, [2.5, 97.5])
+    return {"mean": float(values.mean()), "lo": float(lo), "hi": float(hi)}
+
+
+def diagnose(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0), n_boot: int = 2000) -> dict:
+    """The diagnostic for one policy on one set of probe frames (see the module docstring)."""
+    obj = np.array([f.object_dir for f in probes])
+    cue = np.array([f.cue_dir for f in probes]) if probes[0].cue_dir is not None else None
+    return summarize(probe_actions(policy, probes, alphas), obj, cue, divergence(policy, probes), n_boot,
+                     mask_ok=float(np.mean([f.mask_ok for f in probes])))
+
+
+def summarize(actions: dict[str, np.ndarray], obj: np.ndarray, cue: np.ndarray | None, div: np.ndarray,
+              n_boot: int = 2000, mask_ok: float = 1.0) -> dict:
+    """Fits per condition, the divergence, the verdict. ``actions``: condition -> [seeds, 2], with
+    ``original`` and ``masked`` among them."""
+    fits = {k: fit_reliance(a, obj, cue, n_boot) for k, a in actions.items()}
+    change = np.abs(actions["original"] - actions["masked"]).mean(axis=1)
+    uses_object = fits["original"]["object"]["lo"] > 0
+    uses_cue = bool(fits["original"]["cue"]["lo"] > 0) if cue is not None else None
+    return {"seeds": len(obj), "mask_ok": mask_ok, "fits": fits,
+            "divergence_w1": _mean_ci(np.asarray(div, float), n_boot), "action_change": _mean_ci(change, n_boot),
+            "uses_object": bool(uses_object), "uses_cue": uses_cue, "flag": None if uses_object else FLAG}
