@@ -19,6 +19,8 @@ def _cmd_sweep(args) -> int:
         cfg = cfg.model_copy(update={"store": str(Path(args.store).resolve())})
     if args.no_wandb:
         cfg = cfg.model_copy(update={"tracking": cfg.tracking.model_copy(update={"wandb": "off"})})
+    if args.simulators:
+        cfg = cfg.model_copy(update={"resources": cfg.resources.model_copy(update={"simulators": args.simulators})})
     if args.dry_run:
         print(dry_run(cfg))
         return 0
@@ -146,6 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--store", help="override the config's SQLite store path")
     s.add_argument("--no-wandb", action="store_true", help="log nothing to Weights & Biases")
     s.add_argument("--scale", help="a study's named size, e.g. smoke (configs/studies/*.yaml: scales)")
+    s.add_argument("--simulators", type=int, help="override resources.simulators (trial ids do not change)")
     s.set_defaults(func=_cmd_sweep)
 
     s = sub.add_parser("status", help="progress and table of any store")
@@ -223,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     from workers.runtime import ensure_render_env
 
     args = build_parser().parse_args(argv)
-    if args.command in ("sweep", "record", "render-shifts") and not getattr(args, "dry_run", False):
+    if args.command in ("sweep", "record", "render-shifts", "reliance") and not getattr(args, "dry_run", False):
         ensure_render_env()  # may re-exec once so the software Vulkan libraries are found
     try:
         return args.func(args)

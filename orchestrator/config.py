@@ -182,6 +182,7 @@ class Scale(BaseModel):
     episodes: int | None = Field(default=None, ge=1)
     tasks: list[str] | None = Field(default=None, min_length=1)
     policies: list[str] | None = Field(default=None, min_length=1)  # a subset of the config's policies
+    subgrids: list[int] | None = Field(default=None, min_length=1)  # indices into the config's subgrids
     store: str | None = None  # default: <store>-<scale>.sqlite beside the full run's store
 
 
@@ -243,6 +244,11 @@ class SweepConfig(BaseModel):
             if unknown:
                 raise ValueError(f"scale {scale!r} names policies {sorted(unknown)} that the config does not have")
             update["policies"] = {k: v for k, v in self.policies.items() if k in sc.policies}
+        if sc.subgrids is not None:
+            n = len(self.subgrids or [])
+            if not n or any(not 0 <= i < n for i in sc.subgrids):
+                raise ValueError(f"scale {scale!r} picks subgrids {sc.subgrids}, but the config has {n} (0-based)")
+            update["subgrids"] = [self.subgrids[i].model_dump() for i in sc.subgrids]
         return SweepConfig.model_validate({**self.model_dump(), **update})
 
     @property

@@ -14,6 +14,7 @@ from pathlib import Path
 from orchestrator.aggregate import format_table, summarise
 from orchestrator.config import SweepConfig
 from orchestrator.grid import axis_sizes, expand
+from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore
 
 
@@ -89,6 +90,13 @@ def _stop_on_signals() -> None:
     signal.signal(signal.SIGTERM, interrupt)
 
 
+def run_order(specs: dict[str, TrialSpec]) -> list[str]:
+    """Episode-major: every cell grows together, so a sweep stopped at any point leaves balanced, paired
+    cells (episode k of every method done before episode k+1 of any) rather than some cells full and
+    others empty. Within an episode, the config's order."""
+    return sorted(specs, key=lambda tid: specs[tid].episode)
+
+
 def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
     from orchestrator.progress import Progress
     from orchestrator.scheduler import Scheduler
@@ -99,7 +107,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
     new = store.register(cfg.name, list(specs.values()))
     store.record_sweep(cfg.name, cfg.study, cfg.model_dump_json(), list(specs))
     store.release_running()
-    todo = store.todo(list(specs), cfg.resources.max_attempts)
+    todo = store.todo(run_order(specs), cfg.resources.max_attempts)
     print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "
           f"{len(todo)} to run) -> {cfg.store}", file=out, flush=True)
     status = 0

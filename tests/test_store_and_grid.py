@@ -193,3 +193,15 @@ def test_a_task_whose_assets_are_missing_is_a_config_error(tmp_path):
         "grid: {method: [base, pcd], alpha: [0.5, 1.0]}", "grid: {method: [base]}")
     with pytest.raises(ConfigError, match="field 'tasks'.*bridge_v2_real2sim|field 'tasks'.*widowx250s"):
         load_config(write(tmp_path, body))
+
+
+def test_sweeps_run_episode_major_so_a_stopped_sweep_leaves_balanced_cells():
+    from orchestrator.sweep import run_order
+
+    cfg = load_config(ROOT / "configs" / "results" / "main.yaml", scale="diffusion_gt")
+    specs = {s.trial_id: s for s in expand(cfg)}
+    order = run_order(specs)
+    assert sorted(order) == sorted(specs)
+    first = [specs[t] for t in order[:16]]  # two rounds of the 8 cells
+    assert {s.episode for s in first} == {0, 1}
+    assert len({s.cell for s in first}) == 8

@@ -46,3 +46,20 @@ def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
         md = (tmp_path / "r" / f"{s['name']}.md").read_text()
         assert md.count("\n| ") >= 2, s["name"]  # a header and at least one cell
         assert (tmp_path / "r" / f"{s['name']}.svg").is_file()
+
+
+def test_results_configs_validate_at_every_scale_and_a_scale_can_pick_subgrids(tmp_path):
+    from orchestrator.grid import expand
+
+    for path in sorted((ROOT / "configs" / "results").glob("*.yaml")):
+        full = load_config(path)
+        for name in full.scales:
+            scaled = load_config(path, scale=name)
+            assert {s.trial_id for s in expand(scaled)} <= {s.trial_id for s in expand(full)}, (path.name, name)
+    main = ROOT / "configs" / "results" / "main.yaml"
+    gt = load_config(main, scale="diffusion_gt")
+    assert {(s.method, s.annotator) for s in expand(gt)} == {("base", None), ("pcd", "gt")}
+    bad = main.read_text().replace("subgrids: [0, 1]", "subgrids: [0, 7]")
+    (tmp_path / "bad.yaml").write_text(bad)
+    with pytest.raises(Exception, match=r"picks subgrids \[0, 7\], but the config has 3"):
+        load_config(tmp_path / "bad.yaml", scale="diffusion_gt")

@@ -1,0 +1,25 @@
+# #9, the main comparison on the shipped multi-task policies (RESULTS.md): the two tabletop tasks they
+# were trained on x {base, PCD with GT masks, PCD with point / box / colour-detector annotation} x
+# training scenes and the cue-broken shift, 100 paired episodes per cell. Resumable: rerun the same
+# command after any interruption; finished trials are never rerun.
+#   pcd reliance configs/results/main.yaml --seeds 100      # the pre-study check first
+#   pcd sweep configs/results/main.yaml --scale diffusion_gt  # base + GT masks, the family the check passes
+#   pcd sweep configs/results/main.yaml --scale diffusion     # + point, box, detector annotation
+#   pcd sweep configs/results/main.yaml                     # all three families
+name: results_main
+study: main
+store: results/results.sqlite
+tasks: [move_near, put_on_plate]
+policies:
+  ar_multitask: checkpoints/ar_multitask
+  diffusion_multitask: checkpoints/diffusion_multitask
+  flow_multitask: checkpoints/flow_multitask
+subgrids:
+  - {method: [base], shift: [train, cue_broken]}
+  - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [train, cue_broken]}
+  - {method: [pcd], alpha: [1.0], annotator: [point, box, color_detector], tracker: [opencv], shift: [train, cue_broken]}
+episodes: 100
+resources: {simulators: 2}
+scales:
+  diffusion_gt: {policies: [diffusion_multitask], subgrids: [0, 1], store: results/results.sqlite}
+  diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}

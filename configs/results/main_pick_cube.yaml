@@ -1,0 +1,22 @@
+# #9: pick_cube (no scene shifts, no cue) for the main comparison; same store as main.yaml.
+#   pcd reliance configs/results/main_pick_cube.yaml --seeds 100
+#   pcd sweep configs/results/main_pick_cube.yaml --scale diffusion
+name: results_main_pick_cube
+study: main
+store: results/results.sqlite
+tasks: [pick_cube]
+policies:
+  ar_multitask: checkpoints/ar_multitask
+  diffusion_multitask: checkpoints/diffusion_multitask
+  flow_multitask: checkpoints/flow_multitask
+  ar_pick_cube: checkpoints/ar_pick_cube
+  diffusion_pick_cube: checkpoints/diffusion_pick_cube
+subgrids:
+  - {method: [base]}
+  - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt]}
+  - {method: [pcd], alpha: [1.0], annotator: [point, box, color_detector], tracker: [opencv]}
+episodes: 100
+resources: {simulators: 2}
+scales:
+  diffusion_gt: {policies: [diffusion_multitask], subgrids: [0, 1], store: results/results.sqlite}
+  diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}
