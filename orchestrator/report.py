@@ -102,12 +102,21 @@ def study_rows(results, study: Study, saliency: dict[str, float] | None = None) 
     return rows
 
 
+def episode_seconds(res: dict) -> float:
+    """One finished episode's time in its simulator worker: steps x (env + mask + policy) + reset."""
+    t = res.get("timings_ms", {})
+    per_step = sum(t.get(k, 0.0) for k in ("env_ms", "mask_ms", "policy_ms"))
+    return (res["steps"] * per_step + t.get("reset_ms", 0.0)) / 1e3
+
+
 def study_data(store: ResultStore, sweep: dict) -> dict:
     study = STUDIES.get(sweep["study"]) if sweep.get("study") else STUDIES.get("main")
     counts = store.sweep_counts(sweep["name"])
+    results = store.sweep_results(sweep["name"])
     return {"name": sweep["name"], "study": sweep.get("study") or "main", "title": study.title,
             "x_label": study.x_label, "plot": study.plot, "counts": dict(counts), "total": sum(counts.values()),
-            "rows": study_rows(store.sweep_results(sweep["name"]), study, _saliency(store))}
+            "episodes": len(results), "episode_hours": sum(episode_seconds(r) for _, r in results) / 3600,
+            "rows": study_rows(results, study, _saliency(store))}
 
 
 def _saliency(store: ResultStore) -> dict[str, float]:
@@ -167,7 +176,9 @@ def markdown(data: dict) -> str:
     headers = [h if h != "x" else data["x_label"] for h in HEADERS]
     return (f"### {data['title']} (`{data['name']}`)\n\n" + tabulate(table_rows(data), headers, tablefmt="github")
             + "\n\nSuccess: share of episodes (any step / final step), Wilson 95% intervals; gain: relative to the "
-              "base cell (same task, scene, policy); p: exact McNemar test on the seeds shared with the base.\n")
+              "base cell (same task, scene, policy); p: exact McNemar test on the seeds shared with the base."
+            + (f" {data['episodes']} episodes, {data['episode_hours']:.2f} h of simulator + policy time in the "
+               "workers." if data.get("episodes") else "") + "\n")
 
 
 def latex(data: dict) -> str:

@@ -1,5 +1,6 @@
 """Screenshots of the dashboard for the docs: `python scripts/screenshots.py STORE OUT_DIR [trial_id]`.
-Starts the dashboard on a free loopback port, opens the overview, every study and (optionally) one
+Starts the dashboard on a free loopback port, opens the overview, every study, the object-reliance
+page (when the store has checks) and (optionally) one
 episode in headless Chromium, and saves full-page PNGs."""
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ def main() -> None:
     url, stop = serve_in_thread(store)
     pages = [("overview", "#/")] + [(f"study_{s['name']}", f"#/study/{s['name']}")
                                     for s in Dashboard(store).summary()["studies"]]
+    if Dashboard(store).reliance()["rows"]:
+        pages.append(("object_reliance", "#/reliance"))
     if trial:
         pages.append((f"episode_{trial}", f"#/episode/{trial}"))
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -1,0 +1,19 @@
+# #9, the alpha ablation (RESULTS.md): one task per family, training scenes, 100 paired episodes per
+# cell, GT masks. Base and alpha = 1 are the same trials as main.yaml's (same ids, run once).
+#   pcd sweep configs/results/alpha.yaml --scale diffusion
+#   pcd sweep configs/results/alpha.yaml                    # every family
+name: results_alpha
+study: alpha
+store: results/results.sqlite
+tasks: [move_near]
+policies:
+  ar_multitask: checkpoints/ar_multitask
+  diffusion_multitask: checkpoints/diffusion_multitask
+  flow_multitask: checkpoints/flow_multitask
+subgrids:
+  - {method: [base]}
+  - {method: [pcd], alpha: [0.2, 0.5, 1.0], annotator: [gt], tracker: [gt]}
+episodes: 100
+resources: {simulators: 2}
+scales:
+  diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}
