@@ -14,6 +14,6 @@ train() {  # family steps
   pcd train --family "$1" --demos "$DEMOS" --out "checkpoints/$1_multitask500" --steps "$2" --seed 0 \
     --threads "${THREADS:-1}"
 }
-for job in ${FAMILIES:-flow:6000 ar:8000}; do
+for job in ${FAMILIES:-flow:6000}; do  # add ar:8000 diffusion:4000 for the other families
   train "${job%%:*}" "${job##*:}"
 done
