@@ -39,6 +39,8 @@ def episode(sim, agent, seed: int, alpha: float, family: str) -> dict:
         out["success"] |= bool(success)
         if done:
             break
+    out["gap_cm"] = 100 * float(gap)
+    out["pick_z_cm"] = 100 * float(env.actors[stage.pick].pose.p[0, 2])
     return out
 
 
@@ -49,6 +51,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--alpha", type=float, default=1.0)
     ap.add_argument("--shift", default="train")
+    ap.add_argument("--first-seed", type=int, default=0)
+    ap.add_argument("--per-seed", action="store_true", help="also print each episode's end state")
     args = ap.parse_args()
     ensure_render_env()
     set_threads(1)
@@ -62,9 +66,13 @@ def main() -> None:
     agent = PCDTokenAgent(policy) if family == "ar" else PCDSampleAgent(policy)
     sim = ManiSkillSimulator(args.task, shift=args.shift)
     rows = {m: [] for m in ("base", f"pcd a={args.alpha:g}")}
-    for seed in range(args.seeds):
-        for r, alpha in zip(rows.values(), (0.0, args.alpha), strict=True):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
+        for (name, r), alpha in zip(rows.items(), (0.0, args.alpha), strict=True):
             r.append(episode(sim, agent, seed, alpha, family))
+            if args.per_seed:
+                e = r[-1]
+                print(f"seed {seed} {name}: success {e['success']}, grasped {e['grasped']}, picked object "
+                      f"{e['gap_cm']:.1f} cm (xy) from the target's centre at {e['pick_z_cm']:.1f} cm height")
     sim.close()
     print(f"{args.task}/{args.shift}, {args.policy}, {args.seeds} paired seeds: share of episodes reaching each phase")
     print("| method | grasped | carried to target | released there | success |")
