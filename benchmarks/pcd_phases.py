@@ -15,14 +15,13 @@ import numpy as np
 from workers.runtime import ensure_render_env, set_threads
 
 
-def episode(sim, agent, seed: int, alpha: float, family: str) -> dict:
+def episode(sim, agent, seed: int, alpha: float) -> dict:
     from workers.maskers import Track2Mask
-    from workers.pcd import KDEConfig, TokenContrastConfig
-    from workers.pcd.sample_agent import SampleDecoding
+    from workers.pcd.plugin import plain_decoding
 
     env = sim.unwrapped
     stage = env.stages[0]
-    dec = TokenContrastConfig(alpha=alpha) if family == "ar" else SampleDecoding(kde=KDEConfig(alpha=alpha), seed=seed)
+    dec = plain_decoding(agent.policy, alpha, seed)
     obs = sim.reset(seed)
     masker = Track2Mask()
     masker.reset(obs, sim.instruction, sim.task_objects)
@@ -56,19 +55,16 @@ def main() -> None:
     args = ap.parse_args()
     ensure_render_env()
     set_threads(1)
-    from workers.pcd.plugin import PCDTokenAgent
-    from workers.pcd.sample_agent import PCDSampleAgent
+    from workers.pcd.plugin import agent_for
     from workers.policies import checkpoint_family, load_policy
     from workers.simulators.maniskill import ManiSkillSimulator
 
-    family = checkpoint_family(args.policy)
-    policy = load_policy(family, args.policy)
-    agent = PCDTokenAgent(policy) if family == "ar" else PCDSampleAgent(policy)
+    agent = agent_for(load_policy(checkpoint_family(args.policy), args.policy))
     sim = ManiSkillSimulator(args.task, shift=args.shift)
     rows = {m: [] for m in ("base", f"pcd a={args.alpha:g}")}
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         for (name, r), alpha in zip(rows.items(), (0.0, args.alpha), strict=True):
-            r.append(episode(sim, agent, seed, alpha, family))
+            r.append(episode(sim, agent, seed, alpha))
             if args.per_seed:
                 e = r[-1]
                 print(f"seed {seed} {name}: success {e['success']}, grasped {e['grasped']}, picked object "

@@ -29,15 +29,13 @@ class PolicyReplicaImpl:
 
     def __init__(self, family: str, checkpoint: str, threads: int = 1, batching: dict | None = None):
         from workers.batching import BatchingConfig, DynamicBatcher
-        from workers.pcd.plugin import PCDTokenAgent
-        from workers.pcd.sample_agent import PCDSampleAgent
+        from workers.pcd.plugin import agent_for
         from workers.policies import load_policy
         from workers.runtime import set_threads
 
         set_threads(threads)
         policy = load_policy(family, checkpoint)
-        agent = PCDTokenAgent if hasattr(policy, "num_bins") else PCDSampleAgent  # token vs sample contract
-        self.agent = agent(policy)
+        self.agent = agent_for(policy)  # token vs sample contract
         self.batcher = DynamicBatcher(self.agent.act_many, BatchingConfig(**(batching or {})))
 
     async def act(self, obs, masked_obs, instruction, decoder):

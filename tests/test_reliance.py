@@ -78,10 +78,10 @@ def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
     from dashboards.app import Dashboard
     from orchestrator.cli import main
     from orchestrator.report import write_report
+    from workers.runtime import PROJECT_ROOT as root
 
     cfg = tmp_path / "rel.yaml"
     store = tmp_path / "rel.sqlite"
-    root = __import__("workers.runtime", fromlist=["PROJECT_ROOT"]).PROJECT_ROOT
     cfg.write_text(json.dumps({"name": "rel", "store": str(store), "tasks": ["pick_cube", "move_near"],
                                "policies": {"diffusion_multitask": str(root / "checkpoints/diffusion_multitask")},
                                "episodes": 1}))

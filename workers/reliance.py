@@ -111,24 +111,16 @@ def collect_probes(sim, seeds, masker=None, probe: str | None = None) -> list[Pr
 
 
 # -- decisions --------------------------------------------------------------------------------------
-def _agent_and_decoding(policy):
-    from workers.pcd import KDEConfig, TokenContrastConfig
-    from workers.pcd.plugin import PCDTokenAgent
-    from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
-
-    if hasattr(policy, "num_bins"):
-        return PCDTokenAgent(policy), lambda alpha, seed: TokenContrastConfig(alpha=alpha)
-    return PCDSampleAgent(policy), lambda alpha, seed: SampleDecoding(kde=KDEConfig(alpha=alpha), seed=seed)
-
-
 def probe_actions(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0)) -> dict[str, np.ndarray]:
     """Condition -> [seeds, 2] xy actions: ``original``, ``masked`` and ``pcd_<alpha>``."""
-    agent, decoding = _agent_and_decoding(policy)
+    from workers.pcd.plugin import agent_for, plain_decoding
+
+    agent = agent_for(policy)
     out: dict[str, list] = {"original": [], "masked": [], **{f"pcd_{a:g}": [] for a in alphas}}
     for f in probes:
-        instr = f.instruction
-        requests = [(f.obs, None, instr, decoding(0.0, f.seed)), (f.masked, None, instr, decoding(0.0, f.seed))]
-        requests += [(f.obs, f.masked, instr, decoding(a, f.seed)) for a in alphas]
+        base = plain_decoding(policy, 0.0, f.seed)
+        requests = [(f.obs, None, f.instruction, base), (f.masked, None, f.instruction, base)]
+        requests += [(f.obs, f.masked, f.instruction, plain_decoding(policy, a, f.seed)) for a in alphas]
         actions = [a[:2] for a, _ in agent.act_many(requests)]
         for key, a in zip(out, actions, strict=True):
             out[key].append(a)
@@ -141,15 +133,15 @@ def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.nd
 
     out = []
     for f in probes:
-        instr = f.instruction
         if hasattr(policy, "num_bins"):
             from workers.policies.ar.policy import tokens_to_values
 
-            probs = policy.action_distribution([f.obs, f.masked], instr)  # [2, D, bins]
+            probs = policy.action_distribution([f.obs, f.masked], f.instruction)  # [2, D, bins]
             values = tokens_to_values(np.arange(policy.num_bins), policy.num_bins)
             w = [wasserstein_distance(values, values, probs[0, d], probs[1, d]) for d in range(2)]
         else:
-            x = policy.sample_actions([f.obs, f.masked], instr, num_samples, f.seed)  # [2, n, H, D], paired noise
+            # [2, n, H, D]: both images get the same n noises (paired samples)
+            x = policy.sample_actions([f.obs, f.masked], f.instruction, num_samples, f.seed)
             w = [wasserstein_distance(x[0, :, 0, d], x[1, :, 0, d]) for d in range(2)]
         out.append(float(np.mean(w)))
     return np.array(out)
