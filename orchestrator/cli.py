@@ -24,7 +24,7 @@ def _cmd_sweep(args) -> int:
     if args.dry_run:
         print(dry_run(cfg))
         return 0
-    return run_sweep(cfg)
+    return run_sweep(cfg, declared=load_config(args.config) if args.scale else None)
 
 
 def _cmd_status(args) -> int:

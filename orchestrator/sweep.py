@@ -97,7 +97,19 @@ def run_order(specs: dict[str, TrialSpec]) -> list[str]:
     return sorted(specs, key=lambda tid: specs[tid].episode)
 
 
-def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
+def members(cfg: SweepConfig, declared: SweepConfig | None) -> list[str]:
+    """The trials a sweep is recorded as: the run's, plus, when it runs at a scale, the whole study as
+    declared. Two scales of one study can then share a store (diffusion first, the other families
+    later) and the study keeps both; a cell removed from the config itself still leaves the study."""
+    ids = [s.trial_id for s in expand(cfg)]
+    if declared is not None:
+        seen = set(ids)
+        ids += [s.trial_id for s in expand(declared) if s.trial_id not in seen]
+    return ids
+
+
+def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = None) -> int:
+    """Run every unfinished trial of ``cfg``; ``declared`` is the config before ``--scale`` (see members)."""
     from orchestrator.progress import Progress
     from orchestrator.scheduler import Scheduler
     from orchestrator.tracking import Tracker
@@ -105,7 +117,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout) -> int:
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(cfg.store)
     new = store.register(cfg.name, list(specs.values()))
-    store.record_sweep(cfg.name, cfg.study, cfg.model_dump_json(), list(specs))
+    store.record_sweep(cfg.name, cfg.study, cfg.model_dump_json(), members(cfg, declared))
     store.release_running()
     todo = store.todo(run_order(specs), cfg.resources.max_attempts)
     print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "

@@ -63,3 +63,31 @@ def test_results_configs_validate_at_every_scale_and_a_scale_can_pick_subgrids(t
     (tmp_path / "bad.yaml").write_text(bad)
     with pytest.raises(Exception, match=r"picks subgrids \[0, 7\], but the config has 3"):
         load_config(tmp_path / "bad.yaml", scale="diffusion_gt")
+
+
+def test_a_study_run_at_two_scales_into_one_store_keeps_both(tmp_path):
+    """main.yaml is run as `--scale diffusion_gt` and later `--scale families_move_near` into one store:
+    the study must report both runs' trials, not only the last scale's. (Every trial is finished
+    beforehand, so run_sweep records the sweep and starts no Ray.)"""
+    from orchestrator.grid import expand
+    from orchestrator.store import ResultStore
+    from orchestrator.sweep import run_sweep
+    from tests.fixture_store import result
+
+    main = ROOT / "configs" / "results" / "main.yaml"
+    declared = load_config(main).model_copy(update={"store": str(tmp_path / "s.sqlite")})
+    scales = [load_config(main, scale=n).model_copy(update={"store": declared.store})
+              for n in ("diffusion_gt", "families_move_near")]
+    store = ResultStore(declared.store)
+    for cfg in scales:
+        store.register(cfg.name, expand(cfg))
+        for s in expand(cfg):
+            store.start(s.trial_id, "w")
+            store.finish(s.trial_id, result(True))
+    for cfg in scales:
+        assert run_sweep(cfg, out=open("/dev/null", "w"), declared=declared) == 0
+    got = {s.trial_id for s, _ in store.sweep_results(declared.name)}
+    assert got == {s.trial_id for cfg in scales for s in expand(cfg)}
+    assert {s.policy for s, _ in store.sweep_results(declared.name)} == set(declared.policies)
+    run_sweep(scales[1], out=open("/dev/null", "w"))  # without the declared study: only the last scale's
+    assert {s.policy for s, _ in store.sweep_results(declared.name)} == {"ar_multitask", "flow_multitask"}
