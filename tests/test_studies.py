@@ -2,6 +2,7 @@
 into one store (real ManiSkill episodes with the shipped multi-task policies, local Ray), after which
 `pcd report` writes every study's table and plots and the dashboard's summary lists them all."""
 
+import io
 import subprocess
 import sys
 from pathlib import Path
@@ -85,9 +86,9 @@ def test_a_study_run_at_two_scales_into_one_store_keeps_both(tmp_path):
             store.start(s.trial_id, "w")
             store.finish(s.trial_id, result(True))
     for cfg in scales:
-        assert run_sweep(cfg, out=open("/dev/null", "w"), declared=declared) == 0
+        assert run_sweep(cfg, out=io.StringIO(), declared=declared) == 0
     got = {s.trial_id for s, _ in store.sweep_results(declared.name)}
     assert got == {s.trial_id for cfg in scales for s in expand(cfg)}
     assert {s.policy for s, _ in store.sweep_results(declared.name)} == set(declared.policies)
-    run_sweep(scales[1], out=open("/dev/null", "w"))  # without the declared study: only the last scale's
+    run_sweep(scales[1], out=io.StringIO())  # without the declared study: only the last scale's
     assert {s.policy for s, _ in store.sweep_results(declared.name)} == {"ar_multitask", "flow_multitask"}
