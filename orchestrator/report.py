@@ -170,11 +170,20 @@ def table_rows(data: dict) -> list[list[str]]:
     return out
 
 
+def _table(data: dict) -> tuple[list[str], list[list[str]]]:
+    """Headers and rows; the study's own column is left out when it only repeats a fixed one (a shift
+    study's x is the scene, with the setting column's text appended)."""
+    x = STUDIES.get(data["study"]).x if data["study"] in STUDIES.names() else None
+    keep = [i for i, h in enumerate(HEADERS) if not (h == "x" and x in ("task", "shift", "policy", "method"))]
+    headers = [HEADERS[i] if HEADERS[i] != "x" else data["x_label"] for i in keep]
+    return headers, [[row[i] for i in keep] for row in table_rows(data)]
+
+
 def markdown(data: dict) -> str:
     from tabulate import tabulate
 
-    headers = [h if h != "x" else data["x_label"] for h in HEADERS]
-    return (f"### {data['title']} (`{data['name']}`)\n\n" + tabulate(table_rows(data), headers, tablefmt="github")
+    headers, rows = _table(data)
+    return (f"### {data['title']} (`{data['name']}`)\n\n" + tabulate(rows, headers, tablefmt="github")
             + "\n\nSuccess: share of episodes (any step / final step), Wilson 95% intervals; gain: relative to the "
               "base cell (same task, scene, policy); p: exact McNemar test on the seeds shared with the base."
             + (f" {data['episodes']} episodes, {data['episode_hours']:.2f} h of simulator + policy time in the "
@@ -188,10 +197,10 @@ def latex(data: dict) -> str:
             s = s.replace(a, b)
         return s
 
-    headers = [h if h != "x" else data["x_label"] for h in HEADERS]
+    headers, rows = _table(data)
     lines = [r"\begin{table}[t]", r"\centering", r"\small", r"\begin{tabular}{" + "l" * len(headers) + "}",
              r"\toprule", " & ".join(esc(h) for h in headers) + r" \\", r"\midrule"]
-    lines += [" & ".join(esc(c) for c in row) + r" \\" for row in table_rows(data)]
+    lines += [" & ".join(esc(c) for c in row) + r" \\" for row in rows]
     lines += [r"\bottomrule", r"\end{tabular}", r"\caption{" + esc(data["title"]) + r". Wilson 95\% intervals; "
               r"p: exact McNemar vs base on shared seeds.}", r"\end{table}"]
     return "\n".join(lines) + "\n"

@@ -61,3 +61,26 @@ def test_cli_report_and_a_missing_store(store, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(tmp_path / "nope.sqlite")],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "no results store" in bad.stderr
+
+
+def test_a_shift_study_table_names_the_scene_once():
+    """A shift study's x is the scene: its table must not repeat the scene column (with the setting's
+    text glued on), in markdown or LaTeX; an alpha study keeps its alpha column."""
+    from dataclasses import replace
+
+    from orchestrator.report import latex, markdown, study_rows
+    from orchestrator.studies import STUDIES
+    from tests.fixture_store import result, spec
+
+    results = [(replace(spec(m, a, s), shift=shift), result(s % 2 == 0))
+               for shift in ("train", "table_texture") for m, a in (("base", 0.0), ("pcd", 1.0)) for s in range(4)]
+    for kind, x_header in (("alpha", "alpha"), ("shifts", None)):
+        study = STUDIES.get(kind)
+        data = {"name": "s", "study": kind, "title": study.title, "x_label": study.x_label,
+                "rows": study_rows(results, study)}
+        header = markdown(data).splitlines()[2]
+        cols = [c.strip() for c in header.strip("|").split("|")]
+        assert cols.count("scene") == 1 and (x_header is None or x_header in cols), (kind, cols)
+        assert len(cols) == markdown(data).splitlines()[4].count("|") - 1
+    rows = [r for r in latex(data).splitlines() if r.startswith("pick")]
+    assert rows and all(r.count("table\\_texture") <= 1 for r in rows)  # the last study: shifts

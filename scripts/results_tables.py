@@ -1,0 +1,66 @@
+"""Print a study's cells from a results store as the compact tables of RESULTS.md.
+
+    python scripts/results_tables.py results/results.sqlite results_visual_shifts
+    python scripts/results_tables.py results/results.sqlite results_main --policy ar_multitask --task move_near
+
+Every figure comes from `pcd report`'s own cell rows (orchestrator/report.py): Wilson 95% intervals,
+gain relative to the base cell, exact McNemar p on the shared seeds. This only picks and formats them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from orchestrator.report import report_data  # noqa: E402
+
+HEADER = ("| task | scene | policy | method | success any-step [95% CI] | final-step | gain | McNemar p | pairs |\n"
+          "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+
+
+def method_label(row: dict) -> str:
+    if row["method"] == "base":
+        return "base"
+    beta = f" β={row['beta']:g}" if row["beta"] else ""
+    return f"PCD α={row['alpha']:g} {row['annotator']}{beta}"
+
+
+def pct(r: dict) -> str:
+    return f"{100 * r['rate']:.0f}% [{100 * r['low']:.0f}, {100 * r['high']:.0f}] ({r['k']}/{r['n']})"
+
+
+def line(row: dict) -> str:
+    gain = "-" if row["gain_any"] is None else f"{100 * row['gain_any']:+.0f}%"
+    p = "-" if row["p_any"] is None else f"{row['p_any']:.2g}"
+    pairs = row["any_step"]["n"] if row["method"] == "base" else row["pairs"]
+    return (f"| {row['task']} | {row['shift']} | {row['policy']} | {method_label(row)} | {pct(row['any_step'])} | "
+            f"{pct(row['final_step'])} | {gain} | {p} | {pairs} |")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("store")
+    ap.add_argument("sweep", help="a sweep name (pcd status STORE lists them)")
+    for field in ("task", "shift", "policy", "method"):
+        ap.add_argument(f"--{field}", help=f"only cells with this {field}")
+    args = ap.parse_args(argv)
+    studies = {d["name"]: d for d in report_data(args.store)}
+    if args.sweep not in studies:
+        ap.error(f"no sweep {args.sweep!r} in {args.store} (it has: {', '.join(studies)})")
+    data = studies[args.sweep]
+    rows = [r for r in data["rows"]
+            if all(getattr(args, f) in (None, r[f]) for f in ("task", "shift", "policy", "method"))]
+    order = {"base": 0, "pcd": 1}
+    rows.sort(key=lambda r: (r["task"], r["shift"], r["policy"], order.get(r["method"], 2), r["annotator"] or "",
+                             r["alpha"], r["beta"]))
+    print(HEADER)
+    print("\n".join(line(r) for r in rows))
+    print(f"\n{data['episodes']} episodes in the study, {data['episode_hours']:.2f} h of worker time.")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
