@@ -93,3 +93,32 @@ def test_weight_free_masks_track_the_task_objects_on_real_frames(sim):
         ious.append((res.masks[cam] & gt).sum() / max((res.masks[cam] | gt).sum(), 1))
         obs, _, _ = sim.step(act(obs, t))
     assert np.mean(ious) > 0.5, ious
+
+
+def test_decoy_scenes_put_an_unmasked_copy_of_the_target_where_the_marker_does_not_point():
+    """Attempt 3's scenes (workers/simulators/scenes.py, "The decoy"): a second green cube, same size,
+    10+ cm from the target, 12+ cm from where the marker points, visible, and outside every task mask."""
+    from workers.simulators.maniskill import ManiSkillSimulator
+    from workers.simulators.tasks.tabletop import MARKER_OFFSET
+
+    sim = ManiSkillSimulator("move_near", shift="decoy")
+    try:
+        for seed in range(3):
+            obs = sim.reset(seed)
+            env = sim.unwrapped
+            target = env.actors["green_cube"].pose.p[0, :2].numpy()
+            decoy = env.decoy.pose.p[0, :2].numpy()
+            assert env.decoy_def.size == env.objects_def["green_cube"].size
+            assert np.linalg.norm(decoy - target) > 0.1
+            assert np.linalg.norm(decoy - (target + MARKER_OFFSET)) > 0.12
+            seg = obs.segmentation["base_camera"]
+            decoy_px = np.isin(seg, [env.decoy.per_scene_id[0].item()])
+            task_px = np.isin(seg, [i for ids in obs.object_ids.values() for i in ids])
+            assert decoy_px.sum() > 20 and not (decoy_px & task_px).any()
+    finally:
+        sim.close()
+    plain = ManiSkillSimulator("move_near")
+    try:
+        assert plain.unwrapped.decoy is None  # the training scenes are unchanged
+    finally:
+        plain.close()

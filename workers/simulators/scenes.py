@@ -13,12 +13,21 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | distractors_few / distractors_many | 2 / 5 extra primitive objects on the table |
 | spatial_unseen | the target object lies on the side of the picked object never seen in training |
 | camera | the camera eye moves by (5, -6, 4) cm |
+| decoy | attempt 3's training scenes: a copy of the place target also lies on its side (below) |
+| decoy_cue_broken | the decoy scenes with the marker placed at random |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
 episodes (the rest: anywhere). A policy can learn to go to the marker instead of the object; PCD
 masks the *objects*, so the masked image still shows the marker and the contrast removes what the
 marker alone explains.
+
+**The decoy (attempt 3).** The shipped policies ignore the marker: the target object is always
+visible and always right, so there is nothing for a cue to add. With ``decoy`` a second, identical
+target lies 10+ cm from the true one at the same kind of spot, and the marker (beside the true one in
+``cue_correct`` of the episodes) is the only thing in the image that tells them apart: a policy
+trained on these scenes has to use the object (where to go, precisely) and the cue (which one). The
+decoy is not a task object, so PCD's masks never cover it.
 """
 
 from __future__ import annotations
@@ -40,6 +49,7 @@ class SceneConfig:
     camera_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # metres added to the camera eye
     cue: bool = True
     cue_correct: float = 0.8
+    decoy: bool = False  # a copy of the first stage's place target, not a task object (see above)
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.brightness <= 5:
@@ -68,5 +78,7 @@ for _name, _scene in {
     "distractors_many": replace(TRAIN, distractors=5),
     "spatial_unseen": replace(TRAIN, spatial="unseen"),
     "camera": replace(TRAIN, camera_offset=(0.05, -0.06, 0.04)),
+    "decoy": replace(TRAIN, decoy=True),
+    "decoy_cue_broken": replace(TRAIN, decoy=True, cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)

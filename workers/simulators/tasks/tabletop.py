@@ -12,7 +12,7 @@ inner walls, below their top, released.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import sapien
@@ -139,6 +139,8 @@ class TabletopEnv(BaseEnv):
         self.marker = _cylinder(self.scene, "marker", 0.012, 0.025, COLORS["yellow"])
         self.distractors = [_cylinder(self.scene, f"distractor_{i}", 0.015, 0.02 + 0.005 * i, c)
                             for i, c in enumerate(DISTRACTOR_COLORS[:MAX_DISTRACTORS])]
+        self.decoy_def = replace(self.objects_def[self.stages[0].place], name="decoy")
+        self.decoy = _build_object(self.scene, self.decoy_def) if self.scene_config.decoy else None
         bodies = [obj.find_component_by_type(sapien.render.RenderBodyComponent)
                   for obj in self.table_scene.table._objs]
         self._table_materials = [part.material for body in bodies for shape in body.render_shapes
@@ -207,6 +209,8 @@ class TabletopEnv(BaseEnv):
             self._set_xy(self.actors[name], xy, z, rng.uniform(-0.3, 0.3) if o.shape == "cube" else 0.0)
         self._place_marker(rng, layout)
         taken = {**layout, "marker": self._marker_xy}
+        if self.decoy is not None:
+            taken["decoy"] = self._place_decoy(rng, layout)
         for i, actor in enumerate(self.distractors):
             if i < self.scene_config.distractors:
                 spot = self._free_spot_anywhere(rng, taken)
@@ -224,6 +228,37 @@ class TabletopEnv(BaseEnv):
         else:
             self._marker_xy = self._free_spot_anywhere(rng, layout)
         self._set_xy(self.marker, self._marker_xy, 0.025)
+
+    def _place_decoy(self, rng, layout) -> np.ndarray:
+        """A spot the true target could have had (12-18 cm from the picked object, on its side), 10+ cm
+        from it and 12+ cm from where the marker points, so the marker names one of the two. Where no
+        such spot exists (a target near the table's edge), the widest-margin spot of a wider arc."""
+        stage = self.stages[0]
+        side = -1.0 if self.scene_config.spatial == "unseen" else 1.0
+        goal = layout[stage.place] + MARKER_OFFSET
+
+        def margin(cand):  # > 0: every condition holds
+            return min(0.15 - abs(cand[0]), 0.25 - abs(cand[1]), np.linalg.norm(cand - layout[stage.place]) - 0.1,
+                       np.linalg.norm(cand - layout[stage.pick]) - 0.1, np.linalg.norm(cand - goal) - 0.12,
+                       np.linalg.norm(cand - self._marker_xy) - 0.07)
+
+        best, best_margin = None, -np.inf
+        for i in range(400):
+            wide = i >= 200
+            d = rng.uniform(0.10, 0.22) if wide else rng.uniform(0.12, 0.18)
+            ang = rng.uniform(-1.2, 1.2) if wide else rng.uniform(-0.6, 0.6)
+            cand = layout[stage.pick] + side * d * np.array([np.sin(ang), np.cos(ang)])
+            m = margin(cand)
+            if m > 0 and not wide:
+                best = cand
+                break
+            if m > best_margin:
+                best, best_margin = cand, m
+        o = self.decoy_def
+        z = o.size if o.shape == "cube" else 0.005 if o.shape == "plate" else 0.0
+        self._set_xy(self.decoy, best, z, rng.uniform(-0.3, 0.3) if o.shape == "cube" else 0.0)
+        self.decoy_xy = best
+        return best
 
     def _free_spot_anywhere(self, rng, taken):
         for _ in range(100):

@@ -1,0 +1,16 @@
+# #9, attempt 3 (RESULTS.md, section 2): the diffusion policy trained on move_near scenes with a decoy
+# (scripts/train_attempt3.sh), where only the marker tells the two green cubes apart. The check first:
+#   pcd reliance configs/results/attempt3.yaml --seeds 100 --shift decoy_cue_broken
+# then base vs PCD (GT masks; the decoy is never masked) on its training scenes and with the cue broken:
+#   pcd sweep configs/results/attempt3.yaml
+name: results_attempt3
+study: main
+store: results/results.sqlite
+tasks: [move_near]
+policies:
+  diffusion_decoy: checkpoints/diffusion_decoy
+subgrids:
+  - {method: [base], shift: [decoy, decoy_cue_broken]}
+  - {method: [pcd], alpha: [0.2, 1.0], annotator: [gt], tracker: [gt], shift: [decoy, decoy_cue_broken]}
+episodes: 100
+resources: {simulators: 2}
