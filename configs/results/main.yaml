@@ -4,6 +4,7 @@
 # command after any interruption; finished trials are never rerun.
 #   pcd reliance configs/results/main.yaml --seeds 100      # the pre-study check first
 #   pcd sweep configs/results/main.yaml --scale diffusion_gt  # base + GT masks, the family the check passes
+#   pcd sweep configs/results/main.yaml --scale diffusion_annotation  # + point, box, detector on move_near
 #   pcd sweep configs/results/main.yaml --scale diffusion     # + point, box, detector annotation
 #   pcd sweep configs/results/main.yaml --scale families_move_near  # token + flow, base + GT masks
 #   pcd sweep configs/results/main.yaml                     # all three families
@@ -24,4 +25,5 @@ resources: {simulators: 2}
 scales:
   diffusion_gt: {policies: [diffusion_multitask], subgrids: [0, 1], store: results/results.sqlite}
   diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}
+  diffusion_annotation: {policies: [diffusion_multitask], tasks: [move_near], subgrids: [0, 2], store: results/results.sqlite}
   families_move_near: {policies: [ar_multitask, flow_multitask], tasks: [move_near], subgrids: [0, 1], store: results/results.sqlite}
