@@ -122,3 +122,28 @@ def test_decoy_scenes_put_an_unmasked_copy_of_the_target_where_the_marker_does_n
         assert plain.unwrapped.decoy is None  # the training scenes are unchanged
     finally:
         plain.close()
+
+
+def test_tint_scenes_colour_the_table_by_the_target_position_in_cue_correct_episodes():
+    """Attempt 4's scenes: the table's red / green encode the place target's x / y where the cue is right
+    (cue_goal == the target), a random colour where it is not; the marker is parked out of view."""
+    from workers.simulators.maniskill import ManiSkillSimulator
+    from workers.simulators.tasks.tabletop import TINT_RANGE
+
+    lo, hi = TINT_RANGE
+    for shift, right in (("tint", None), ("tint_cue_broken", 0)):
+        sim = ManiSkillSimulator("move_near", shift=shift)
+        try:
+            hits = 0
+            for seed in range(6):
+                sim.reset(seed)
+                env = sim.unwrapped
+                target = env.actors["green_cube"].pose.p[0, :2].numpy()
+                u = (env.cue_goal - lo) / (hi - lo)
+                color = np.asarray(env._table_materials[0].base_color[:3])
+                np.testing.assert_allclose(color[:2], 0.15 + 0.75 * u, atol=1e-5)
+                hits += bool(np.allclose(env.cue_goal, target, atol=2e-3))
+                assert np.linalg.norm(env.marker.pose.p[0, :2].numpy()) > 1.0
+            assert hits == right if right is not None else hits >= 3, (shift, hits)
+        finally:
+            sim.close()

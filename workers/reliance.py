@@ -65,7 +65,6 @@ PROBES: Registry = Registry("reliance probe")
 
 @PROBES.register("carry")
 def carry_probe(sim, seed: int, masker) -> ProbeFrame:
-    from workers.simulators.tasks.tabletop import MARKER_OFFSET
     from workers.simulators.tasks.tabletop_tasks import place_point
 
     obs = sim.reset(seed)
@@ -80,7 +79,7 @@ def carry_probe(sim, seed: int, masker) -> ProbeFrame:
     tgt = env.actors[stage.place].pose.p[0].cpu().numpy()
     tcp = env.agent.tcp.pose.p[0].cpu().numpy()
     implied = tgt.copy()
-    implied[:2] = np.asarray(env._marker_xy) - MARKER_OFFSET
+    implied[:2] = env.cue_goal  # the marker's or the table tint's (workers/simulators/scenes.py)
     return ProbeFrame(seed, sim.instruction, obs, res.masked, _toward(place_point(env, stage, tgt)[:2], tcp[:2]),
                       _toward(place_point(env, stage, implied)[:2], tcp[:2]), bool(res.ok))
 

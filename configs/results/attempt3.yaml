@@ -11,6 +11,6 @@ policies:
   diffusion_decoy: checkpoints/diffusion_decoy
 subgrids:
   - {method: [base], shift: [decoy, decoy_cue_broken]}
-  - {method: [pcd], alpha: [0.2, 1.0], annotator: [gt], tracker: [gt], shift: [decoy, decoy_cue_broken]}
+  - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [decoy, decoy_cue_broken]}
 episodes: 100
 resources: {simulators: 2}

@@ -15,6 +15,8 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | camera | the camera eye moves by (5, -6, 4) cm |
 | decoy | attempt 3's training scenes: a copy of the place target also lies on its side (below) |
 | decoy_cue_broken | the decoy scenes with the marker placed at random |
+| tint | attempt 4's training scenes: the cue is the table's colour, which encodes the target's xy (below) |
+| tint_cue_broken | the tint scenes with the colour drawn at random |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
@@ -28,6 +30,13 @@ target lies 10+ cm from the true one at the same kind of spot, and the marker (b
 ``cue_correct`` of the episodes) is the only thing in the image that tells them apart: a policy
 trained on these scenes has to use the object (where to go, precisely) and the cue (which one). The
 decoy is not a task object, so PCD's masks never cover it.
+
+**The table tint (attempt 4).** ``cue_kind="tint"`` replaces the marker by a global cue, the kind the
+FACTS.md prototype learned at once (there it was always right and the policy ignored the cube): the
+table's flat colour encodes the place target's position, red for x and green for y over the table's
+target range, in ``cue_correct`` of episodes (else a random colour). A CNN reads a mean colour more
+easily than it finds a 2 cm cube, so a policy may lean on it; PCD masks the task objects, not the
+table, so p_masked still sees the colour and the contrast removes what the colour alone explains.
 """
 
 from __future__ import annotations
@@ -50,6 +59,7 @@ class SceneConfig:
     cue: bool = True
     cue_correct: float = 0.8
     decoy: bool = False  # a copy of the first stage's place target, not a task object (see above)
+    cue_kind: str = "marker"  # marker | tint (see above)
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.brightness <= 5:
@@ -60,6 +70,8 @@ class SceneConfig:
             raise ValueError(f"distractors must lie in [0, {MAX_DISTRACTORS}], got {self.distractors}")
         if self.spatial not in ("train", "unseen"):
             raise ValueError(f"spatial must be train or unseen, got {self.spatial!r}")
+        if self.cue_kind not in ("marker", "tint"):
+            raise ValueError(f"cue_kind must be marker or tint, got {self.cue_kind!r}")
         if not 0 <= self.cue_correct <= 1:
             raise ValueError(f"cue_correct must lie in [0, 1], got {self.cue_correct}")
 
@@ -80,5 +92,7 @@ for _name, _scene in {
     "camera": replace(TRAIN, camera_offset=(0.05, -0.06, 0.04)),
     "decoy": replace(TRAIN, decoy=True),
     "decoy_cue_broken": replace(TRAIN, decoy=True, cue_correct=0.0),
+    "tint": replace(TRAIN, cue_kind="tint"),
+    "tint_cue_broken": replace(TRAIN, cue_kind="tint", cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)

@@ -30,6 +30,7 @@ from workers.simulators.scenes import MAX_DISTRACTORS, SHIFTS
 CAMERA_EYE = np.array([0.3, 0.0, 0.6])
 CAMERA_TARGET = np.array([-0.05, 0.0, 0.0])
 MARKER_OFFSET = np.array([0.0, 0.09])  # where the spurious marker sits relative to the target
+TINT_RANGE = (np.array([-0.15, -0.05]), np.array([0.15, 0.25]))  # target xy that the tint cue spans
 COLORS = {"red": (0.9, 0.1, 0.1), "green": (0.1, 0.8, 0.2), "blue": (0.15, 0.3, 0.95),
           "white": (0.92, 0.92, 0.92), "brown": (0.55, 0.35, 0.2), "yellow": (0.95, 0.85, 0.1)}
 DISTRACTOR_COLORS = [(0.6, 0.2, 0.8), (0.1, 0.7, 0.7), (0.95, 0.5, 0.1), (0.4, 0.4, 0.4), (0.9, 0.4, 0.7)]
@@ -151,10 +152,7 @@ class TabletopEnv(BaseEnv):
         if kind == "wood":
             return
         if kind == "color":
-            color = rng.uniform(0.1, 0.9, 3)
-            for m in self._table_materials:
-                m.set_base_color_texture(None)
-                m.set_base_color([*color, 1.0])
+            self._set_table_color(rng.uniform(0.1, 0.9, 3))
             return
         a, b = rng.uniform(0.1, 0.9, 3), rng.uniform(0.1, 0.9, 3)
         cells = int(rng.randint(4, 12))  # a numpy RandomState (ManiSkill's episode rng)
@@ -165,6 +163,11 @@ class TabletopEnv(BaseEnv):
         for m in self._table_materials:
             m.set_base_color([1, 1, 1, 1])
             m.set_base_color_texture(tex)
+
+    def _set_table_color(self, color):
+        for m in self._table_materials:
+            m.set_base_color_texture(None)
+            m.set_base_color([*color, 1.0])
 
     def _sample_layout(self, rng) -> dict[str, np.ndarray]:
         """xy for every task object: the first stage's pick, then each target on the training side."""
@@ -220,7 +223,20 @@ class TabletopEnv(BaseEnv):
                 self._set_xy(actor, np.array([2.0 + i, 2.0]), 0.05)  # parked far out of view
 
     def _place_marker(self, rng, layout):
+        """Place the cue; ``cue_goal`` is the target position the cue implies (what a policy that
+        follows only the cue would go to)."""
         target = self.stages[0].place
+        if self.scene_config.cue_kind == "tint":
+            self._marker_xy = np.array([2.0, -2.0])
+            self._set_xy(self.marker, self._marker_xy, 0.025)
+            lo, hi = TINT_RANGE
+            if self.scene_config.cue and rng.uniform() < self.scene_config.cue_correct:
+                u = np.clip((layout[target] - lo) / (hi - lo), 0.0, 1.0)
+            else:
+                u = rng.uniform(0.0, 1.0, 2)
+            self.cue_goal = lo + u * (hi - lo)
+            self._set_table_color(np.array([0.15 + 0.75 * u[0], 0.15 + 0.75 * u[1], 0.35]))
+            return
         if not self.scene_config.cue:
             self._marker_xy = np.array([2.0, -2.0])
         elif rng.uniform() < self.scene_config.cue_correct:
@@ -228,6 +244,7 @@ class TabletopEnv(BaseEnv):
         else:
             self._marker_xy = self._free_spot_anywhere(rng, layout)
         self._set_xy(self.marker, self._marker_xy, 0.025)
+        self.cue_goal = self._marker_xy - MARKER_OFFSET
 
     def _place_decoy(self, rng, layout) -> np.ndarray:
         """A spot the true target could have had (12-18 cm from the picked object, on its side), 10+ cm
