@@ -1,5 +1,5 @@
 # #9, attempt 3 (RESULTS.md, section 2): the diffusion policy trained on move_near scenes with a decoy
-# (scripts/train_attempt3.sh), where only the marker tells the two green cubes apart. The check first:
+# (scripts/train_cue_attempts.sh), where only the marker tells the two green cubes apart. The check first:
 #   pcd reliance configs/results/attempt3.yaml --seeds 100 --shift decoy_cue_broken
 # then base vs PCD (GT masks; the decoy is never masked) on its training scenes and with the cue broken:
 #   pcd sweep configs/results/attempt3.yaml
