@@ -183,6 +183,7 @@ class Scale(BaseModel):
     tasks: list[str] | None = Field(default=None, min_length=1)
     policies: list[str] | None = Field(default=None, min_length=1)  # a subset of the config's policies
     subgrids: list[int] | None = Field(default=None, min_length=1)  # indices into the config's subgrids
+    shifts: list[str] | None = Field(default=None, min_length=1)  # keep only these scenes of each (sub)grid
     store: str | None = None  # default: <store>-<scale>.sqlite beside the full run's store
 
 
@@ -249,6 +250,13 @@ class SweepConfig(BaseModel):
             if not n or any(not 0 <= i < n for i in sc.subgrids):
                 raise ValueError(f"scale {scale!r} picks subgrids {sc.subgrids}, but the config has {n} (0-based)")
             update["subgrids"] = [self.subgrids[i].model_dump() for i in sc.subgrids]
+        if sc.shifts is not None:
+            key = "subgrids" if self.subgrids else "grid"
+            kept = [{**g, "shift": [s for s in g["shift"] if s in sc.shifts]}
+                    for g in update.get("subgrids") or [g.model_dump() for g in self.grids]]
+            if not all(g["shift"] for g in kept):
+                raise ValueError(f"scale {scale!r} keeps shifts {sc.shifts}, which leaves a grid with no scene")
+            update[key] = kept if key == "subgrids" else kept[0]
         return SweepConfig.model_validate({**self.model_dump(), **update})
 
     @property

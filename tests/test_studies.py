@@ -60,6 +60,12 @@ def test_results_configs_validate_at_every_scale_and_a_scale_can_pick_subgrids(t
     main = ROOT / "configs" / "results" / "main.yaml"
     gt = load_config(main, scale="diffusion_gt")
     assert {(s.method, s.annotator) for s in expand(gt)} == {("base", None), ("pcd", "gt")}
+    fam = load_config(main, scale="families_move_near")
+    assert {s.shift for s in expand(fam)} == {"train"} and {s.shift for s in expand(gt)} == {"train", "cue_broken"}
+    no_scene = main.read_text().replace("shifts: [train]", "shifts: [dim]")
+    (tmp_path / "no_scene.yaml").write_text(no_scene)
+    with pytest.raises(Exception, match=r"keeps shifts \['dim'\], which leaves a grid with no scene"):
+        load_config(tmp_path / "no_scene.yaml", scale="families_move_near")
     bad = main.read_text().replace("subgrids: [0, 1]", "subgrids: [0, 7]")
     (tmp_path / "bad.yaml").write_text(bad)
     with pytest.raises(Exception, match=r"picks subgrids \[0, 7\], but the config has 3"):

@@ -26,4 +26,5 @@ scales:
   diffusion_gt: {policies: [diffusion_multitask], subgrids: [0, 1], store: results/results.sqlite}
   diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}
   diffusion_annotation: {policies: [diffusion_multitask], tasks: [move_near], subgrids: [0, 2], store: results/results.sqlite}
-  families_move_near: {policies: [ar_multitask, flow_multitask], tasks: [move_near], subgrids: [0, 1], store: results/results.sqlite}
+  families_move_near: {policies: [ar_multitask, flow_multitask], tasks: [move_near], subgrids: [0, 1], shifts: [train],
+                       store: results/results.sqlite}
