@@ -54,8 +54,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = [r for r in data["rows"]
             if all(getattr(args, f) in (None, r[f]) for f in ("task", "shift", "policy", "method"))]
     order = {"base": 0, "pcd": 1}
-    rows.sort(key=lambda r: (r["task"], r["shift"], r["policy"], order.get(r["method"], 2), r["annotator"] or "",
-                             r["alpha"], r["beta"]))
+    annotators = {None: 0, "gt": 1, "point": 2, "box": 3}  # then detectors, by name
+    rows.sort(key=lambda r: (r["task"], r["shift"], r["policy"], order.get(r["method"], 2),
+                             annotators.get(r["annotator"], 4), r["annotator"] or "", r["alpha"], r["beta"]))
     print(HEADER)
     print("\n".join(line(r) for r in rows))
     print(f"\n{data['episodes']} episodes in the study, {data['episode_hours']:.2f} h of worker time.")

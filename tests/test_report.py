@@ -84,3 +84,22 @@ def test_a_shift_study_table_names_the_scene_once():
         assert len(cols) == markdown(data).splitlines()[4].count("|") - 1
     rows = [r for r in latex(data).splitlines() if r.startswith("pick")]
     assert rows and all(r.count("table\\_texture") <= 1 for r in rows)  # the last study: shifts
+
+
+def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
+    """scripts/results_tables.py (RESULTS.md's tables) formats report_data's cells; an unknown sweep is
+    named in the error."""
+    import importlib.util
+
+    from tests.conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("results_tables", ROOT / "scripts" / "results_tables.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    (data,) = report_data(store)
+    assert mod.main([str(store), data["name"], "--method", "pcd"]) == 0
+    out = capsys.readouterr().out
+    assert "| PCD α=0.5 gt | 80% [49, 94] (8/10) |" in out and "| base |" not in out
+    with pytest.raises(SystemExit):
+        mod.main([str(store), "no_such_sweep"])
+    assert "no sweep 'no_such_sweep'" in capsys.readouterr().err
