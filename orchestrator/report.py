@@ -114,8 +114,9 @@ def study_data(store: ResultStore, sweep: dict) -> dict:
     counts = store.sweep_counts(sweep["name"])
     results = store.sweep_results(sweep["name"])
     return {"name": sweep["name"], "study": sweep.get("study") or "main", "title": study.title,
-            "x_label": study.x_label, "plot": study.plot, "counts": dict(counts), "total": sum(counts.values()),
-            "episodes": len(results), "episode_hours": sum(episode_seconds(r) for _, r in results) / 3600,
+            "x_label": study.x_label, "x_repeats": repeats_column(study.x), "plot": study.plot,
+            "counts": dict(counts), "total": sum(counts.values()), "episodes": len(results),
+            "episode_hours": sum(episode_seconds(r) for _, r in results) / 3600,
             "rows": study_rows(results, study, _saliency(store))}
 
 
@@ -170,11 +171,17 @@ def table_rows(data: dict) -> list[list[str]]:
     return out
 
 
+def repeats_column(x: str | None) -> bool:
+    """Whether a study's x is one of the table's fixed columns (task, scene, policy, method), so that
+    its own column would only repeat it."""
+    return x in ("task", "shift", "policy", "method")
+
+
 def _table(data: dict) -> tuple[list[str], list[list[str]]]:
     """Headers and rows; the study's own column is left out when it only repeats a fixed one (a shift
     study's x is the scene, with the setting column's text appended)."""
     x = STUDIES.get(data["study"]).x if data["study"] in STUDIES.names() else None
-    keep = [i for i, h in enumerate(HEADERS) if not (h == "x" and x in ("task", "shift", "policy", "method"))]
+    keep = [i for i, h in enumerate(HEADERS) if not (h == "x" and repeats_column(x))]
     headers = [HEADERS[i] if HEADERS[i] != "x" else data["x_label"] for i in keep]
     return headers, [[row[i] for i in keep] for row in table_rows(data)]
 

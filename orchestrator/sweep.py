@@ -97,11 +97,11 @@ def run_order(specs: dict[str, TrialSpec]) -> list[str]:
     return sorted(specs, key=lambda tid: specs[tid].episode)
 
 
-def members(cfg: SweepConfig, declared: SweepConfig | None) -> list[str]:
-    """The trials a sweep is recorded as: the run's, plus, when it runs at a scale, the whole study as
-    declared. Two scales of one study can then share a store (diffusion first, the other families
-    later) and the study keeps both; a cell removed from the config itself still leaves the study."""
-    ids = [s.trial_id for s in expand(cfg)]
+def members(run_ids: list[str], declared: SweepConfig | None) -> list[str]:
+    """The trials a sweep is recorded as: the run's (``run_ids``), plus, when it runs at a scale, the
+    whole study as declared. Two scales of one study can then share a store (diffusion first, the other
+    families later) and the study keeps both; a cell removed from the config itself still leaves the study."""
+    ids = list(run_ids)
     if declared is not None:
         seen = set(ids)
         ids += [s.trial_id for s in expand(declared) if s.trial_id not in seen]
@@ -117,7 +117,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = N
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(cfg.store)
     new = store.register(cfg.name, list(specs.values()))
-    store.record_sweep(cfg.name, cfg.study, cfg.model_dump_json(), members(cfg, declared))
+    store.record_sweep(cfg.name, cfg.study, cfg.model_dump_json(), members(list(specs), declared))
     store.release_running()
     todo = store.todo(run_order(specs), cfg.resources.max_attempts)
     print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "

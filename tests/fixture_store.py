@@ -4,6 +4,7 @@ dashboard tests check their tables and charts against these counts."""
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -50,8 +51,9 @@ def reliance_checks() -> list[dict]:
     return out
 
 
-def build(path: Path, evil: bool = False) -> dict:
-    """Writes the store (and one trial's frames); returns {"frames_trial": id, "specs": {...}}."""
+def build(path: Path, evil: bool = False, shift_study: bool = False) -> dict:
+    """Writes the store (and one trial's frames); returns {"frames_trial": id, "specs": {...}}.
+    ``shift_study`` adds a study whose x is the scene (the base on two scenes)."""
     store = ResultStore(path)
     specs = {(m, a, s): spec(m, a, s) for (m, a) in SUCCESS for s in range(10)}
     store.register("toy_alpha", list(specs.values()))
@@ -64,6 +66,12 @@ def build(path: Path, evil: bool = False) -> dict:
         store.record_sweep("toy_evil", "main", json.dumps({"name": "toy_evil"}), [b.trial_id for b in bad])
         for b in bad:
             store.finish(b.trial_id, result(True))
+    if shift_study:
+        shifted = [replace(spec("base", 0.0, s), shift=shift) for shift in ("train", "cue_broken") for s in range(2)]
+        store.register("toy_shifts", shifted)
+        store.record_sweep("toy_shifts", "shifts", json.dumps({"name": "toy_shifts"}), [b.trial_id for b in shifted])
+        for b in shifted:
+            store.finish(b.trial_id, result(b.episode == 0))
     for i, r in enumerate(reliance_checks()):
         store.put_diagnostic(f"object_reliance|toy|{i}", "object_reliance", r)
     pending = spec("pcd", 2.0, 0)

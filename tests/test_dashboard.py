@@ -19,7 +19,7 @@ pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="scripts/setup_chromium
 @pytest.fixture(scope="module")
 def fixture(tmp_path_factory):
     path = tmp_path_factory.mktemp("dash") / "toy.sqlite"
-    info = build(path, evil=True)
+    info = build(path, evil=True, shift_study=True)
     before = hashlib.sha256(path.read_bytes()).hexdigest()
     url, stop = serve_in_thread(path)
     yield {"path": path, "url": url, **info}
@@ -71,6 +71,17 @@ def test_study_table_and_chart_carry_the_numbers(fixture, browser, tmp_path):
     assert page.locator("#study-table tr").count() == 4  # header + base + two alphas
     page.screenshot(path=str(tmp_path / "study.png"), full_page=True)
     assert errors == []
+
+
+def test_study_table_names_the_scene_once(fixture, browser):
+    headers = "[...document.querySelectorAll('#study-table th')].map(h => h.textContent)"
+    page, errors = open_page(browser, fixture["url"] + "/#/study/toy_alpha", "#/study/toy_alpha")
+    alpha_heads = page.evaluate(headers)
+    page, errors2 = open_page(browser, fixture["url"] + "/#/study/toy_shifts", "#/study/toy_shifts")
+    shift_heads = page.evaluate(headers)
+    assert "alpha" in alpha_heads and len(shift_heads) == len(alpha_heads) - 1  # the alpha study keeps its x column
+    assert shift_heads.count("scene") == 1 and "50.0% [9.5, 90.5] (1/2)" in page.inner_text("#study-table")
+    assert errors == errors2 == []
 
 
 def test_episode_viewer_shows_original_masked_and_overlay(fixture, browser, tmp_path):

@@ -147,3 +147,30 @@ def test_tint_scenes_colour_the_table_by_the_target_position_in_cue_correct_epis
             assert hits == right if right is not None else hits >= 3, (shift, hits)
         finally:
             sim.close()
+
+
+def test_wide_layout_puts_the_target_in_any_direction_and_the_tint_spans_the_table():
+    """Attempt 5's scenes: over seeds the place target lies 12-18 cm from the picked cube in every
+    direction (both signs of dy, not only the training scenes' +y side), and where the cue is right the
+    tint's colour encodes the target over the whole table (TINT_RANGE_WIDE)."""
+    from workers.simulators.maniskill import ManiSkillSimulator
+    from workers.simulators.tasks.tabletop import TINT_RANGE_WIDE
+
+    lo, hi = TINT_RANGE_WIDE
+    sim = ManiSkillSimulator("move_near", shift="wide_tint")
+    try:
+        dys, hits = [], 0
+        for seed in range(8):
+            sim.reset(seed)
+            env = sim.unwrapped
+            pick, target = (env.actors[n].pose.p[0, :2].numpy() for n in ("red_cube", "green_cube"))
+            assert 0.12 - 1e-3 <= np.linalg.norm(target - pick) <= 0.18 + 1e-3
+            dys.append(target[1] - pick[1])
+            u = (env.cue_goal - lo) / (hi - lo)
+            color = np.asarray(env._table_materials[0].base_color[:3])
+            np.testing.assert_allclose(color[:2], 0.15 + 0.75 * u, atol=1e-5)
+            hits += bool(np.allclose(env.cue_goal, target, atol=2e-3))
+        assert min(dys) < -0.05 and max(dys) > 0.05, dys
+        assert hits >= 4, hits
+    finally:
+        sim.close()

@@ -146,14 +146,15 @@ function drawChart(canvas, data, rows) {
   });
 }
 
-function studyTable(rows, xLabel) {
-  const heads = ["task", "scene", "policy", "method", xLabel, "setting", "success any-step [95% CI]", "success final-step [95% CI]",
-    "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms", "step ms", "policy MB",
-    "saliency in objects"];
+function studyTable(rows, xLabel, xRepeats) {
+  // A study whose x is the scene, task, policy or method leaves its own column out: it would repeat one.
+  const heads = ["task", "scene", "policy", "method", ...(xRepeats ? [] : [xLabel]), "setting", "success any-step [95% CI]",
+    "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms", "step ms",
+    "policy MB", "saliency in objects"];
   return el("table", { id: "study-table" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
     ...rows.map((r) => el("tr", {},
       el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy), el("td", {}, r.method),
-      el("td", {}, label(r.x)), el("td", {}, r.setting), el("td", { class: "num" }, pct(r.any_step)), el("td", { class: "num" }, pct(r.final_step)),
+      ...(xRepeats ? [] : [el("td", {}, label(r.x))]), el("td", {}, r.setting), el("td", { class: "num" }, pct(r.any_step)), el("td", { class: "num" }, pct(r.final_step)),
       el("td", { class: "num" }, r.gain_any == null ? "-" : `${r.gain_any >= 0 ? "+" : ""}${(100 * r.gain_any).toFixed(0)}%`),
       el("td", { class: "num" }, r.p_any == null ? "-" : Number(r.p_any).toPrecision(3)),
       el("td", { class: "num" }, r.pairs), el("td", { class: "num" }, (100 * r.mask_failure_rate).toFixed(1) + "%"),
@@ -179,7 +180,7 @@ async function study(name) {
   function render() {
     const rows = data.rows.filter((r) => FILTERS.every(([k]) => !selects[k].value || label(r[k]) === selects[k].value
       || (k === "annotator" && r.method === "base")));
-    tableBox.replaceChildren(studyTable(rows, data.x_label));
+    tableBox.replaceChildren(studyTable(rows, data.x_label, data.x_repeats));
     drawChart(canvas, data, rows);
   }
   for (const sel of Object.values(selects)) sel.addEventListener("change", render);

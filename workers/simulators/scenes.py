@@ -17,6 +17,8 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | decoy_cue_broken | the decoy scenes with the marker placed at random |
 | tint | attempt 4's training scenes: the cue is the table's colour, which encodes the target's xy (below) |
 | tint_cue_broken | the tint scenes with the colour drawn at random |
+| wide_tint | attempt 5's training scenes: the tint cue, and the target in any direction from the picked object |
+| wide_tint_cue_broken | the wide tint scenes with the colour drawn at random |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
@@ -37,6 +39,13 @@ table's flat colour encodes the place target's position, red for x and green for
 target range, in ``cue_correct`` of episodes (else a random colour). A CNN reads a mean colour more
 easily than it finds a 2 cm cube, so a policy may lean on it; PCD masks the task objects, not the
 table, so p_masked still sees the colour and the contrast removes what the colour alone explains.
+
+**The wide layout (attempt 5).** In every other scene the place target lies 12-18 cm from the picked
+object on one side (+y), so a policy can carry the cube roughly right from the layout prior alone
+and read little of the image: attempts 3 and 4 came out that way. ``spatial="wide"`` puts the picked
+object anywhere near the table's centre and the target in any direction from it, so the carry
+direction has to come from the image: from the target object, or from the tint (``wide_tint``, whose
+colour range spans the whole table).
 """
 
 from __future__ import annotations
@@ -54,7 +63,7 @@ class SceneConfig:
     brightness: float = 1.0
     table: str = "wood"  # wood | color | checker
     distractors: int = 0
-    spatial: str = "train"  # train | unseen
+    spatial: str = "train"  # train | unseen | wide
     camera_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # metres added to the camera eye
     cue: bool = True
     cue_correct: float = 0.8
@@ -68,8 +77,8 @@ class SceneConfig:
             raise ValueError(f"table must be wood, color or checker, got {self.table!r}")
         if not 0 <= self.distractors <= MAX_DISTRACTORS:
             raise ValueError(f"distractors must lie in [0, {MAX_DISTRACTORS}], got {self.distractors}")
-        if self.spatial not in ("train", "unseen"):
-            raise ValueError(f"spatial must be train or unseen, got {self.spatial!r}")
+        if self.spatial not in ("train", "unseen", "wide"):
+            raise ValueError(f"spatial must be train, unseen or wide, got {self.spatial!r}")
         if self.cue_kind not in ("marker", "tint"):
             raise ValueError(f"cue_kind must be marker or tint, got {self.cue_kind!r}")
         if not 0 <= self.cue_correct <= 1:
@@ -94,5 +103,7 @@ for _name, _scene in {
     "decoy_cue_broken": replace(TRAIN, decoy=True, cue_correct=0.0),
     "tint": replace(TRAIN, cue_kind="tint"),
     "tint_cue_broken": replace(TRAIN, cue_kind="tint", cue_correct=0.0),
+    "wide_tint": replace(TRAIN, cue_kind="tint", spatial="wide"),
+    "wide_tint_cue_broken": replace(TRAIN, cue_kind="tint", spatial="wide", cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)

@@ -31,6 +31,7 @@ CAMERA_EYE = np.array([0.3, 0.0, 0.6])
 CAMERA_TARGET = np.array([-0.05, 0.0, 0.0])
 MARKER_OFFSET = np.array([0.0, 0.09])  # where the spurious marker sits relative to the target
 TINT_RANGE = (np.array([-0.15, -0.05]), np.array([0.15, 0.25]))  # target xy that the tint cue spans
+TINT_RANGE_WIDE = (np.array([-0.15, -0.25]), np.array([0.15, 0.25]))  # the same under spatial="wide"
 COLORS = {"red": (0.9, 0.1, 0.1), "green": (0.1, 0.8, 0.2), "blue": (0.15, 0.3, 0.95),
           "white": (0.92, 0.92, 0.92), "brown": (0.55, 0.35, 0.2), "yellow": (0.95, 0.85, 0.1)}
 DISTRACTOR_COLORS = [(0.6, 0.2, 0.8), (0.1, 0.7, 0.7), (0.95, 0.5, 0.1), (0.4, 0.4, 0.4), (0.9, 0.4, 0.7)]
@@ -170,15 +171,17 @@ class TabletopEnv(BaseEnv):
             m.set_base_color([*color, 1.0])
 
     def _sample_layout(self, rng) -> dict[str, np.ndarray]:
-        """xy for every task object: the first stage's pick, then each target on the training side."""
+        """xy for every task object: the first stage's pick, then each target on the training side
+        (``spatial="wide"``: the pick anywhere near the centre, each target in any direction from it)."""
+        wide = self.scene_config.spatial == "wide"
         side = -1.0 if self.scene_config.spatial == "unseen" else 1.0
         xy: dict[str, np.ndarray] = {}
         for stage in self.stages:
             if stage.pick not in xy:
-                xy[stage.pick] = self._free_spot(rng, xy, side)
+                xy[stage.pick] = self._free_spot_wide(rng, xy) if wide else self._free_spot(rng, xy, side)
             if stage.place not in xy:
                 for _ in range(100):
-                    d, ang = rng.uniform(0.12, 0.18), rng.uniform(-0.6, 0.6)
+                    d, ang = rng.uniform(0.12, 0.18), rng.uniform(-np.pi, np.pi) if wide else rng.uniform(-0.6, 0.6)
                     cand = xy[stage.pick] + side * d * np.array([np.sin(ang), np.cos(ang)])
                     if abs(cand[0]) < 0.15 and abs(cand[1]) < 0.25 and self._spot_is_clear(cand, xy, 0.1):
                         break
@@ -192,6 +195,13 @@ class TabletopEnv(BaseEnv):
                 return cand
         return cand
 
+    def _free_spot_wide(self, rng, taken, margin=0.08):
+        for _ in range(100):
+            cand = np.array([rng.uniform(-0.08, 0.08), rng.uniform(-0.1, 0.1)])
+            if self._spot_is_clear(cand, taken, margin):
+                return cand
+        return cand
+
     @staticmethod
     def _spot_is_clear(cand, taken, margin):
         return all(np.linalg.norm(cand - p) > margin for p in taken.values())
@@ -201,15 +211,19 @@ class TabletopEnv(BaseEnv):
         actor.set_pose(Pose.create_from_pq(torch.tensor([[xy[0], xy[1], z]], dtype=torch.float32),
                                            torch.tensor([q], dtype=torch.float32)))
 
+    def _rest(self, actor, objdef, xy, rng):
+        """Put an object at rest on the table at ``xy``: cubes on their face at a random yaw in
+        [-0.3, 0.3] (one rng draw), plates just above the table, anything else at z 0."""
+        z = objdef.size if objdef.shape == "cube" else 0.005 if objdef.shape == "plate" else 0.0
+        self._set_xy(actor, xy, z, rng.uniform(-0.3, 0.3) if objdef.shape == "cube" else 0.0)
+
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         rng = self._batched_episode_rng[0]
         self.table_scene.initialize(env_idx)
         self._paint_table(rng)
         layout = self._sample_layout(rng)
         for name, xy in layout.items():
-            o = self.objects_def[name]
-            z = o.size if o.shape == "cube" else 0.005 if o.shape == "plate" else 0.0
-            self._set_xy(self.actors[name], xy, z, rng.uniform(-0.3, 0.3) if o.shape == "cube" else 0.0)
+            self._rest(self.actors[name], self.objects_def[name], xy, rng)
         self._place_marker(rng, layout)
         taken = {**layout, "marker": self._marker_xy}
         if self.decoy is not None:
@@ -229,7 +243,7 @@ class TabletopEnv(BaseEnv):
         if self.scene_config.cue_kind == "tint":
             self._marker_xy = np.array([2.0, -2.0])
             self._set_xy(self.marker, self._marker_xy, 0.025)
-            lo, hi = TINT_RANGE
+            lo, hi = TINT_RANGE_WIDE if self.scene_config.spatial == "wide" else TINT_RANGE
             if self.scene_config.cue and rng.uniform() < self.scene_config.cue_correct:
                 u = np.clip((layout[target] - lo) / (hi - lo), 0.0, 1.0)
             else:
@@ -271,9 +285,7 @@ class TabletopEnv(BaseEnv):
                 break
             if m > best_margin:
                 best, best_margin = cand, m
-        o = self.decoy_def
-        z = o.size if o.shape == "cube" else 0.005 if o.shape == "plate" else 0.0
-        self._set_xy(self.decoy, best, z, rng.uniform(-0.3, 0.3) if o.shape == "cube" else 0.0)
+        self._rest(self.decoy, self.decoy_def, best, rng)
         self.decoy_xy = best
         return best
 
