@@ -11,9 +11,25 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
-for shift in ${ATTEMPTS:-decoy tint}; do
+for shift in ${ATTEMPTS-decoy tint}; do
   pcd record --task move_near --shift "$shift" --episodes "${EPISODES:-400}" --workers "${WORKERS:-1}"
   [ -f "checkpoints/diffusion_$shift/model.safetensors" ] ||
     pcd train --family diffusion --demos ".cache/demos/move_near_$shift" --out "checkpoints/diffusion_$shift" \
       --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}"
 done
+# attempt 6: the wide tint scenes in two-task training (pick_cube's ~500 demos beside them): the
+# multi-task diffusion policy of #4 is the one that learned to read the objects. Run as ATTEMPTS=
+# (none of the above) MULTITASK=1 after attempt 5's recording.
+if [ "${MULTITASK:-0}" = 1 ]; then
+  pcd record --task pick_cube --episodes 500 --workers "${WORKERS:-1}"
+  [ -f checkpoints/diffusion_wide_tint_mt/model.safetensors ] ||
+    pcd train --family diffusion --demos .cache/demos/pick_cube,.cache/demos/move_near_wide_tint \
+      --out checkpoints/diffusion_wide_tint_mt --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}"
+fi
+# attempt 7: attempt 6's data, three times the training (12,000 steps; the flow policy of attempt 2
+# began to read the objects with more data and steps). Run as ATTEMPTS= LONG=1.
+if [ "${LONG:-0}" = 1 ]; then
+  [ -f checkpoints/diffusion_wide_tint_mt12k/model.safetensors ] ||
+    pcd train --family diffusion --demos .cache/demos/pick_cube,.cache/demos/move_near_wide_tint \
+      --out checkpoints/diffusion_wide_tint_mt12k --steps 12000 --seed 0 --threads "${THREADS:-1}"
+fi

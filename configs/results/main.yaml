@@ -8,6 +8,7 @@
 #   pcd sweep configs/results/main.yaml --scale diffusion     # + point, box, detector annotation
 #   pcd sweep configs/results/main.yaml --scale families_move_near  # token + flow, base + GT masks
 #   pcd sweep configs/results/main.yaml --scale token_put_on_plate  # the token policy where it uses object and cue
+#   pcd sweep configs/results/main.yaml --scale token_put_on_plate_annotation  # + point, box, detector there
 #   pcd sweep configs/results/main.yaml --scale families_gt   # token + flow, base + GT masks, every cell
 #   pcd sweep configs/results/main.yaml                     # all three families
 name: results_main
@@ -30,5 +31,7 @@ scales:
   diffusion_annotation: {policies: [diffusion_multitask], tasks: [move_near], subgrids: [0, 2], store: results/results.sqlite}
   families_move_near: {policies: [ar_multitask, flow_multitask], tasks: [move_near], subgrids: [0, 1], shifts: [train],
                        store: results/results.sqlite}
-  token_put_on_plate: {policies: [ar_multitask], tasks: [put_on_plate], store: results/results.sqlite}
+  token_put_on_plate: {policies: [ar_multitask], tasks: [put_on_plate], subgrids: [0, 1], store: results/results.sqlite}
+  token_put_on_plate_annotation: {policies: [ar_multitask], tasks: [put_on_plate], subgrids: [0, 2],
+                                  store: results/results.sqlite}
   families_gt: {policies: [ar_multitask, flow_multitask], subgrids: [0, 1], store: results/results.sqlite}
