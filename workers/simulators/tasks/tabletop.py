@@ -178,29 +178,30 @@ class TabletopEnv(BaseEnv):
         xy: dict[str, np.ndarray] = {}
         for stage in self.stages:
             if stage.pick not in xy:
-                xy[stage.pick] = self._free_spot_wide(rng, xy) if wide else self._free_spot(rng, xy, side)
+                # training side: x in [-0.08, 0.08], y in [-0.12, 0] (mirrored under "unseen")
+                xy[stage.pick] = (self._free_spot(rng, xy, 0.08, (-0.1, 0.1), margin=0.08) if wide
+                                  else self._free_spot(rng, xy, 0.08, (0.0, 0.12), -side, margin=0.08))
             if stage.place not in xy:
+                spread = np.pi if wide else 0.6  # half-angle of the target's direction from the pick
                 for _ in range(100):
-                    d, ang = rng.uniform(0.12, 0.18), rng.uniform(-np.pi, np.pi) if wide else rng.uniform(-0.6, 0.6)
+                    d, ang = rng.uniform(0.12, 0.18), rng.uniform(-spread, spread)
                     cand = xy[stage.pick] + side * d * np.array([np.sin(ang), np.cos(ang)])
                     if abs(cand[0]) < 0.15 and abs(cand[1]) < 0.25 and self._spot_is_clear(cand, xy, 0.1):
                         break
                 xy[stage.place] = cand
         return xy
 
-    def _free_spot(self, rng, taken, side, margin=0.08):
+    def _free_spot(self, rng, taken, x_half, y_range, y_sign=1.0, margin=0.07):
+        """A spot with x in [-x_half, x_half] and y = y_sign * U(y_range), ``margin`` from every spot
+        taken (after 100 tries, the last candidate). Draws x then y, per try."""
         for _ in range(100):
-            cand = np.array([rng.uniform(-0.08, 0.08), -side * rng.uniform(0.0, 0.12)])
+            cand = np.array([rng.uniform(-x_half, x_half), y_sign * rng.uniform(*y_range)])
             if self._spot_is_clear(cand, taken, margin):
                 return cand
         return cand
 
-    def _free_spot_wide(self, rng, taken, margin=0.08):
-        for _ in range(100):
-            cand = np.array([rng.uniform(-0.08, 0.08), rng.uniform(-0.1, 0.1)])
-            if self._spot_is_clear(cand, taken, margin):
-                return cand
-        return cand
+    def _free_spot_anywhere(self, rng, taken):
+        return self._free_spot(rng, taken, 0.12, (-0.22, 0.22))
 
     @staticmethod
     def _spot_is_clear(cand, taken, margin):
@@ -288,13 +289,6 @@ class TabletopEnv(BaseEnv):
         self._rest(self.decoy, self.decoy_def, best, rng)
         self.decoy_xy = best
         return best
-
-    def _free_spot_anywhere(self, rng, taken):
-        for _ in range(100):
-            cand = np.array([rng.uniform(-0.12, 0.12), rng.uniform(-0.22, 0.22)])
-            if self._spot_is_clear(cand, taken, 0.07):
-                return cand
-        return cand
 
     # -- success ---------------------------------------------------------------------------
     def stage_success(self, stage: Stage) -> torch.Tensor:
