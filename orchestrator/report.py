@@ -244,10 +244,10 @@ def chart_series(data: dict) -> dict:
         s["high"].append(r["any_step"]["high"])
         s["policy_ms"].append(r["policy_ms"])
         s["rss_mb"].append(r["policy_rss_mb"])
-    bases = {}
+    bases = {}  # one dashed line per series (a series is one task, scene and policy in the line studies)
     for r in data["rows"]:
         if r["method"] == "base":
-            bases.setdefault(r["policy"], r["any_step"]["rate"])
+            bases.setdefault(r["series"], r["any_step"]["rate"])
     return {"series": series, "base": bases}
 
 
@@ -266,9 +266,9 @@ def plot(data: dict, out_stem: Path) -> list[Path]:
             xs = [xs[i] for i in order]
             ax.plot(xs, [s["rate"][i] for i in order], marker="o", label=name)
             ax.fill_between(xs, [s["low"][i] for i in order], [s["high"][i] for i in order], alpha=0.2)
-        for policy, rate in cs["base"].items():
+        for name, rate in cs["base"].items():
             ax.axhline(rate, linestyle="--", linewidth=1, color="gray")
-            ax.annotate(f"base {policy}", (ax.get_xlim()[0], rate), fontsize=7, color="gray")
+            ax.annotate(f"base {name}", (ax.get_xlim()[0], rate), fontsize=7, color="gray")
         ax.set_ylabel("success, any step")
     elif data["plot"] == "overhead":
         labels = sorted({x for s in cs["series"].values() for x in s["x"]})

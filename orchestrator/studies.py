@@ -55,11 +55,12 @@ def setting(spec) -> str:
 
 _register("main", Study("Main table: base vs PCD with point, box and detector annotation", _annotation,
                         "method", series=("task", "policy")))
-_register("alpha", Study("alpha ablation", "alpha", "alpha", plot="line", series=("policy",)))
+_register("alpha", Study("alpha ablation", "alpha", "alpha", plot="line", series=("task", "shift", "policy")))
 _register("detectors", Study("Detectors (first-frame annotation)", "annotator", "annotator"))
 _register("inpainters", Study("Inpainters", "inpainter", "inpainter"))
 _register("cfg", Study("CFG vs PCD, and CFG's starting step", _cfg_arm, "method"))
-_register("beta", Study("beta-masking (share of the mask left out)", "beta", "beta", plot="line"))
+_register("beta", Study("beta-masking (share of the mask left out)", "beta", "beta", plot="line",
+                       series=("task", "shift", "policy")))
 _register("multi_object", Study("Multi-object masking strategies", "strategy", "strategy"))
 _register("distractors", Study("Distractors", "shift", "scene", series=("policy", "method")))
 _register("shifts", Study("Shift factors vs the training scenes", "shift", "scene", series=("policy", "method")))

@@ -103,3 +103,27 @@ def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
     with pytest.raises(SystemExit):
         mod.main([str(store), "no_such_sweep"])
     assert "no sweep 'no_such_sweep'" in capsys.readouterr().err
+
+
+def test_line_studies_draw_one_series_and_one_base_per_task_scene_and_policy():
+    """An alpha sweep over two scenes of one policy: the scenes are separate curves, each with its own
+    base line and its own paired test (a series per policy alone would merge the two scenes' cells)."""
+    from dataclasses import replace
+
+    from orchestrator.report import chart_series, study_rows
+    from orchestrator.studies import STUDIES
+    from tests.fixture_store import SUCCESS, result, spec
+
+    results = []
+    for shift, shifted_seeds in (("train", 0), ("cue_broken", 3)):  # cue_broken: the same pattern, 3 seeds later
+        for (method, alpha), wins in SUCCESS.items():
+            for seed in range(10):
+                s = replace(spec(method, alpha, seed), shift=shift)
+                results.append((s, result(((seed - shifted_seeds) % 10) in wins)))
+    rows = study_rows(results, STUDIES.get("alpha"))
+    assert {r["series"] for r in rows} == {"pick_cube / train / toy_policy", "pick_cube / cue_broken / toy_policy"}
+    assert all("(" not in str(r["x"]) for r in rows)  # no two cells share an x within a series
+    cs = chart_series({"rows": rows, "plot": "line"})
+    assert set(cs["base"]) == set(cs["series"]) and all(len(s["x"]) == 2 for s in cs["series"].values())
+    one = {r["shift"]: r for r in rows if r["alpha"] == 1.0}
+    assert one["train"]["p_any"] == pytest.approx(binomtest(2, 6, 0.5).pvalue) and one["cue_broken"]["pairs"] == 10

@@ -1,6 +1,8 @@
 # #9, the alpha ablation (RESULTS.md): one task per family, training scenes, 100 paired episodes per
 # cell, GT masks. Base and alpha = 1 are the same trials as main.yaml's (same ids, run once).
 #   pcd sweep configs/results/alpha.yaml --scale diffusion
+#   pcd sweep configs/results/alpha.yaml --scale token      # ar_multitask on put_on_plate (the task the check passes it on)
+#   pcd sweep configs/results/alpha.yaml --scale flow       # flow_multitask500 (attempt 2) on move_near, where it uses the object
 #   pcd sweep configs/results/alpha.yaml                    # every family
 name: results_alpha
 study: alpha
@@ -10,6 +12,7 @@ policies:
   ar_multitask: checkpoints/ar_multitask
   diffusion_multitask: checkpoints/diffusion_multitask
   flow_multitask: checkpoints/flow_multitask
+  flow_multitask500: checkpoints/flow_multitask500
 subgrids:
   - {method: [base], shift: [train, cue_broken]}
   - {method: [pcd], alpha: [0.2, 0.5, 1.0], annotator: [gt], tracker: [gt], shift: [train, cue_broken]}
@@ -18,3 +21,4 @@ resources: {simulators: 2}
 scales:
   diffusion: {policies: [diffusion_multitask], tasks: [move_near], shifts: [train], store: results/results.sqlite}
   token: {policies: [ar_multitask], tasks: [put_on_plate], store: results/results.sqlite}
+  flow: {policies: [flow_multitask500], tasks: [move_near], shifts: [train], store: results/results.sqlite}

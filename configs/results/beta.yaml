@@ -1,6 +1,8 @@
 # #9, the beta ablation (RESULTS.md): beta-masking (a share beta of each mask left unmasked) at the
 # alpha the alpha ablation picks, one task per family, 100 paired episodes per cell.
 #   pcd sweep configs/results/beta.yaml --scale diffusion
+#   pcd sweep configs/results/beta.yaml --scale token      # ar_multitask on put_on_plate (the task the check passes it on)
+#   pcd sweep configs/results/beta.yaml --scale flow       # flow_multitask500 (attempt 2) on move_near, where it uses the object
 name: results_beta
 study: beta
 store: results/results.sqlite
@@ -9,6 +11,7 @@ policies:
   ar_multitask: checkpoints/ar_multitask
   diffusion_multitask: checkpoints/diffusion_multitask
   flow_multitask: checkpoints/flow_multitask
+  flow_multitask500: checkpoints/flow_multitask500
 subgrids:
   - {method: [base], shift: [train, cue_broken]}
   - {method: [pcd], alpha: [0.2], beta: [0.0, 0.2, 0.4, 0.6], annotator: [gt], tracker: [gt], shift: [train, cue_broken]}
@@ -17,3 +20,4 @@ resources: {simulators: 2}
 scales:
   diffusion: {policies: [diffusion_multitask], tasks: [move_near], shifts: [train], store: results/results.sqlite}
   token: {policies: [ar_multitask], tasks: [put_on_plate], store: results/results.sqlite}
+  flow: {policies: [flow_multitask500], tasks: [move_near], shifts: [train], store: results/results.sqlite}
