@@ -2,6 +2,7 @@
 # cell, GT masks. Base and alpha = 1 are the same trials as main.yaml's (same ids, run once).
 #   pcd sweep configs/results/alpha.yaml --scale diffusion
 #   pcd sweep configs/results/alpha.yaml --scale token      # ar_multitask on put_on_plate (the task the check passes it on)
+#   pcd sweep configs/results/alpha.yaml --scale token_cue_broken  # the same on cue-broken scenes
 #   pcd sweep configs/results/alpha.yaml --scale flow       # flow_multitask500 (attempt 2) on move_near, where it uses the object
 #   pcd sweep configs/results/alpha.yaml                    # every family
 name: results_alpha
@@ -20,5 +21,6 @@ episodes: 100
 resources: {simulators: 2}
 scales:
   diffusion: {policies: [diffusion_multitask], tasks: [move_near], shifts: [train], store: results/results.sqlite}
-  token: {policies: [ar_multitask], tasks: [put_on_plate], store: results/results.sqlite}
+  token: {policies: [ar_multitask], tasks: [put_on_plate], shifts: [train], store: results/results.sqlite}
+  token_cue_broken: {policies: [ar_multitask], tasks: [put_on_plate], shifts: [cue_broken], store: results/results.sqlite}
   flow: {policies: [flow_multitask500], tasks: [move_near], shifts: [train], store: results/results.sqlite}

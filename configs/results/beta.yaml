@@ -2,6 +2,7 @@
 # alpha the alpha ablation picks, one task per family, 100 paired episodes per cell.
 #   pcd sweep configs/results/beta.yaml --scale diffusion
 #   pcd sweep configs/results/beta.yaml --scale token      # ar_multitask on put_on_plate (the task the check passes it on)
+#   pcd sweep configs/results/beta.yaml --scale token_cue_broken  # the same on cue-broken scenes
 #   pcd sweep configs/results/beta.yaml --scale flow       # flow_multitask500 (attempt 2) on move_near, where it uses the object
 name: results_beta
 study: beta
@@ -19,5 +20,6 @@ episodes: 100
 resources: {simulators: 2}
 scales:
   diffusion: {policies: [diffusion_multitask], tasks: [move_near], shifts: [train], store: results/results.sqlite}
-  token: {policies: [ar_multitask], tasks: [put_on_plate], store: results/results.sqlite}
+  token: {policies: [ar_multitask], tasks: [put_on_plate], shifts: [train], store: results/results.sqlite}
+  token_cue_broken: {policies: [ar_multitask], tasks: [put_on_plate], shifts: [cue_broken], store: results/results.sqlite}
   flow: {policies: [flow_multitask500], tasks: [move_near], shifts: [train], store: results/results.sqlite}
