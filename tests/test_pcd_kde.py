@@ -131,3 +131,34 @@ def test_non_finite_policy_samples_are_an_error():
     x[0, 0, 0] = np.nan
     with pytest.raises(ValueError, match="not finite"):
         decode_samples(x, np.zeros((4, 1, 7)), KDEConfig())
+
+
+
+class _TwoClusterPolicy:
+    """A stand-in for the sample contract: on the original image dim 0 of the action has two modes
+    (7 samples near -0.3, 5 near +0.3); on the masked image only the -0.3 mode. The other dims get
+    the same samples on both images (the image does not move them)."""
+
+    def sample_actions(self, obs_batch, instruction, n, seed):
+        x = np.random.default_rng(seed).normal(0.0, 0.05, (n, 4, 7))
+        out = []
+        for o in obs_batch:
+            y = x.copy()
+            y[:, :, 0] += np.where(np.arange(n) < 7, -0.3, 0.3)[:, None] if o.name == "original" else -0.3
+            out.append(y)
+        return np.stack(out)
+
+
+def test_sample_agent_counts_the_dims_pcd_moved():
+    from types import SimpleNamespace
+
+    from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+
+    agent, dec = PCDSampleAgent(_TwoClusterPolicy()), SampleDecoding(kde=KDEConfig(alpha=1.0), num_samples=12)
+    orig, masked = SimpleNamespace(step=0, name="original"), SimpleNamespace(step=0, name="masked")
+    base, info = agent.act(orig, None, "", dec)
+    assert base[0] < 0 and info["changed_dims"] == 0  # the base: the denser mode
+    pcd, info = agent.act(orig, masked, "", dec)
+    assert pcd[0] > 0 and info["changed_dims"] == 1  # the contrast moves dim 0 only, to the mode p_masked lacks
+    np.testing.assert_array_equal(pcd[1:], base[1:])
+    assert agent.act(orig, orig, "", dec)[1]["changed_dims"] == 0  # masked image = original: p* = p

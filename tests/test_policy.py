@@ -123,6 +123,7 @@ def test_sample_agent_alpha_zero_is_the_base_and_pcd_uses_both_images(diffusion_
     np.testing.assert_array_equal(base, same)
     pcd, info = agent.act(o, m, "pick up the red cube", SampleDecoding(kde=KDEConfig(alpha=2.0), num_samples=8))
     assert pcd.shape == (7,) and np.all(np.abs(pcd) <= 1) and info["policy_ms"] > 0
+    assert 0 <= info["changed_dims"] <= 7  # which dims PCD moved (tests/test_pcd_kde.py checks the count)
     cfg, _ = agent.act(o, m, "pick up the red cube", SampleDecoding(num_samples=8, cfg_weight=3.0))
     assert cfg.shape == (7,)
     with pytest.raises(ValueError, match="num_samples"):

@@ -32,7 +32,7 @@ class EpisodeResult:
     steps: int
     mask_failures: int
     timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
-    changed_dims: int = 0  # action dims where PCD's token differed from the base greedy token
+    changed_dims: int = 0  # summed over steps: action dims where PCD's pick differed from the base's (token or sample)
     policy_rss_mb: float = 0.0  # peak resident memory the policy reported (replica process), if it does
     frames: dict | None = None  # with keep_frames: camera -> {"original", "gt_mask", "mask", "masked"} [T, ...],
     #                             plus "proprio" [T, P] and "action" [T, D]

@@ -6,6 +6,8 @@
 Per step: N samples for the original and N for the masked image in ONE call (a batch of 2N, each
 image encoded once), KDE-PM over them, and the first action of the chosen chunk is executed.
 With ``masked_obs=None`` or alpha = 0 it is the base policy (the KDE mode of its own N samples).
+``info["changed_dims"]``: the action dims where PCD's pick differs from that base pick of the same
+samples (0 for the base and for CFG, which has no paired base samples).
 """
 
 from __future__ import annotations
@@ -62,11 +64,16 @@ class PCDSampleAgent:
                 sampled.append((i, SampleRequest(batch, instr, dec.num_samples, seed)))
         samples = self._sample_many([r for _, r in sampled]) if sampled else []
         chunks = {i: base_action(x, requests[i][3].kde) for i, x in guided.items()}
+        changed = dict.fromkeys(range(len(requests)), 0)
         for (i, req), x in zip(sampled, samples, strict=True):
             kde = requests[i][3].kde
-            chunks[i] = decode_samples(x[0], x[1], kde) if len(req.obs_batch) == 2 else base_action(x[0], kde)
+            chunks[i] = base_action(x[0], kde)
+            if len(req.obs_batch) == 2:  # PCD: which dims of the executed action the contrast moved
+                base, chunks[i] = chunks[i], decode_samples(x[0], x[1], kde)
+                changed[i] = int((chunks[i][0] != base[0]).sum())
         ms = 1e3 * (time.perf_counter() - t0)
-        return [(np.clip(chunks[i][0], -1.0, 1.0).astype(np.float32), {"policy_ms": ms}) for i in range(len(requests))]
+        return [(np.clip(chunks[i][0], -1.0, 1.0).astype(np.float32), {"policy_ms": ms, "changed_dims": changed[i]})
+                for i in range(len(requests))]
 
     def _sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
         if hasattr(self.policy, "sample_many"):
