@@ -63,7 +63,7 @@ def test_study_table_and_chart_carry_the_numbers(fixture, browser, tmp_path):
     datasets = page.evaluate("window.PCD_CHART.data.datasets.map(d => ({label: d.label, data: d.data}))")
     labels = page.evaluate("window.PCD_CHART.data.labels")
     assert labels == [0.5, 1]
-    rate = next(d for d in datasets if d["label"] == "toy_policy")
+    rate = next(d for d in datasets if d["label"] == "pick_cube / train / toy_policy")  # a series: task, scene, policy
     assert rate["data"] == [pytest.approx(0.8), pytest.approx(0.8)]
     base = next(d for d in datasets if d["label"].startswith("base"))
     assert base["data"] == [pytest.approx(0.6)] * 2
