@@ -260,16 +260,17 @@ def plot(data: dict, out_stem: Path) -> list[Path]:
     cs = chart_series(data)
     fig, ax = plt.subplots(figsize=(7, 4))
     if data["plot"] == "line":
-        for name, s in cs["series"].items():
+        # curves only: a series with one x (e.g. a main-table cell the study shares) is in the table
+        curves = {k: s for k, s in cs["series"].items() if len(s["x"]) > 1} or cs["series"]
+        for name, s in curves.items():
             xs = [float(x) for x in s["x"]]
             order = sorted(range(len(xs)), key=xs.__getitem__)
             xs = [xs[i] for i in order]
-            ax.plot(xs, [s["rate"][i] for i in order], marker="o", label=name)
+            (line,) = ax.plot(xs, [s["rate"][i] for i in order], marker="o", label=name)
             ax.fill_between(xs, [s["low"][i] for i in order], [s["high"][i] for i in order], alpha=0.2)
-        for name, rate in cs["base"].items():
-            ax.axhline(rate, linestyle="--", linewidth=1, color="gray")
-            ax.annotate(f"base {name}", (ax.get_xlim()[0], rate), fontsize=7, color="gray")
-        ax.set_ylabel("success, any step")
+            if name in cs["base"]:  # the series' base: dashed, in its colour
+                ax.axhline(cs["base"][name], linestyle="--", linewidth=1, color=line.get_color())
+        ax.set_ylabel("success, any step (dashed: base)")
     elif data["plot"] == "overhead":
         labels = sorted({x for s in cs["series"].values() for x in s["x"]})
         width = 0.8 / max(len(cs["series"]), 1)
