@@ -105,7 +105,8 @@ def _cmd_train(args) -> int:
     out = args.out or f"checkpoints/{args.family}_pick_cube"
     summary = train(TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed,
                                 threads=args.threads, batch_size=args.batch_size,
-                                cameras=tuple(args.cameras.split(","))))
+                                cameras=tuple(args.cameras.split(",")), init=args.init,
+                                **({"lr": args.lr} if args.lr is not None else {})))
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
     return 0
@@ -205,6 +206,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--batch-size", type=int, default=64)
     s.add_argument("--cameras", default="base_camera",
                    help="views the policy sees, comma-separated (base_camera,hand_camera: multi-view)")
+    s.add_argument("--init", help="fine-tune this checkpoint (same family; its config) instead of fresh weights")
+    s.add_argument("--lr", type=float, help="peak learning rate of the one-cycle schedule (default 1e-3)")
     s.set_defaults(func=_cmd_train)
     s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
     s.add_argument("checkpoint")

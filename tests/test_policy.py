@@ -160,3 +160,47 @@ def test_training_is_reproducible_from_its_seed(tmp_path, family):
     a, b = load_file(str(tmp_path / "a" / "model.safetensors")), load_file(str(tmp_path / "b" / "model.safetensors"))
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
     assert load_policy(family, str(tmp_path / "a")) is not None
+
+
+@pytest.mark.parametrize("family", ["ar", "diffusion"])
+def test_training_can_start_from_a_checkpoint(tmp_path, family):
+    """`pcd train --init`: the run starts from the checkpoint's weights (one step at a tiny learning
+    rate stays next to them, far from a fresh start), keeps its config, and refuses a checkpoint of
+    another family or demos of another image size. Synthetic demos, random weights."""
+    from safetensors.torch import load_file
+
+    from workers.policies.ar.train import TrainConfig
+    from workers.policies.ar.train import train as train_ar
+    from workers.policies.base import CheckpointError
+    from workers.policies.diffusion.train import train as train_diffusion
+
+    rng = np.random.default_rng(0)
+
+    def demos(name, size):
+        d = tmp_path / name
+        d.mkdir()
+        for i in range(2):
+            np.savez(d / f"episode_{i:06d}.npz", images=rng.integers(0, 255, (6, size, size, 3), dtype=np.uint8),
+                     proprio=rng.normal(size=(6, 5)).astype(np.float32), actions=rng.uniform(-1, 1, (6, 7)),
+                     instruction=np.str_("pick up the red cube"))
+        return str(d)
+
+    small = {"ar": SMALL, "diffusion": SMALL_DIFF}[family]
+    trainer = {"ar": train_ar, "diffusion": train_diffusion}[family]
+    base = dict(demos=demos("d32", 32), steps=3, batch_size=4, threads=1, log_every=1)
+    trainer(TrainConfig(out=str(tmp_path / "start"), seed=0, **base), small)
+    trainer(TrainConfig(out=str(tmp_path / "tuned"), seed=1, lr=1e-7, init=str(tmp_path / "start"), **base))
+    trainer(TrainConfig(out=str(tmp_path / "fresh"), seed=1, lr=1e-7, **base), small)
+    start, tuned, fresh = (load_file(str(tmp_path / r / "model.safetensors")) for r in ("start", "tuned", "fresh"))
+    assert start.keys() == tuned.keys()
+    near = max(float((start[k].float() - tuned[k].float()).abs().max()) for k in start)
+    far = max(float((start[k].float() - fresh[k].float()).abs().max()) for k in start)
+    assert near < 1e-4 < far
+    assert load_policy(family, str(tmp_path / "tuned")) is not None
+
+    other = {"ar": train_diffusion, "diffusion": train_ar}[family]
+    with pytest.raises(CheckpointError, match=f"family '{family}'"):
+        other(TrainConfig(out=str(tmp_path / "x"), init=str(tmp_path / "start"), **base))
+    with pytest.raises(ValueError, match="image_size 32 .checkpoint. vs 16 .demos."):
+        trainer(TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "start"),
+                            **{**base, "demos": demos("d16", 16)}))

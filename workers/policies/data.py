@@ -70,6 +70,27 @@ def shape_of(data: dict, cfg) -> dict:
             "cameras": tuple(cfg.cameras)}
 
 
+def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None):
+    """The network to train: fresh from ``model_cfg`` (default: the demos' shapes), or, with
+    ``cfg.init``, warm-started from that checkpoint of the same family (its config and weights; the
+    demos must have its image size, proprio size and views). Fine-tuning a policy that already reads
+    the objects is how #9's attempt 8 moves it onto scenes where the cue matters."""
+    from workers.policies.base import load_net
+
+    if not cfg.init:
+        return net_cls(model_cfg or config_cls(**shape_of(data, cfg)))
+    if model_cfg is not None:
+        raise ValueError("give either a model config or a checkpoint to start from (init), not both")
+    net = load_net(cfg.init, family, config_cls, net_cls)
+    have = {k: getattr(net.cfg, k) for k in ("image_size", "proprio_dim", "cameras")}
+    want = shape_of(data, cfg)
+    wrong = {k: (have[k], want[k]) for k in have if tuple(np.atleast_1d(have[k])) != tuple(np.atleast_1d(want[k]))}
+    if wrong:
+        raise ValueError(f"init checkpoint {cfg.init} does not fit these demos: "
+                         + ", ".join(f"{k} {a!r} (checkpoint) vs {b!r} (demos)" for k, (a, b) in wrong.items()))
+    return net
+
+
 def random_shift(images: torch.Tensor, shift: int, gen: torch.Generator) -> torch.Tensor:
     if shift == 0:
         return images

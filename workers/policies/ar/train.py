@@ -15,7 +15,7 @@ from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.ar.policy import FAMILY, action_to_tokens
 from workers.policies.base import write_checkpoint
-from workers.policies.data import fit, random_shift, shape_of, start_training
+from workers.policies.data import build_net, fit, random_shift, start_training
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,7 @@ class TrainConfig:
     shift: int = 4
     log_every: int = 200
     cameras: tuple[str, ...] = ("base_camera",)  # several = a multi-view policy (demos must have the views)
+    init: str | None = None  # a checkpoint of the same family to fine-tune (None: fresh weights)
 
 
 def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:
@@ -42,8 +43,8 @@ def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Ten
 
 def train(cfg: TrainConfig, model_cfg: ARPolicyConfig | None = None) -> dict:
     gen, data = start_training(cfg)
-    model_cfg = model_cfg or ARPolicyConfig(**shape_of(data, cfg))
-    net = ARPolicyNet(model_cfg)
+    net = build_net(cfg, data, FAMILY, ARPolicyConfig, ARPolicyNet, model_cfg)
+    model_cfg = net.cfg
     images, proprio, words = data["images"], data["proprio"], data["words"]
     tokens = torch.from_numpy(action_to_tokens(data["actions"], model_cfg.num_bins))
 

@@ -13,7 +13,7 @@ import torch
 
 from workers.policies.ar.train import TrainConfig
 from workers.policies.base import write_checkpoint
-from workers.policies.data import action_chunks, fit, random_shift, shape_of, start_training
+from workers.policies.data import action_chunks, build_net, fit, random_shift, start_training
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.diffusion.modeling import DiffusionPolicyNet
 from workers.policies.diffusion.policy import FAMILY
@@ -21,8 +21,8 @@ from workers.policies.diffusion.policy import FAMILY
 
 def train(cfg: TrainConfig, model_cfg: DiffusionPolicyConfig | None = None) -> dict:
     gen, data = start_training(cfg)
-    model_cfg = model_cfg or DiffusionPolicyConfig(**shape_of(data, cfg))
-    net = DiffusionPolicyNet(model_cfg)
+    net = build_net(cfg, data, FAMILY, DiffusionPolicyConfig, DiffusionPolicyNet, model_cfg)
+    model_cfg = net.cfg
     images, proprio, words = data["images"], data["proprio"], data["words"]
     chunks = torch.from_numpy(action_chunks(data["actions"], data["episode"], model_cfg.horizon).astype(np.float32))
 

@@ -13,7 +13,7 @@ import torch
 
 from workers.policies.ar.train import TrainConfig
 from workers.policies.base import write_checkpoint
-from workers.policies.data import action_chunks, fit, random_shift, shape_of, start_training
+from workers.policies.data import action_chunks, build_net, fit, random_shift, start_training
 from workers.policies.flow.configuration import FlowPolicyConfig
 from workers.policies.flow.modeling import FlowPolicyNet
 from workers.policies.flow.policy import FAMILY
@@ -21,8 +21,9 @@ from workers.policies.flow.policy import FAMILY
 
 def train(cfg: TrainConfig, model_cfg: FlowPolicyConfig | None = None) -> dict:
     gen, data = start_training(cfg)
-    model_cfg = model_cfg or FlowPolicyConfig(**shape_of(data, cfg))
-    net = FlowPolicyNet(model_cfg).train()
+    net = build_net(cfg, data, FAMILY, FlowPolicyConfig, FlowPolicyNet, model_cfg)
+    model_cfg = net.cfg
+    net.train()
     images, proprio, words = data["images"], data["proprio"], data["words"]
     chunks = torch.from_numpy(action_chunks(data["actions"], data["episode"], model_cfg.horizon).astype(np.float32))
 
