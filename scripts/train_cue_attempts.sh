@@ -33,3 +33,30 @@ if [ "${LONG:-0}" = 1 ]; then
     pcd train --family diffusion --demos .cache/demos/pick_cube,.cache/demos/move_near_wide_tint \
       --out checkpoints/diffusion_wide_tint_mt12k --steps 12000 --seed 0 --threads "${THREADS:-1}"
 fi
+# attempt 8: start from the policies that already read the objects (diffusion_multitask; the flow
+# policy of attempt 2) and fine-tune them on the decoy scenes of attempt 3 beside the other two tasks'
+# demos: on a decoy scene, reading the objects leaves two candidate targets and only the marker says
+# which, so the cue is no longer redundant with the object. Run as ATTEMPTS=decoy FINETUNE=1 (the
+# decoy demos come from attempt 3's recording); the listed fine-tunes run in parallel, one thread each
+# (FROM="ar:ar_multitask" runs one; the token policy reads the objects least, section 1).
+if [ "${FINETUNE:-0}" = 1 ]; then
+  data=.cache/demos/pick_cube,.cache/demos/move_near_decoy,.cache/demos/put_on_plate
+  for pair in ${FROM-diffusion:diffusion_multitask flow:flow_multitask500 ar:ar_multitask}; do
+    family=${pair%%:*} start=${pair#*:}
+    [ -f "checkpoints/${start}_decoy/model.safetensors" ] ||
+      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_decoy" \
+        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
+  done
+  wait
+fi
+# attempt 9: scenes where the target is hard to read and the cue easy (scenes.py, "faint"): the place
+# target in a colour close to the table's, the marker a large beacon, right in 80%. 400 demos, then
+# diffusion_multitask fine-tuned on them beside the other two tasks, as in attempt 8. Run as
+# ATTEMPTS= FAINT=1.
+if [ "${FAINT:-0}" = 1 ]; then
+  pcd record --task move_near --shift faint --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
+  [ -f checkpoints/diffusion_multitask_faint/model.safetensors ] ||
+    pcd train --family diffusion --init checkpoints/diffusion_multitask --out checkpoints/diffusion_multitask_faint \
+      --demos .cache/demos/pick_cube,.cache/demos/move_near_faint,.cache/demos/put_on_plate \
+      --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-2}"
+fi

@@ -174,3 +174,41 @@ def test_wide_layout_puts_the_target_in_any_direction_and_the_tint_spans_the_tab
         assert hits >= 4, hits
     finally:
         sim.close()
+
+
+def test_faint_scenes_repaint_the_target_and_enlarge_the_marker():
+    """Attempt 9's scenes: the place target takes the faint colour (closer to the table than the green
+    cube: its mean pixel colour differs less from the table's), the marker is a beacon twice the default
+    size resting on the table, beside the target in cue_correct episodes; bad values are refused."""
+    from dataclasses import replace
+
+    from workers.simulators.maniskill import ManiSkillSimulator
+    from workers.simulators.scenes import TRAIN, SceneConfig
+    from workers.simulators.tasks.tabletop import MARKER_HALF_HEIGHT, MARKER_OFFSET
+
+    contrast = {}
+    for shift in ("train", "faint"):
+        sim = ManiSkillSimulator("move_near", shift=shift)
+        try:
+            obs = sim.reset(0)
+            env = sim.unwrapped
+            img = obs.images["base_camera"].astype(float)
+            seg = obs.segmentation["base_camera"]
+            target = np.isin(seg, obs.object_ids["green cube"])
+            table = np.isin(seg, [env.table_scene.table.per_scene_id[0].item()])
+            contrast[shift] = np.abs(img[target].mean(0) - img[table].mean(0)).sum()
+            z = env.marker.pose.p[0, 2].item()
+            if shift == "faint":
+                assert env.objects_def["green_cube"].color == "faint"
+                assert abs(z - 2 * MARKER_HALF_HEIGHT) < 1e-3
+                marker = env.marker.pose.p[0, :2].numpy()
+                np.testing.assert_allclose(marker, env.actors["green_cube"].pose.p[0, :2].numpy() + MARKER_OFFSET,
+                                           atol=0.02)  # seed 0's cue is right
+            else:
+                assert abs(z - MARKER_HALF_HEIGHT) < 1e-3
+        finally:
+            sim.close()
+    assert contrast["faint"] < 0.6 * contrast["train"], contrast
+    with pytest.raises(ValueError, match="marker_scale"):
+        replace(TRAIN, marker_scale=10.0)
+    assert SceneConfig(target_color="faint").target_color == "faint"

@@ -19,6 +19,8 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | tint_cue_broken | the tint scenes with the colour drawn at random |
 | wide_tint | attempt 5's training scenes: the tint cue, and the target in any direction from the picked object |
 | wide_tint_cue_broken | the wide tint scenes with the colour drawn at random |
+| faint | attempt 9's training scenes: the place target in a colour close to the table's, the marker a large beacon |
+| faint_cue_broken | the faint scenes with the beacon placed at random |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
@@ -46,6 +48,12 @@ and read little of the image: attempts 3 and 4 came out that way. ``spatial="wid
 object anywhere near the table's centre and the target in any direction from it, so the carry
 direction has to come from the image: from the target object, or from the tint (``wide_tint``, whose
 colour range spans the whole table).
+
+**The faint target (attempt 9).** In every scene above the place target is in full view and easy to
+find, so a policy that reads it has no use for the cue. ``faint`` makes the target hard to read (its
+colour, ``target_color="faint"``, lies close to the wood table's) and the cue easy (``marker_scale=2``: a
+yellow beacon twice the marker's radius and height), still right in ``cue_correct`` of the episodes:
+the best estimate of where to go now combines the two, and breaking the cue should cost episodes.
 """
 
 from __future__ import annotations
@@ -69,6 +77,8 @@ class SceneConfig:
     cue_correct: float = 0.8
     decoy: bool = False  # a copy of the first stage's place target, not a task object (see above)
     cue_kind: str = "marker"  # marker | tint (see above)
+    target_color: str | None = None  # repaint the first stage's place target (a tabletop COLORS name)
+    marker_scale: float = 1.0  # the marker's radius and height, times the default 1.2 cm / 5 cm
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.brightness <= 5:
@@ -81,6 +91,8 @@ class SceneConfig:
             raise ValueError(f"spatial must be train, unseen or wide, got {self.spatial!r}")
         if self.cue_kind not in ("marker", "tint"):
             raise ValueError(f"cue_kind must be marker or tint, got {self.cue_kind!r}")
+        if not 0.5 <= self.marker_scale <= 4:
+            raise ValueError(f"marker_scale must lie in [0.5, 4], got {self.marker_scale}")
         if not 0 <= self.cue_correct <= 1:
             raise ValueError(f"cue_correct must lie in [0, 1], got {self.cue_correct}")
 
@@ -105,5 +117,7 @@ for _name, _scene in {
     "tint_cue_broken": replace(TRAIN, cue_kind="tint", cue_correct=0.0),
     "wide_tint": replace(TRAIN, cue_kind="tint", spatial="wide"),
     "wide_tint_cue_broken": replace(TRAIN, cue_kind="tint", spatial="wide", cue_correct=0.0),
+    "faint": replace(TRAIN, target_color="faint", marker_scale=2.0),
+    "faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)

@@ -33,7 +33,9 @@ MARKER_OFFSET = np.array([0.0, 0.09])  # where the spurious marker sits relative
 TINT_RANGE = (np.array([-0.15, -0.05]), np.array([0.15, 0.25]))  # target xy that the tint cue spans
 TINT_RANGE_WIDE = (np.array([-0.15, -0.25]), np.array([0.15, 0.25]))  # the same under spatial="wide"
 COLORS = {"red": (0.9, 0.1, 0.1), "green": (0.1, 0.8, 0.2), "blue": (0.15, 0.3, 0.95),
-          "white": (0.92, 0.92, 0.92), "brown": (0.55, 0.35, 0.2), "yellow": (0.95, 0.85, 0.1)}
+          "white": (0.92, 0.92, 0.92), "brown": (0.55, 0.35, 0.2), "yellow": (0.95, 0.85, 0.1),
+          "faint": (0.72, 0.28, 0.11)}  # close to the wood table once rendered (attempt 9's faint target)
+MARKER_RADIUS, MARKER_HALF_HEIGHT = 0.012, 0.025
 DISTRACTOR_COLORS = [(0.6, 0.2, 0.8), (0.1, 0.7, 0.7), (0.95, 0.5, 0.1), (0.4, 0.4, 0.4), (0.9, 0.4, 0.7)]
 
 
@@ -108,6 +110,13 @@ class TabletopEnv(BaseEnv):
         self.objects_def = {o.name: o for o in objects}
         self.stages = stages
         self.scene_config = SHIFTS.get(shift)
+        color = self.scene_config.target_color
+        if color is not None:
+            if color not in COLORS:
+                raise ValueError(f"target_color must be one of {sorted(COLORS)}, got {color!r}")
+            place = stages[0].place
+            self.objects_def[place] = replace(self.objects_def[place], color=color)
+        self._marker_z = MARKER_HALF_HEIGHT * self.scene_config.marker_scale
         self.robot_init_qpos_noise = robot_init_qpos_noise
         self._camera_offset = np.asarray(self.scene_config.camera_offset, dtype=float)
         self.near_offset = 0.085 if robot == "panda_wristcam" else 0.07  # the expert's "near" placement
@@ -138,7 +147,8 @@ class TabletopEnv(BaseEnv):
         self.table_scene = TableSceneBuilder(self, robot_init_qpos_noise=self.robot_init_qpos_noise)
         self.table_scene.build()
         self.actors = {name: _build_object(self.scene, o) for name, o in self.objects_def.items()}
-        self.marker = _cylinder(self.scene, "marker", 0.012, 0.025, COLORS["yellow"])
+        k = self.scene_config.marker_scale
+        self.marker = _cylinder(self.scene, "marker", MARKER_RADIUS * k, MARKER_HALF_HEIGHT * k, COLORS["yellow"])
         self.distractors = [_cylinder(self.scene, f"distractor_{i}", 0.015, 0.02 + 0.005 * i, c)
                             for i, c in enumerate(DISTRACTOR_COLORS[:MAX_DISTRACTORS])]
         self.decoy_def = replace(self.objects_def[self.stages[0].place], name="decoy")
@@ -243,7 +253,7 @@ class TabletopEnv(BaseEnv):
         target = self.stages[0].place
         if self.scene_config.cue_kind == "tint":
             self._marker_xy = np.array([2.0, -2.0])
-            self._set_xy(self.marker, self._marker_xy, 0.025)
+            self._set_xy(self.marker, self._marker_xy, self._marker_z)
             lo, hi = TINT_RANGE_WIDE if self.scene_config.spatial == "wide" else TINT_RANGE
             if self.scene_config.cue and rng.uniform() < self.scene_config.cue_correct:
                 u = np.clip((layout[target] - lo) / (hi - lo), 0.0, 1.0)
@@ -258,7 +268,7 @@ class TabletopEnv(BaseEnv):
             self._marker_xy = layout[target] + MARKER_OFFSET
         else:
             self._marker_xy = self._free_spot_anywhere(rng, layout)
-        self._set_xy(self.marker, self._marker_xy, 0.025)
+        self._set_xy(self.marker, self._marker_xy, self._marker_z)
         self.cue_goal = self._marker_xy - MARKER_OFFSET
 
     def _place_decoy(self, rng, layout) -> np.ndarray:
