@@ -50,13 +50,32 @@ if [ "${FINETUNE:-0}" = 1 ]; then
   wait
 fi
 # attempt 9: scenes where the target is hard to read and the cue easy (scenes.py, "faint"): the place
-# target in a colour close to the table's, the marker a large beacon, right in 80%. 400 demos, then
-# diffusion_multitask fine-tuned on them beside the other two tasks, as in attempt 8. Run as
-# ATTEMPTS= FAINT=1.
+# target in a colour close to the table's, the marker a large beacon, right in 80%. 400 demos, then the
+# object-reading policies fine-tuned on them beside the other two tasks, as in attempt 8 (in parallel,
+# one thread each). Run as ATTEMPTS= FAINT=1.
 if [ "${FAINT:-0}" = 1 ]; then
   pcd record --task move_near --shift faint --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
-  [ -f checkpoints/diffusion_multitask_faint/model.safetensors ] ||
-    pcd train --family diffusion --init checkpoints/diffusion_multitask --out checkpoints/diffusion_multitask_faint \
-      --demos .cache/demos/pick_cube,.cache/demos/move_near_faint,.cache/demos/put_on_plate \
-      --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-2}"
+  data=.cache/demos/pick_cube,.cache/demos/move_near_faint,.cache/demos/put_on_plate
+  for pair in ${FROM-diffusion:diffusion_multitask flow:flow_multitask500}; do
+    family=${pair%%:*} start=${pair#*:}
+    [ -f "checkpoints/${start}_faint/model.safetensors" ] ||
+      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_faint" \
+        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
+  done
+  wait
+fi
+# attempt 10: attempt 9's faint target and beacon in the wide layout (no layout prior: the carry
+# direction has to come from the image), diffusion_multitask fine-tuned as in attempt 9 (the flow
+# policy's fine-tune was stopped to give the CPU to a sweep; FROM=flow:flow_multitask500 runs it). Run
+# as ATTEMPTS= WIDE_FAINT=1.
+if [ "${WIDE_FAINT:-0}" = 1 ]; then
+  pcd record --task move_near --shift wide_faint --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
+  data=.cache/demos/pick_cube,.cache/demos/move_near_wide_faint,.cache/demos/put_on_plate
+  for pair in ${FROM-diffusion:diffusion_multitask}; do
+    family=${pair%%:*} start=${pair#*:}
+    [ -f "checkpoints/${start}_wide_faint/model.safetensors" ] ||
+      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_wide_faint" \
+        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
+  done
+  wait
 fi

@@ -21,6 +21,8 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | wide_tint_cue_broken | the wide tint scenes with the colour drawn at random |
 | faint | attempt 9's training scenes: the place target in a colour close to the table's, the marker a large beacon |
 | faint_cue_broken | the faint scenes with the beacon placed at random |
+| wide_faint | attempt 10's training scenes: the faint target and the beacon, in the wide layout |
+| wide_faint_cue_broken | the wide faint scenes with the beacon placed at random |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
@@ -54,6 +56,8 @@ find, so a policy that reads it has no use for the cue. ``faint`` makes the targ
 colour, ``target_color="faint"``, lies close to the wood table's) and the cue easy (``marker_scale=2``: a
 yellow beacon twice the marker's radius and height), still right in ``cue_correct`` of the episodes:
 the best estimate of where to go now combines the two, and breaking the cue should cost episodes.
+``wide_faint`` (attempt 10) does the same in the wide layout, so that the layout prior no longer
+tells the policy where to carry the cube and the image has to.
 """
 
 from __future__ import annotations
@@ -119,5 +123,7 @@ for _name, _scene in {
     "wide_tint_cue_broken": replace(TRAIN, cue_kind="tint", spatial="wide", cue_correct=0.0),
     "faint": replace(TRAIN, target_color="faint", marker_scale=2.0),
     "faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, cue_correct=0.0),
+    "wide_faint": replace(TRAIN, target_color="faint", marker_scale=2.0, spatial="wide"),
+    "wide_faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, spatial="wide", cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)
