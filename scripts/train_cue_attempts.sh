@@ -33,6 +33,20 @@ if [ "${LONG:-0}" = 1 ]; then
     pcd train --family diffusion --demos .cache/demos/pick_cube,.cache/demos/move_near_wide_tint \
       --out checkpoints/diffusion_wide_tint_mt12k --steps 12000 --seed 0 --threads "${THREADS:-1}"
 fi
+# Attempts 8-10: fine-tune "family:checkpoint" pairs (FROM overrides them) on the move_near_<shift> demos
+# beside pick_cube and put_on_plate, in parallel, one thread each -> checkpoints/<checkpoint>_<shift>.
+finetune() {
+  local scene=$1 pair family start
+  shift
+  local data=.cache/demos/pick_cube,.cache/demos/move_near_$scene,.cache/demos/put_on_plate
+  for pair in ${FROM-$@}; do
+    family=${pair%%:*} start=${pair#*:}
+    [ -f "checkpoints/${start}_$scene/model.safetensors" ] ||
+      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_$scene" \
+        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
+  done
+  wait
+}
 # attempt 8: start from the policies that already read the objects (diffusion_multitask; the flow
 # policy of attempt 2) and fine-tune them on the decoy scenes of attempt 3 beside the other two tasks'
 # demos: on a decoy scene, reading the objects leaves two candidate targets and only the marker says
@@ -40,14 +54,7 @@ fi
 # decoy demos come from attempt 3's recording); the listed fine-tunes run in parallel, one thread each
 # (FROM="ar:ar_multitask" runs one; the token policy reads the objects least, section 1).
 if [ "${FINETUNE:-0}" = 1 ]; then
-  data=.cache/demos/pick_cube,.cache/demos/move_near_decoy,.cache/demos/put_on_plate
-  for pair in ${FROM-diffusion:diffusion_multitask flow:flow_multitask500 ar:ar_multitask}; do
-    family=${pair%%:*} start=${pair#*:}
-    [ -f "checkpoints/${start}_decoy/model.safetensors" ] ||
-      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_decoy" \
-        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
-  done
-  wait
+  finetune decoy diffusion:diffusion_multitask flow:flow_multitask500 ar:ar_multitask
 fi
 # attempt 9: scenes where the target is hard to read and the cue easy (scenes.py, "faint"): the place
 # target in a colour close to the table's, the marker a large beacon, right in 80%. 400 demos, then the
@@ -55,14 +62,7 @@ fi
 # one thread each). Run as ATTEMPTS= FAINT=1.
 if [ "${FAINT:-0}" = 1 ]; then
   pcd record --task move_near --shift faint --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
-  data=.cache/demos/pick_cube,.cache/demos/move_near_faint,.cache/demos/put_on_plate
-  for pair in ${FROM-diffusion:diffusion_multitask flow:flow_multitask500}; do
-    family=${pair%%:*} start=${pair#*:}
-    [ -f "checkpoints/${start}_faint/model.safetensors" ] ||
-      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_faint" \
-        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
-  done
-  wait
+  finetune faint diffusion:diffusion_multitask flow:flow_multitask500
 fi
 # attempt 10: attempt 9's faint target and beacon in the wide layout (no layout prior: the carry
 # direction has to come from the image), diffusion_multitask fine-tuned as in attempt 9 (the flow
@@ -70,12 +70,5 @@ fi
 # as ATTEMPTS= WIDE_FAINT=1.
 if [ "${WIDE_FAINT:-0}" = 1 ]; then
   pcd record --task move_near --shift wide_faint --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
-  data=.cache/demos/pick_cube,.cache/demos/move_near_wide_faint,.cache/demos/put_on_plate
-  for pair in ${FROM-diffusion:diffusion_multitask}; do
-    family=${pair%%:*} start=${pair#*:}
-    [ -f "checkpoints/${start}_wide_faint/model.safetensors" ] ||
-      pcd train --family "$family" --init "checkpoints/$start" --demos "$data" --out "checkpoints/${start}_wide_faint" \
-        --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
-  done
-  wait
+  finetune wide_faint diffusion:diffusion_multitask
 fi
