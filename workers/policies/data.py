@@ -82,9 +82,8 @@ def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None)
     if model_cfg is not None:
         raise ValueError("give either a model config or a checkpoint to start from (init), not both")
     net = load_net(cfg.init, family, config_cls, net_cls)
-    have = {k: getattr(net.cfg, k) for k in ("image_size", "proprio_dim", "cameras")}
-    want = shape_of(data, cfg)
-    wrong = {k: (have[k], want[k]) for k in have if tuple(np.atleast_1d(have[k])) != tuple(np.atleast_1d(want[k]))}
+    want = shape_of(data, cfg)  # the configs keep cameras as a tuple, as shape_of does
+    wrong = {k: (getattr(net.cfg, k), v) for k, v in want.items() if getattr(net.cfg, k) != v}
     if wrong:
         raise ValueError(f"init checkpoint {cfg.init} does not fit these demos: "
                          + ", ".join(f"{k} {a!r} (checkpoint) vs {b!r} (demos)" for k, (a, b) in wrong.items()))
