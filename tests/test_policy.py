@@ -204,3 +204,19 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
     with pytest.raises(ValueError, match="image_size 32 .checkpoint. vs 16 .demos."):
         trainer(TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "start"),
                             **{**base, "demos": demos("d16", 16)}))
+
+
+@pytest.mark.parametrize("steps", [1, 2, 3, 12])
+def test_fit_runs_any_number_of_steps(steps):
+    """Very short runs (OneCycleLR divides by zero on 2 steps) train at a constant rate; the loss of a
+    one-parameter least-squares problem moves towards its solution either way."""
+    from types import SimpleNamespace
+
+    from workers.policies.data import fit
+
+    w = torch.nn.Linear(1, 1, bias=False)
+    torch.nn.init.zeros_(w.weight)
+    cfg = SimpleNamespace(lr=0.1, weight_decay=0.0, steps=steps, batch_size=4, log_every=1)
+    x = torch.ones(8, 1)
+    out = fit(w, cfg, 8, lambda idx, gen: ((w(x[idx]) - 1.0) ** 2).mean(), torch.Generator().manual_seed(0), "t")
+    assert out["final_loss"] <= 1.0 and float(w.weight) > 0.0

@@ -10,6 +10,9 @@
 #   pcd sweep configs/results/main.yaml --scale token_put_on_plate  # the token policy where it uses object and cue
 #   pcd sweep configs/results/main.yaml --scale token_put_on_plate_annotation  # + point, box, detector there
 #   pcd sweep configs/results/main.yaml --scale families_gt   # token + flow, base + GT masks, every cell
+#   pcd sweep configs/results/main.yaml --scale token_move_near_annotation    # point, box, detector: token, move_near
+#   pcd sweep configs/results/main.yaml --scale flow_move_near_annotation     # the same for the flow policy
+#   pcd sweep configs/results/main.yaml --scale flow_put_on_plate_annotation  # and on put_on_plate
 #   pcd sweep configs/results/main.yaml                     # all three families
 name: results_main
 study: main
@@ -35,3 +38,9 @@ scales:
   token_put_on_plate_annotation: {policies: [ar_multitask], tasks: [put_on_plate], subgrids: [0, 2],
                                   store: results/results.sqlite}
   families_gt: {policies: [ar_multitask, flow_multitask], subgrids: [0, 1], store: results/results.sqlite}
+  token_move_near_annotation: {policies: [ar_multitask], tasks: [move_near], subgrids: [0, 2],
+                               store: results/results.sqlite}
+  flow_move_near_annotation: {policies: [flow_multitask], tasks: [move_near], subgrids: [0, 2],
+                              store: results/results.sqlite}
+  flow_put_on_plate_annotation: {policies: [flow_multitask], tasks: [put_on_plate], subgrids: [0, 2],
+                                 store: results/results.sqlite}

@@ -1,6 +1,7 @@
 # #9: pick_cube (no scene shifts, no cue) for the main comparison; same store as main.yaml.
 #   pcd reliance configs/results/main_pick_cube.yaml --seeds 100
 #   pcd sweep configs/results/main_pick_cube.yaml --scale diffusion
+#   pcd sweep configs/results/main_pick_cube.yaml --scale families  # the three multi-task families, every method
 name: results_main_pick_cube
 study: main
 store: results/results.sqlite
@@ -20,3 +21,4 @@ resources: {simulators: 2}
 scales:
   diffusion_gt: {policies: [diffusion_multitask], subgrids: [0, 1], store: results/results.sqlite}
   diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}
+  families: {policies: [ar_multitask, diffusion_multitask, flow_multitask], store: results/results.sqlite}

@@ -117,12 +117,19 @@ def action_chunks(actions: np.ndarray, episode: np.ndarray, horizon: int) -> np.
     return actions[idx]
 
 
+MIN_ONE_CYCLE_STEPS = 10  # shorter runs (tests, smoke checks) train at a constant learning rate
+
+
 def fit(net: torch.nn.Module, cfg, num_items: int, batch_loss: Callable, gen: torch.Generator, tag: str) -> dict:
-    """AdamW + one-cycle LR over ``cfg.steps`` batches of ``cfg.batch_size`` random items;
-    ``batch_loss(idx, gen)`` returns the scalar loss of those items. Returns loss and time."""
+    """AdamW + one-cycle LR (constant below MIN_ONE_CYCLE_STEPS) over ``cfg.steps`` batches of
+    ``cfg.batch_size`` random items; ``batch_loss(idx, gen)`` returns the scalar loss of those items.
+    Returns loss and time."""
     opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
-                                                pct_start=max(0.05, 2 / cfg.steps))
+    if cfg.steps >= MIN_ONE_CYCLE_STEPS:
+        sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
+                                                    pct_start=max(0.05, 2 / cfg.steps))
+    else:  # OneCycleLR divides by zero on 2 steps; a smoke run this short gets the constant rate
+        sched = torch.optim.lr_scheduler.ConstantLR(opt, factor=1.0, total_iters=0)
     start, losses = time.time(), []
     for step in range(1, cfg.steps + 1):
         idx = torch.randint(0, num_items, (cfg.batch_size,), generator=gen)
