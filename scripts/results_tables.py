@@ -2,6 +2,7 @@
 
     python scripts/results_tables.py results/results.sqlite results_visual_shifts
     python scripts/results_tables.py results/results.sqlite results_main --policy ar_multitask --task move_near
+    python scripts/results_tables.py results/results.sqlite results_main results_main_pick_cube --matrix
 
 Every figure comes from `pcd report`'s own cell rows (orchestrator/report.py): Wilson 95% intervals,
 gain relative to the base cell, exact McNemar p on the shared seeds. This only picks and formats them.
@@ -40,26 +41,59 @@ def line(row: dict) -> str:
             f"{pct(row['final_step'])} | {gain} | {p} | {pairs} |")
 
 
+MATRIX_COLUMNS = ("gt", "point", "box", "color_detector")
+
+
+def matrix(rows: list[dict]) -> str:
+    """One line per (task, scene, policy): the base, then PCD at α = 1 (β = 0) per annotation, as
+    success any-step with the McNemar p against the base; '·' where the cell was not run; pairs: the
+    fewest paired episodes among the line's cells."""
+    out = ["| task | scene | policy | base | " + " | ".join(f"PCD {a}" for a in MATRIX_COLUMNS) + " | pairs |",
+           "| --- | --- | --- | --- |" + " --- |" * (len(MATRIX_COLUMNS) + 1)]
+    keys = sorted({(r["task"], r["shift"], r["policy"]) for r in rows})
+    for key in keys:
+        cells = {("base" if r["method"] == "base" else r["annotator"]): r for r in rows
+                 if (r["task"], r["shift"], r["policy"]) == key
+                 and (r["method"] == "base" or (r["method"] == "pcd" and r["alpha"] == 1 and not r["beta"]))}
+        if "base" not in cells:
+            continue
+        text = [f"{100 * cells['base']['any_step']['rate']:.0f}%"]
+        for a in MATRIX_COLUMNS:
+            r = cells.get(a)
+            text.append("·" if r is None else f"{100 * r['any_step']['rate']:.0f}% (p {r['p_any']:.2g})")
+        pairs = min([cells["base"]["any_step"]["n"]] + [r["pairs"] for a, r in cells.items() if a != "base"])
+        out.append(f"| {' | '.join(key)} | " + " | ".join(text) + f" | {pairs} |")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("store")
-    ap.add_argument("sweep", help="a sweep name (pcd status STORE lists them)")
+    ap.add_argument("sweeps", nargs="+", metavar="sweep", help="sweep names (pcd status STORE lists them)")
     for field in ("task", "shift", "policy", "method"):
         ap.add_argument(f"--{field}", help=f"only cells with this {field}")
+    ap.add_argument("--matrix", action="store_true",
+                    help="one line per (task, scene, policy): base and PCD α=1 per annotation")
     args = ap.parse_args(argv)
     studies = {d["name"]: d for d in report_data(args.store)}
-    if args.sweep not in studies:
-        ap.error(f"no sweep {args.sweep!r} in {args.store} (it has: {', '.join(studies)})")
-    data = studies[args.sweep]
-    rows = [r for r in data["rows"]
+    missing = [s for s in args.sweeps if s not in studies]
+    if missing:
+        ap.error(f"no sweep {missing[0]!r} in {args.store} (it has: {', '.join(studies)})")
+    picked = [studies[s] for s in args.sweeps]
+    rows = [r for data in picked for r in data["rows"]
             if all(getattr(args, f) in (None, r[f]) for f in ("task", "shift", "policy", "method"))]
+    episodes, hours = sum(d["episodes"] for d in picked), sum(d["episode_hours"] for d in picked)
+    if args.matrix:
+        print(matrix(rows))
+        print(f"\n{episodes} episodes in the studies, {hours:.2f} h of worker time.")
+        return 0
     order = {"base": 0, "pcd": 1}
     annotators = {None: 0, "gt": 1, "point": 2, "box": 3}  # then detectors, by name
     rows.sort(key=lambda r: (r["task"], r["shift"], r["policy"], order.get(r["method"], 2),
                              annotators.get(r["annotator"], 4), r["annotator"] or "", r["alpha"], r["beta"]))
     print(HEADER)
     print("\n".join(line(r) for r in rows))
-    print(f"\n{data['episodes']} episodes in the study, {data['episode_hours']:.2f} h of worker time.")
+    print(f"\n{episodes} episodes in the stud{'y' if len(picked) == 1 else 'ies'}, {hours:.2f} h of worker time.")
     return 0
 
 

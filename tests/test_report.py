@@ -87,8 +87,8 @@ def test_a_shift_study_table_names_the_scene_once():
 
 
 def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
-    """scripts/results_tables.py (RESULTS.md's tables) formats report_data's cells; an unknown sweep is
-    named in the error."""
+    """scripts/results_tables.py (RESULTS.md's tables) formats report_data's cells, also as one line per
+    (task, scene, policy); an unknown sweep is named in the error."""
     import importlib.util
 
     from tests.conftest import ROOT
@@ -100,6 +100,8 @@ def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
     assert mod.main([str(store), data["name"], "--method", "pcd"]) == 0
     out = capsys.readouterr().out
     assert "| PCD α=0.5 gt | 80% [49, 94] (8/10) |" in out and "| base |" not in out
+    assert mod.main([str(store), data["name"], "--matrix"]) == 0  # base 6/10, PCD alpha 1 8/10: 2 vs 4 discordant
+    assert "| pick_cube | train | toy_policy | 60% | 80% (p 0.69) | · | · | · | 10 |" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         mod.main([str(store), "no_such_sweep"])
     assert "no sweep 'no_such_sweep'" in capsys.readouterr().err
