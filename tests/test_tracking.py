@@ -1,5 +1,6 @@
 """wandb offline: what a sweep logs can be read back from the run's own log file."""
 
+import collections
 import json
 
 from orchestrator.aggregate import summarise
@@ -33,7 +34,8 @@ def test_offline_run_logs_trials_table_and_summaries(tmp_path, monkeypatch):
     records = read_offline_records(wandb_file)
     history = [{"/".join(i.nested_key) or i.key: json.loads(i.value_json) for i in r.history.item}
                for r in records if r.WhichOneof("record_type") == "history"]
-    assert [h["trials_done"] for h in history if "trials_done" in h] == [1, 2, 3]
+    kinds = collections.Counter(r.WhichOneof("record_type") for r in records)  # named if this ever fails
+    assert [h["trials_done"] for h in history if "trials_done" in h] == [1, 2, 3], (wandb_file, kinds, history)
     summary = {}
     for r in records:
         if r.WhichOneof("record_type") == "summary":
