@@ -226,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     from orchestrator.config import ConfigError
+    from orchestrator.store import StoreReplacedError
     from workers.runtime import ensure_render_env
 
     args = build_parser().parse_args(argv)
@@ -233,7 +234,7 @@ def main(argv: list[str] | None = None) -> int:
         ensure_render_env()  # may re-exec once so the software Vulkan libraries are found
     try:
         return args.func(args)
-    except (ConfigError, FileNotFoundError, KeyError) as err:
+    except (ConfigError, FileNotFoundError, KeyError, StoreReplacedError) as err:
         print(f"pcd {args.command}: {err.args[0] if err.args else err}", file=sys.stderr)
         return 2
 

@@ -8,11 +8,18 @@ dashboards) open the file read-only and can read while a sweep writes.
     store = ResultStore("runs/quickstart.sqlite")
     store.register(specs)               # new trials become pending; known ones are kept as they are
     store.finish(trial_id, result)      # True the first time, False ever after
+
+A writer checks before each write that the file it opened is still the one at its path: if the
+store was replaced under a running sweep (a ``git stash`` / ``git checkout`` of a committed store,
+a copy over it), SQLite would go on writing to the old, unlinked file and every trial finished
+from then on would vanish with the process. Instead the writer copies everything it holds to
+``<store>.recovered-<time>.sqlite`` and stops with ``StoreReplacedError`` naming that copy.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 import time
 from collections import Counter
@@ -55,9 +62,15 @@ CREATE TABLE IF NOT EXISTS diagnostics (
 """
 
 
+class StoreReplacedError(RuntimeError):
+    """The store's file was replaced or deleted while this process was writing to it."""
+
+
 class ResultStore:
     def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
+        self._identity = None  # a writer's (device, inode) of the file it opened
+        self._recovered: Path | None = None
         if readonly:
             if not self.path.is_file():
                 raise FileNotFoundError(f"no results store at {self.path}")
@@ -68,13 +81,40 @@ class ResultStore:
             self.db.execute("PRAGMA journal_mode=WAL")
             self.db.execute("PRAGMA synchronous=NORMAL")
             self.db.executescript(SCHEMA)
+            self._identity = self._file_identity()
         self.db.row_factory = sqlite3.Row
+
+    def _file_identity(self) -> tuple[int, int] | None:
+        try:
+            st = os.stat(self.path.resolve())
+        except FileNotFoundError:
+            return None
+        return st.st_dev, st.st_ino
+
+    def _check_file(self) -> None:
+        """Before a write: the file at our path must still be the file we opened (module docstring)."""
+        if self._identity is None or self._file_identity() == self._identity:
+            return  # a reader's writes are refused by SQLite itself
+        copy = self._recovered
+        if copy is None:  # once: later writes name the same copy
+            copy = self.path.with_name(f"{self.path.stem}.recovered-{time.strftime('%Y%m%d-%H%M%S')}.sqlite")
+            target = sqlite3.connect(copy)
+            try:
+                self.db.backup(target)  # reads through our open handle: the old file, all we wrote to it
+            finally:
+                target.close()
+            self._recovered = copy
+        raise StoreReplacedError(
+            f"results store {self.path} was replaced or deleted while this process was writing to it; "
+            f"everything this process had stored is saved in {copy}. Put that file back at {self.path} "
+            "(nothing running on it), then rerun the same command to resume.")
 
     def close(self) -> None:
         self.db.close()
 
     def register(self, sweep: str, specs: list[TrialSpec]) -> int:
         """Add unseen trials as pending; returns how many were new."""
+        self._check_file()
         now = time.time()
         with self.db:
             before = self.db.total_changes
@@ -87,6 +127,7 @@ class ResultStore:
     def record_sweep(self, name: str, study: str | None, config_json: str, trial_ids: list[str]) -> None:
         """Which trials a sweep (a study) is made of: a trial shared by two studies (a base cell, say)
         is stored once and belongs to both."""
+        self._check_file()
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO sweeps (name, study, config, updated_at) VALUES (?, ?, ?, ?)",
                             (name, study, config_json, time.time()))
@@ -97,6 +138,7 @@ class ResultStore:
     def put_diagnostic(self, key: str, kind: str, result: dict) -> None:
         """A pre-study diagnostic (e.g. object reliance), keyed by everything it depends on; rewriting a
         key replaces it, in one statement, so a reader sees the old or the new result, never half."""
+        self._check_file()
         self.db.execute("INSERT OR REPLACE INTO diagnostics (key, kind, result, updated_at) VALUES (?, ?, ?, ?)",
                         (key, kind, json.dumps(result), time.time()))
 
@@ -144,12 +186,14 @@ class ResultStore:
 
     def start(self, trial_id: str, worker: str) -> int:
         """Mark running and count the attempt; returns the attempt number."""
+        self._check_file()
         with self.db:
             self.db.execute("UPDATE trials SET status='running', attempts=attempts+1, worker=?, updated_at=? "
                             "WHERE trial_id=? AND status!='ok'", (worker, time.time(), trial_id))
             return self.db.execute("SELECT attempts FROM trials WHERE trial_id=?", (trial_id,)).fetchone()[0]
 
     def finish(self, trial_id: str, result: dict) -> bool:
+        self._check_file()
         now = time.time()
         with self.db:
             cur = self.db.execute(
@@ -159,12 +203,14 @@ class ResultStore:
 
     def fail(self, trial_id: str, error: str, final: bool) -> None:
         """Record an error; ``final=False`` puts the trial back to pending for a retry."""
+        self._check_file()
         with self.db:
             self.db.execute("UPDATE trials SET status=?, error=?, updated_at=? WHERE trial_id=? AND status!='ok'",
                             ("failed" if final else "pending", error[-4000:], time.time(), trial_id))
 
     def release_running(self) -> int:
         """Trials left 'running' by a killed driver go back to pending (their attempt stays counted)."""
+        self._check_file()
         with self.db:
             return self.db.execute("UPDATE trials SET status='pending' WHERE status='running'").rowcount
 

@@ -125,6 +125,39 @@ def test_killed_driver_leaves_nothing_half_done(tmp_path):
     assert again.todo([a.trial_id], max_attempts=3) == [a.trial_id]
 
 
+@pytest.mark.parametrize("how", ["replaced", "deleted"])
+def test_a_store_replaced_under_a_sweep_stops_it_and_keeps_every_finished_trial(tmp_path, how):
+    """What happened once here: `git stash` swapped the committed store in under a running sweep, and
+    SQLite went on writing to the old, unlinked file. The writer now notices before its next write,
+    saves what it holds (the trials finished before and after the swap) beside the store, and stops."""
+    import shutil
+
+    from orchestrator.store import StoreReplacedError
+
+    path = tmp_path / "s.sqlite"
+    store = ResultStore(path)
+    a, b, c = spec(), spec(seed=1, episode=1), spec(seed=2, episode=2)
+    store.register("t", [a, b, c])
+    store.finish(a.trial_id, {"success_any": True})
+    shutil.copy(path, tmp_path / "old.sqlite")  # the "committed" version: a pending, b and c pending
+    store.finish(b.trial_id, {"success_any": False})
+    if how == "replaced":
+        (tmp_path / "old.sqlite").replace(path)  # a new file at the path, as git writes one
+    else:
+        path.unlink()
+    with pytest.raises(StoreReplacedError, match="replaced or deleted while this process was writing") as err:
+        store.finish(c.trial_id, {"success_any": True})
+    [copy] = tmp_path.glob("s.recovered-*.sqlite")
+    assert str(copy) in str(err.value)
+    saved = ResultStore(copy, readonly=True)
+    assert {s.trial_id: r for s, r in saved.results()} == {a.trial_id: {"success_any": True},
+                                                            b.trial_id: {"success_any": False}}
+    assert saved.todo([c.trial_id], max_attempts=3) == [c.trial_id]  # c was not written anywhere: it reruns
+    with pytest.raises(StoreReplacedError, match=copy.name):  # every later write stops too, naming the copy
+        store.start(c.trial_id, "w")
+    assert list(tmp_path.glob("s.recovered-*.sqlite")) == [copy]
+
+
 def test_failed_trials_retry_until_max_attempts(tmp_path):
     store = ResultStore(tmp_path / "s.sqlite")
     a = spec()

@@ -2,6 +2,7 @@
 #   pcd reliance configs/results/main_pick_cube.yaml --seeds 100
 #   pcd sweep configs/results/main_pick_cube.yaml --scale diffusion
 #   pcd sweep configs/results/main_pick_cube.yaml --scale families  # the three multi-task families, every method
+#     (or one family at a time: --scale diffusion, --scale token, --scale flow)
 name: results_main_pick_cube
 study: main
 store: results/results.sqlite
@@ -22,3 +23,5 @@ scales:
   diffusion_gt: {policies: [diffusion_multitask], subgrids: [0, 1], store: results/results.sqlite}
   diffusion: {policies: [diffusion_multitask], store: results/results.sqlite}
   families: {policies: [ar_multitask, diffusion_multitask, flow_multitask], store: results/results.sqlite}
+  token: {policies: [ar_multitask], store: results/results.sqlite}
+  flow: {policies: [flow_multitask], store: results/results.sqlite}
