@@ -33,9 +33,13 @@ def pct(r: dict) -> str:
     return f"{100 * r['rate']:.0f}% [{100 * r['low']:.0f}, {100 * r['high']:.0f}] ({r['k']}/{r['n']})"
 
 
+def p_value(row: dict) -> str:
+    return "-" if row["p_any"] is None else f"{row['p_any']:.2g}"
+
+
 def line(row: dict) -> str:
     gain = "-" if row["gain_any"] is None else f"{100 * row['gain_any']:+.0f}%"
-    p = "-" if row["p_any"] is None else f"{row['p_any']:.2g}"
+    p = p_value(row)
     pairs = row["any_step"]["n"] if row["method"] == "base" else row["pairs"]
     return (f"| {row['task']} | {row['shift']} | {row['policy']} | {method_label(row)} | {pct(row['any_step'])} | "
             f"{pct(row['final_step'])} | {gain} | {p} | {pairs} |")
@@ -60,7 +64,7 @@ def matrix(rows: list[dict]) -> str:
         text = [f"{100 * cells['base']['any_step']['rate']:.0f}%"]
         for a in MATRIX_COLUMNS:
             r = cells.get(a)
-            text.append("·" if r is None else f"{100 * r['any_step']['rate']:.0f}% (p {r['p_any']:.2g})")
+            text.append("·" if r is None else f"{100 * r['any_step']['rate']:.0f}% (p {p_value(r)})")
         pairs = min([cells["base"]["any_step"]["n"]] + [r["pairs"] for a, r in cells.items() if a != "base"])
         out.append(f"| {' | '.join(key)} | " + " | ".join(text) + f" | {pairs} |")
     return "\n".join(out)
