@@ -38,7 +38,7 @@ fi
 finetune() {
   local scene=$1 pair family start
   shift
-  local data=.cache/demos/pick_cube,.cache/demos/move_near_$scene,.cache/demos/put_on_plate
+  local data=${REPLAY-.cache/demos/pick_cube,.cache/demos/put_on_plate},.cache/demos/move_near_$scene
   for pair in ${FROM-$@}; do
     family=${pair%%:*} start=${pair#*:}
     [ -f "checkpoints/${start}_$scene/model.safetensors" ] ||
@@ -71,4 +71,18 @@ fi
 if [ "${WIDE_FAINT:-0}" = 1 ]; then
   pcd record --task move_near --shift wide_faint --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
   finetune wide_faint diffusion:diffusion_multitask
+fi
+# attempt 11: the target in full colour but hidden from the image in half of the episodes, the beacon
+# right in 80% (scenes.py, "occluded"), so that the beacon is needed when the target is hidden and the
+# target worth reading when shown. 400 seeds, and the three object-reading policies (the token policy
+# too: it reads the plate on put_on_plate) fine-tuned beside 200 demos each of pick_cube and
+# put_on_plate (the first 200 seeds, in their own folders, so that a longer recording of those tasks
+# does not change this attempt's data). Run as ATTEMPTS= OCCLUDED=1.
+if [ "${OCCLUDED:-0}" = 1 ]; then
+  for task in pick_cube put_on_plate; do
+    pcd record --task "$task" --episodes 200 --out ".cache/demos/${task}_200" --workers "${WORKERS:-2}"
+  done
+  pcd record --task move_near --shift occluded --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
+  REPLAY=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200 \
+    finetune occluded diffusion:diffusion_multitask flow:flow_multitask500 ar:ar_multitask
 fi

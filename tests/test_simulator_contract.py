@@ -212,3 +212,36 @@ def test_faint_scenes_repaint_the_target_and_enlarge_the_marker():
     with pytest.raises(ValueError, match="marker_scale"):
         replace(TRAIN, marker_scale=10.0)
     assert SceneConfig(target_color="faint").target_color == "faint"
+
+
+def test_occluded_scenes_hide_the_target_in_some_episodes_and_change_nothing_else():
+    """Attempt 11's scenes: in some episodes the place target is left out of the image (no pixels, no
+    segmentation) while it stays where the same seed puts it in the beacon scenes; in the others the
+    image is the beacon scene's, pixel for pixel. Bad fractions are refused."""
+    from dataclasses import replace
+
+    from workers.simulators.maniskill import ManiSkillSimulator
+    from workers.simulators.scenes import TRAIN
+
+    occluded = ManiSkillSimulator("move_near", shift="occluded")
+    beacon = ManiSkillSimulator("move_near", shift="beacon")
+    try:
+        hidden = []
+        for seed in range(4):
+            o, b = occluded.reset(seed), beacon.reset(seed)
+            env = occluded.unwrapped
+            hidden.append(env.target_is_hidden)
+            np.testing.assert_allclose(env.actors["green_cube"].pose.p, beacon.unwrapped.actors["green_cube"].pose.p)
+            target = np.isin(o.segmentation["base_camera"], o.object_ids["green cube"])
+            shown = np.isin(b.segmentation["base_camera"], b.object_ids["green cube"])
+            if env.target_is_hidden:
+                assert not target.any() and shown.sum() > 50
+                assert not np.array_equal(o.images["base_camera"][shown], b.images["base_camera"][shown])
+            else:
+                np.testing.assert_array_equal(o.images["base_camera"], b.images["base_camera"])
+        assert any(hidden) and not all(hidden), hidden
+    finally:
+        occluded.close()
+        beacon.close()
+    with pytest.raises(ValueError, match="target_hidden"):
+        replace(TRAIN, target_hidden=1.5)

@@ -23,6 +23,9 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | faint_cue_broken | the faint scenes with the beacon placed at random |
 | wide_faint | attempt 10's training scenes: the faint target and the beacon, in the wide layout |
 | wide_faint_cue_broken | the wide faint scenes with the beacon placed at random |
+| occluded | attempt 11's training scenes: the place target hidden in half of the episodes, the marker a large beacon |
+| beacon | the beacon, the target always in view (the occluded scenes' visible half) |
+| beacon_cue_broken | the beacon placed at random, the target always in view |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
@@ -58,6 +61,16 @@ yellow beacon twice the marker's radius and height), still right in ``cue_correc
 the best estimate of where to go now combines the two, and breaking the cue should cost episodes.
 ``wide_faint`` (attempt 10) does the same in the wide layout, so that the layout prior no longer
 tells the policy where to carry the cube and the image has to.
+
+**The occluded target (attempt 11).** In attempts 9 and 10 the faint target was hard to read in every
+episode, and the policies took the beacon or nothing. ``occluded`` keeps the target in full colour but
+leaves it out of the rendered image in ``target_hidden`` (half) of the episodes (it is still there
+physically, and the expert still goes to it), with the beacon right in ``cue_correct`` of them. A
+policy then needs the beacon to place the cube when the target is hidden and has reason to read the
+target when it is shown, which is the policy PCD is for: with the objects masked out, the masked image
+looks like a hidden-target scene, p_masked follows the beacon, and the contrast weighs up the target.
+``beacon`` / ``beacon_cue_broken`` are the visible half with the beacon right in 80% / placed at random:
+where the check probes and the closed-loop comparison runs.
 """
 
 from __future__ import annotations
@@ -83,6 +96,7 @@ class SceneConfig:
     cue_kind: str = "marker"  # marker | tint (see above)
     target_color: str | None = None  # repaint the first stage's place target (a tabletop COLORS name)
     marker_scale: float = 1.0  # the marker's radius and height, times the default 1.2 cm / 5 cm
+    target_hidden: float = 0.0  # the fraction of episodes whose place target is not rendered (see above)
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.brightness <= 5:
@@ -99,6 +113,8 @@ class SceneConfig:
             raise ValueError(f"marker_scale must lie in [0.5, 4], got {self.marker_scale}")
         if not 0 <= self.cue_correct <= 1:
             raise ValueError(f"cue_correct must lie in [0, 1], got {self.cue_correct}")
+        if not 0 <= self.target_hidden <= 1:
+            raise ValueError(f"target_hidden must lie in [0, 1], got {self.target_hidden}")
 
 
 MAX_DISTRACTORS = 5
@@ -125,5 +141,8 @@ for _name, _scene in {
     "faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, cue_correct=0.0),
     "wide_faint": replace(TRAIN, target_color="faint", marker_scale=2.0, spatial="wide"),
     "wide_faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, spatial="wide", cue_correct=0.0),
+    "occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0),
+    "beacon": replace(TRAIN, marker_scale=2.0),
+    "beacon_cue_broken": replace(TRAIN, marker_scale=2.0, cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)

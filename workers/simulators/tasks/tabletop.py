@@ -246,6 +246,19 @@ class TabletopEnv(BaseEnv):
                 self._set_xy(actor, spot, 0.02 + 0.005 * i)
             else:
                 self._set_xy(actor, np.array([2.0 + i, 2.0]), 0.05)  # parked far out of view
+        self._hide_target(rng)
+
+    def _hide_target(self, rng):
+        """``target_hidden``: draw (the episode's last rng draw, so every other factor of the episode is
+        the one the same seed gives without it) whether the first stage's place target is rendered."""
+        if self.scene_config.target_hidden <= 0:
+            self.target_is_hidden = False
+            return
+        self.target_is_hidden = bool(rng.uniform() < self.scene_config.target_hidden)
+        target = self.actors[self.stages[0].place]
+        for entity in target._objs:
+            entity.find_component_by_type(sapien.render.RenderBodyComponent).visibility = (
+                0.0 if self.target_is_hidden else 1.0)
 
     def _place_marker(self, rng, layout):
         """Place the cue; ``cue_goal`` is the target position the cue implies (what a policy that

@@ -1,0 +1,28 @@
+# #9, attempt 11 (RESULTS.md, section 2): the place target in full colour but left out of the image in
+# half of the training episodes, the marker a large beacon, right in 80% (workers/simulators/scenes.py,
+# "occluded"): a policy needs the beacon when the target is hidden and has reason to read the target
+# when it is shown. diffusion_multitask, flow_multitask500 and ar_multitask fine-tuned on 400 seeds of
+# such move_near demos beside 200 pick_cube and 200 put_on_plate demos (scripts/train_cue_attempts.sh,
+# ATTEMPTS= OCCLUDED=1). The check first, on the visible half with the beacon placed at random:
+#   pcd reliance configs/results/attempt11.yaml --seeds 100 --shift beacon_cue_broken
+# then base vs PCD (GT masks; the target is the green cube, so the colour detector works too) on the
+# visible half with the beacon right in 80% ("beacon", the training distribution's visible episodes)
+# and placed at random ("beacon_cue_broken", the shift that breaks the cue):
+#   pcd sweep configs/results/attempt11.yaml --scale diffusion   (and flow, token)
+name: results_attempt11
+study: main
+store: results/results.sqlite
+tasks: [move_near]
+policies:
+  diffusion_multitask_occluded: checkpoints/diffusion_multitask_occluded
+  flow_multitask500_occluded: checkpoints/flow_multitask500_occluded
+  ar_multitask_occluded: checkpoints/ar_multitask_occluded
+subgrids:
+  - {method: [base], shift: [beacon, beacon_cue_broken]}
+  - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [beacon, beacon_cue_broken]}
+episodes: 100
+resources: {simulators: 2}
+scales:
+  diffusion: {policies: [diffusion_multitask_occluded], store: results/results.sqlite}
+  flow: {policies: [flow_multitask500_occluded], store: results/results.sqlite}
+  token: {policies: [ar_multitask_occluded], store: results/results.sqlite}
