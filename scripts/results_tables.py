@@ -3,6 +3,7 @@
     python scripts/results_tables.py results/results.sqlite results_visual_shifts
     python scripts/results_tables.py results/results.sqlite results_main --policy ar_multitask --task move_near
     python scripts/results_tables.py results/results.sqlite results_main results_main_pick_cube --matrix
+    python scripts/results_tables.py results/results.sqlite 'results_*' --count
 
 Every figure comes from `pcd report`'s own cell rows (orchestrator/report.py): Wilson 95% intervals,
 gain relative to the base cell, exact McNemar p on the shared seeds. This only picks and formats them.
@@ -11,6 +12,7 @@ gain relative to the base cell, exact McNemar p on the shared seeds. This only p
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import sys
 from pathlib import Path
 
@@ -70,23 +72,46 @@ def matrix(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+CELL_KEY = ("task", "shift", "policy", "method", "alpha", "annotator", "tracker", "inpainter", "beta", "strategy",
+            "cfg_weight", "cfg_start")
+
+
+def count(rows: list[dict], min_pairs: int) -> str:
+    """Distinct PCD cells (α > 0) with at least ``min_pairs`` paired episodes, a cell run by several
+    studies counted once, and how many differ from their base at p < 0.05 (exact McNemar), by sign."""
+    cells = {tuple(r[k] for k in CELL_KEY): r for r in rows
+             if r["method"] != "base" and r["alpha"] and (r["pairs"] or 0) >= min_pairs}
+    significant = [r for r in cells.values() if r["p_any"] is not None and r["p_any"] < 0.05]
+    above = sum(r["gain_any"] > 0 for r in significant)
+    return (f"{len(cells)} distinct PCD cells at >= {min_pairs} pairs: {above} significantly above their base, "
+            f"{len(significant) - above} below (p < 0.05)")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("store")
-    ap.add_argument("sweeps", nargs="+", metavar="sweep", help="sweep names (pcd status STORE lists them)")
+    ap.add_argument("sweeps", nargs="+", metavar="sweep",
+                    help="sweep names or shell patterns such as 'results_*' (pcd status STORE lists them)")
     for field in ("task", "shift", "policy", "method"):
         ap.add_argument(f"--{field}", help=f"only cells with this {field}")
     ap.add_argument("--matrix", action="store_true",
                     help="one line per (task, scene, policy): base and PCD α=1 per annotation")
+    ap.add_argument("--count", action="store_true",
+                    help="count the distinct PCD cells and those significantly above / below their base")
+    ap.add_argument("--min-pairs", type=int, default=100, help="--count: the fewest paired episodes a cell needs")
     args = ap.parse_args(argv)
     studies = {d["name"]: d for d in report_data(args.store)}
-    missing = [s for s in args.sweeps if s not in studies]
+    names = [n for pattern in args.sweeps for n in (fnmatch.filter(studies, pattern) or [pattern])]
+    missing = [s for s in names if s not in studies]
     if missing:
         ap.error(f"no sweep {missing[0]!r} in {args.store} (it has: {', '.join(studies)})")
-    picked = [studies[s] for s in args.sweeps]
+    picked = [studies[s] for s in dict.fromkeys(names)]
     rows = [r for data in picked for r in data["rows"]
             if all(getattr(args, f) in (None, r[f]) for f in ("task", "shift", "policy", "method"))]
     episodes, hours = sum(d["episodes"] for d in picked), sum(d["episode_hours"] for d in picked)
+    if args.count:
+        print(count(rows, args.min_pairs))
+        return 0
     if args.matrix:
         print(matrix(rows))
         print(f"\n{episodes} episodes in the studies, {hours:.2f} h of worker time.")

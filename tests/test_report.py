@@ -88,7 +88,8 @@ def test_a_shift_study_table_names_the_scene_once():
 
 def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
     """scripts/results_tables.py (RESULTS.md's tables) formats report_data's cells, also as one line per
-    (task, scene, policy); an unknown sweep is named in the error."""
+    (task, scene, policy), and counts distinct PCD cells by their paired test (a cell two studies share
+    counts once); an unknown sweep is named in the error."""
     import importlib.util
 
     from tests.conftest import ROOT
@@ -102,6 +103,17 @@ def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
     assert "| PCD α=0.5 gt | 80% [49, 94] (8/10) |" in out and "| base |" not in out
     assert mod.main([str(store), data["name"], "--matrix"]) == 0  # base 6/10, PCD alpha 1 8/10: 2 vs 4 discordant
     assert "| pick_cube | train | toy_policy | 60% | 80% (p 0.69) | · | · | · | 10 |" in capsys.readouterr().out
+    assert mod.main([str(store), "toy_*", "--count", "--min-pairs", "10"]) == 0  # a pattern names the sweep
+    assert "2 distinct PCD cells at >= 10 pairs: 0 significantly above their base, 0 below" in capsys.readouterr().out
+    row = {k: None for k in mod.CELL_KEY} | {"method": "pcd", "alpha": 1.0, "pairs": 100}
+    rows = [row | {"policy": "a", "p_any": 0.01, "gain_any": 0.5},
+            row | {"policy": "a", "p_any": 0.01, "gain_any": 0.5},  # the same cell in a second study
+            row | {"policy": "b", "p_any": 0.001, "gain_any": -0.4},
+            row | {"policy": "c", "p_any": 0.3, "gain_any": -0.1},
+            row | {"policy": "d", "pairs": 50, "p_any": 0.001, "gain_any": -0.9},  # too few pairs
+            row | {"method": "base", "alpha": 0.0}]
+    summary = mod.count(rows, 100)
+    assert summary.startswith("3 distinct PCD cells at >= 100 pairs: 1 significantly above their base, 1 below")
     with pytest.raises(SystemExit):
         mod.main([str(store), "no_such_sweep"])
     assert "no sweep 'no_such_sweep'" in capsys.readouterr().err
