@@ -86,3 +86,12 @@ if [ "${OCCLUDED:-0}" = 1 ]; then
   REPLAY=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200 \
     finetune occluded diffusion:diffusion_multitask flow:flow_multitask500 ar:ar_multitask
 fi
+# attempt 12: attempt 11's data, the diffusion family trained from scratch (4,000 steps, as the shipped
+# diffusion_multitask, which read the objects on its three-task data): the fine-tune of attempt 11 kept
+# its starting policy's reading of the target and did not pick up the beacon. Run as ATTEMPTS= SCRATCH=1
+# after attempt 11's recording.
+if [ "${SCRATCH:-0}" = 1 ]; then
+  [ -f checkpoints/diffusion_occluded/model.safetensors ] ||
+    pcd train --family diffusion --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
+      --out checkpoints/diffusion_occluded --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}"
+fi

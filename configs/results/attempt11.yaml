@@ -4,11 +4,16 @@
 # when it is shown. diffusion_multitask, flow_multitask500 and ar_multitask fine-tuned on 400 seeds of
 # such move_near demos beside 200 pick_cube and 200 put_on_plate demos (scripts/train_cue_attempts.sh,
 # ATTEMPTS= OCCLUDED=1). The check first, on the visible half with the beacon placed at random:
-#   pcd reliance configs/results/attempt11.yaml --seeds 100 --shift beacon_cue_broken
+#   pcd reliance configs/results/attempt11.yaml --scale tuned --seeds 100 --shift beacon_cue_broken
 # then base vs PCD (GT masks; the target is the green cube, so the colour detector works too) on the
 # visible half with the beacon right in 80% ("beacon", the training distribution's visible episodes)
 # and placed at random ("beacon_cue_broken", the shift that breaks the cue):
 #   pcd sweep configs/results/attempt11.yaml --scale diffusion   (and flow, token)
+# attempt 12 (the diffusion family from scratch on the same data): --scale scratch, for both.
+# And, for reference, the check on the policies they started from (same scenes):
+#   pcd reliance configs/results/attempt11.yaml --scale reference --seeds 100 --shift beacon_cue_broken
+# and base vs PCD for the one of them the check finds using object and beacon (flow_multitask500):
+#   pcd sweep configs/results/attempt11.yaml --scale flow_reference
 name: results_attempt11
 study: main
 store: results/results.sqlite
@@ -17,12 +22,20 @@ policies:
   diffusion_multitask_occluded: checkpoints/diffusion_multitask_occluded
   flow_multitask500_occluded: checkpoints/flow_multitask500_occluded
   ar_multitask_occluded: checkpoints/ar_multitask_occluded
+  diffusion_occluded: checkpoints/diffusion_occluded  # attempt 12: attempt 11's data, trained from scratch
+  diffusion_multitask: checkpoints/diffusion_multitask
+  flow_multitask500: checkpoints/flow_multitask500
+  ar_multitask: checkpoints/ar_multitask
 subgrids:
   - {method: [base], shift: [beacon, beacon_cue_broken]}
   - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [beacon, beacon_cue_broken]}
 episodes: 100
 resources: {simulators: 2}
 scales:
+  tuned: {policies: [diffusion_multitask_occluded, flow_multitask500_occluded, ar_multitask_occluded], store: results/results.sqlite}
+  flow_reference: {policies: [flow_multitask500], store: results/results.sqlite}  # the check finds it using both already
+  reference: {policies: [diffusion_multitask, flow_multitask500, ar_multitask], subgrids: [0], store: results/results.sqlite}
   diffusion: {policies: [diffusion_multitask_occluded], store: results/results.sqlite}
   flow: {policies: [flow_multitask500_occluded], store: results/results.sqlite}
   token: {policies: [ar_multitask_occluded], store: results/results.sqlite}
+  scratch: {policies: [diffusion_occluded], store: results/results.sqlite}  # attempt 12 (ATTEMPTS= SCRATCH=1)
