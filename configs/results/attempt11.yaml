@@ -1,8 +1,8 @@
 # #9, attempt 11 (RESULTS.md, section 2): the place target in full colour but left out of the image in
 # half of the training episodes, the marker a large beacon, right in 80% (workers/simulators/scenes.py,
 # "occluded"): a policy needs the beacon when the target is hidden and has reason to read the target
-# when it is shown. diffusion_multitask, flow_multitask500 and ar_multitask fine-tuned on 400 seeds of
-# such move_near demos beside 200 pick_cube and 200 put_on_plate demos (scripts/train_cue_attempts.sh,
+# when it is shown. diffusion_multitask, flow_multitask500 and ar_multitask fine-tuned on 391 such
+# move_near demos (400 seeds, 9 expert failures) beside 198 pick_cube and 198 put_on_plate demos (scripts/train_cue_attempts.sh,
 # ATTEMPTS= OCCLUDED=1). The check first, on the visible half with the beacon placed at random:
 #   pcd reliance configs/results/attempt11.yaml --scale tuned --seeds 100 --shift beacon_cue_broken
 # then base vs PCD (GT masks; the target is the green cube, so the colour detector works too) on the

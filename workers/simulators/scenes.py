@@ -68,7 +68,8 @@ leaves it out of the rendered image in ``target_hidden`` (half) of the episodes 
 physically, and the expert still goes to it), with the beacon right in ``cue_correct`` of them. A
 policy then needs the beacon to place the cube when the target is hidden and has reason to read the
 target when it is shown, which is the policy PCD is for: with the objects masked out, the masked image
-looks like a hidden-target scene, p_masked follows the beacon, and the contrast weighs up the target.
+looks like a hidden-target scene, so a policy that learned to follow the beacon there has p_masked
+follow it, and the contrast weighs up the target (RESULTS.md, section 2, has which policies did).
 ``beacon`` / ``beacon_cue_broken`` are the visible half with the beacon right in 80% / placed at random:
 where the check probes and the closed-loop comparison runs.
 """
