@@ -108,8 +108,31 @@ class Tracker:
             self.run.summary[f"{key}/success_any"] = c.any_step.rate
             self.run.summary[f"{key}/success_final"] = c.final_step.rate
             self.run.summary[f"{key}/n"] = c.any_step.n
+        log = Path(self.run.dir).parent / f"run-{self.run.id}.wandb"
         self.run.finish()
         self.run = None
+        if self.mode == "offline":
+            wait_for_offline_log(log)
+
+
+def wait_for_offline_log(path: Path, timeout_s: float = 30.0) -> bool:
+    """``run.finish()`` can return before wandb's service has written an offline run's log out (seen
+    once in a clean-clone test run: the file held no record yet). Wait, at most ``timeout_s``, until the
+    log ends with its exit record, so that a finished sweep's offline run is complete on disk for
+    ``wandb sync`` or a copy. False if it never does (the run is then left as wandb wrote it)."""
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            records = read_offline_records(path)
+            if records and records[-1].WhichOneof("record_type") == "exit":
+                return True
+        except Exception:  # noqa: BLE001 - a log still being written may end in a partial record
+            pass
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.2)
 
 
 def read_offline_records(wandb_file: str | Path) -> list:

@@ -5,7 +5,7 @@ import json
 
 from orchestrator.aggregate import summarise
 from orchestrator.spec import TrialSpec
-from orchestrator.tracking import Tracker, read_offline_records, resolve_mode
+from orchestrator.tracking import Tracker, read_offline_records, resolve_mode, wait_for_offline_log
 
 
 def spec(seed, method="pcd"):
@@ -31,6 +31,8 @@ def test_offline_run_logs_trials_table_and_summaries(tmp_path, monkeypatch):
     tracker.finish(summarise(trials))
 
     [wandb_file] = list(tmp_path.glob("wandb/offline-run-*/run-*.wandb"))
+    assert wait_for_offline_log(wandb_file, 0.0)  # finish() returned once the log ended in its exit record
+    assert not wait_for_offline_log(tmp_path / "no-such-run.wandb", 0.3)
     records = read_offline_records(wandb_file)
     history = [{"/".join(i.nested_key) or i.key: json.loads(i.value_json) for i in r.history.item}
                for r in records if r.WhichOneof("record_type") == "history"]
