@@ -120,7 +120,7 @@ def wait_for_offline_log(path: Path, timeout_s: float = 30.0) -> bool:
     """``run.finish()`` can return before wandb's service has written an offline run's log out (seen
     in clean-clone test runs: the file held no record yet, and every record moments later). Wait, at
     most ``timeout_s``, until the log ends with its exit record, so that a finished sweep's offline run
-    is complete on disk for ``wandb sync`` or a copy. False if it never does (the run is then left as wandb wrote it)."""
+    is complete on disk for ``wandb sync`` or a copy. False if it never does (the run is left as wandb wrote it)."""
     deadline = time.monotonic() + timeout_s
     while True:
         try:
