@@ -105,7 +105,7 @@ def _cmd_train(args) -> int:
     out = args.out or f"checkpoints/{args.family}_pick_cube"
     summary = train(TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed,
                                 threads=args.threads, batch_size=args.batch_size,
-                                cameras=tuple(args.cameras.split(",")), init=args.init,
+                                cameras=tuple(args.cameras.split(",")), init=args.init, encoder=args.encoder,
                                 **({"lr": args.lr} if args.lr is not None else {})))
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
@@ -208,6 +208,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="views the policy sees, comma-separated (base_camera,hand_camera: multi-view)")
     s.add_argument("--init", help="fine-tune this checkpoint (same family; its config) instead of fresh weights")
     s.add_argument("--lr", type=float, help="peak learning rate of the one-cycle schedule (default 1e-3)")
+    s.add_argument("--encoder", choices=("cnn", "vit"),
+                   help="the diffusion family's image encoder: the spatial-softmax CNN (default) or a SigLIP ViT")
     s.set_defaults(func=_cmd_train)
     s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
     s.add_argument("checkpoint")

@@ -95,3 +95,31 @@ if [ "${SCRATCH:-0}" = 1 ]; then
     pcd train --family diffusion --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
       --out checkpoints/diffusion_occluded --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}"
 fi
+# attempt 13: attempt 11's tuned diffusion policy, fine-tuned 6,000 steps more on the same data (it read
+# the target and not the beacon after 3,000). Run as ATTEMPTS= LONGER=1 after attempt 11.
+if [ "${LONGER:-0}" = 1 ]; then
+  [ -f checkpoints/diffusion_multitask_occluded9k/model.safetensors ] ||
+    pcd train --family diffusion --init checkpoints/diffusion_multitask_occluded \
+      --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
+      --out checkpoints/diffusion_multitask_occluded9k --steps 6000 --lr 5e-4 --seed 0 --threads "${THREADS:-1}"
+fi
+# attempt 14: attempt 11's occluded scenes in the wide layout (scenes.py, "wide_occluded"): in the plain
+# layout the mean carry explained most of the action (R² 0.8 from the intercepts alone), so a hidden
+# target cost the policy little and the beacon was not learned; in the wide layout the beacon is the only
+# evidence left when the target is hidden. 400 seeds, diffusion_multitask fine-tuned beside attempt 11's
+# 200 + 200 demos of the other tasks, as in attempts 10 and 11. Run as ATTEMPTS= WIDE_OCCLUDED=1 after
+# attempt 11's recording.
+if [ "${WIDE_OCCLUDED:-0}" = 1 ]; then
+  pcd record --task move_near --shift wide_occluded --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
+  REPLAY=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200 finetune wide_occluded diffusion:diffusion_multitask
+fi
+# attempt 15: attempt 11's data, the diffusion head on a SigLIP ViT encoder (`--encoder vit`, the flow
+# family's kind of vision tower) from fresh weights, 6,000 steps: after attempts 3-14 no diffusion policy
+# (spatial-softmax CNN) followed a cue, while the flow family (ViT) followed the beacon on the same
+# scenes. Run as ATTEMPTS= VIT=1 after attempt 11's recording.
+if [ "${VIT:-0}" = 1 ]; then
+  [ -f checkpoints/diffusion_vit_occluded/model.safetensors ] ||
+    pcd train --family diffusion --encoder vit \
+      --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
+      --out checkpoints/diffusion_vit_occluded --steps "${STEPS:-6000}" --seed 0 --threads "${THREADS:-1}"
+fi

@@ -132,6 +132,17 @@ def test_sample_agent_alpha_zero_is_the_base_and_pcd_uses_both_images(diffusion_
         load_policy("ar", str(diffusion_checkpoint))
 
 
+def synthetic_demos(folder, size: int = 32, seed: int = 0):
+    """Two 6-frame episodes of random pixels and actions (for code paths, not learning)."""
+    rng = np.random.default_rng(seed)
+    folder.mkdir()
+    for i in range(2):
+        np.savez(folder / f"episode_{i:06d}.npz", images=rng.integers(0, 255, (6, size, size, 3), dtype=np.uint8),
+                 proprio=rng.normal(size=(6, 5)).astype(np.float32), actions=rng.uniform(-1, 1, (6, 7)),
+                 instruction=np.str_("pick up the red cube"))
+    return folder
+
+
 SMALL_FLOW = FlowPolicyConfig(image_size=32, hidden=32, heads=2, head_dim=16, layers=1, vision_layers=1, sample_steps=3)
 
 
@@ -145,13 +156,7 @@ def test_training_is_reproducible_from_its_seed(tmp_path, family):
     from workers.policies.diffusion.train import train as train_diffusion
     from workers.policies.flow.train import train as train_flow
 
-    rng = np.random.default_rng(0)
-    demos = tmp_path / "demos"
-    demos.mkdir()
-    for i in range(2):
-        np.savez(demos / f"episode_{i:06d}.npz", images=rng.integers(0, 255, (6, 32, 32, 3), dtype=np.uint8),
-                 proprio=rng.normal(size=(6, 5)).astype(np.float32), actions=rng.uniform(-1, 1, (6, 7)),
-                 instruction=np.str_("pick up the red cube"))
+    demos = synthetic_demos(tmp_path / "demos")
     small = {"ar": SMALL, "diffusion": SMALL_DIFF, "flow": SMALL_FLOW}[family]
     trainer = {"ar": train_ar, "diffusion": train_diffusion, "flow": train_flow}[family]
     for run in ("a", "b"):
@@ -174,16 +179,8 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
     from workers.policies.base import CheckpointError
     from workers.policies.diffusion.train import train as train_diffusion
 
-    rng = np.random.default_rng(0)
-
     def demos(name, size):
-        d = tmp_path / name
-        d.mkdir()
-        for i in range(2):
-            np.savez(d / f"episode_{i:06d}.npz", images=rng.integers(0, 255, (6, size, size, 3), dtype=np.uint8),
-                     proprio=rng.normal(size=(6, 5)).astype(np.float32), actions=rng.uniform(-1, 1, (6, 7)),
-                     instruction=np.str_("pick up the red cube"))
-        return str(d)
+        return str(synthetic_demos(tmp_path / name, size, seed=size))
 
     small = {"ar": SMALL, "diffusion": SMALL_DIFF}[family]
     trainer = {"ar": train_ar, "diffusion": train_diffusion}[family]
@@ -204,6 +201,41 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
     with pytest.raises(ValueError, match="image_size 32 .checkpoint. vs 16 .demos."):
         trainer(TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "start"),
                             **{**base, "demos": demos("d16", 16)}))
+
+
+def test_the_diffusion_family_takes_a_vit_encoder(tmp_path):
+    """`pcd train --family diffusion --encoder vit` (#9, attempt 15): the checkpoint records the
+    encoder, holds a SigLIP tower and no CNN, loads and samples, and its samples depend on the image;
+    training is reproducible from its seed. The other families and fine-tunes refuse the choice.
+    Synthetic demos and a few steps: this checks the code path, not learning."""
+    from dataclasses import replace
+
+    from safetensors.torch import load_file
+
+    from workers.policies.ar.train import TrainConfig
+    from workers.policies.ar.train import train as train_ar
+    from workers.policies.diffusion.train import train as train_diffusion
+
+    demos = synthetic_demos(tmp_path / "demos")
+    base = dict(demos=str(demos), steps=3, batch_size=4, threads=1, log_every=1, encoder="vit")
+    for run in ("a", "b"):
+        train_diffusion(TrainConfig(out=str(tmp_path / run), **base))
+    a, b = load_file(str(tmp_path / "a" / "model.safetensors")), load_file(str(tmp_path / "b" / "model.safetensors"))
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert any(k.startswith("vision.") for k in a) and not any(k.startswith("encoder.") for k in a)
+    assert json.loads((tmp_path / "a" / "config.json").read_text())["config"]["encoder"] == "vit"
+    policy = load_policy("diffusion", str(tmp_path / "a"))
+    x = policy.sample_actions([obs(0), obs(1)], "pick up the red cube", n=4, seed=0)
+    assert x.shape == (2, 4, 4, 7) and np.all(np.isfinite(x)) and not np.allclose(x[0], x[1])
+
+    with pytest.raises(ValueError, match="ar family has one image encoder"):
+        train_ar(TrainConfig(out=str(tmp_path / "x"), **base))
+    with pytest.raises(ValueError, match="keeps its checkpoint's encoder"):
+        train_diffusion(TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "a"), **base))
+    with pytest.raises(ValueError, match="encoder must be cnn or vit"):
+        replace(SMALL_DIFF, encoder="resnet")
+    with pytest.raises(ValueError, match="multiple of patch_size"):
+        replace(SMALL_DIFF, encoder="vit", image_size=40)
 
 
 @pytest.mark.parametrize("steps", [1, 2, 3, 12])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -77,10 +78,16 @@ def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None)
     the objects is how #9's attempt 8 moves it onto scenes where the cue matters."""
     from workers.policies.base import load_net
 
+    encoder = getattr(cfg, "encoder", None)
+    if encoder and "encoder" not in {f.name for f in dataclasses.fields(config_cls)}:
+        raise ValueError(f"the {family} family has one image encoder; an encoder choice ({encoder!r}) is for "
+                         "the diffusion family")
     if not cfg.init:
-        return net_cls(model_cfg or config_cls(**shape_of(data, cfg)))
+        return net_cls(model_cfg or config_cls(**shape_of(data, cfg), **({"encoder": encoder} if encoder else {})))
     if model_cfg is not None:
         raise ValueError("give either a model config or a checkpoint to start from (init), not both")
+    if encoder:
+        raise ValueError(f"a fine-tune keeps its checkpoint's encoder; drop the encoder choice ({encoder!r}) or init")
     net = load_net(cfg.init, family, config_cls, net_cls)
     want = shape_of(data, cfg)  # the configs keep cameras as a tuple, as shape_of does
     wrong = {k: (getattr(net.cfg, k), v) for k, v in want.items() if getattr(net.cfg, k) != v}

@@ -1,8 +1,11 @@
-"""Observation encoder shared by the in-house policy families: a small CNN with a spatial-softmax
-head on the image (where things are), an MLP on proprioception, a bag of instruction words.
+"""Observation encoders of the in-house policy families: a small CNN with a spatial-softmax head on
+the image (where things are), an MLP on proprioception, a bag of instruction words.
 
 The modules are attached to the owning network under fixed names (encoder, proprio, words,
-context), so every family's checkpoints have the same keys for this part.
+context), so every family's checkpoints have the same keys for this part. ``attach_vit_encoder``
+swaps the CNN for a SigLIP vision tower (transformers' ``SiglipVisionModel``, the flow family's
+tower, under the name ``vision``): the diffusion family takes either (``DiffusionPolicyConfig.encoder``),
+so that #9 can tell what the image encoder does from what the action head does.
 """
 
 from __future__ import annotations
@@ -35,9 +38,31 @@ def attach_obs_encoder(net: nn.Module, channels: int, keypoints: int, proprio_di
         nn.Conv2d(c, keypoints, 3, padding=1),
         SpatialSoftmax(),
     )
+    _attach_state_and_words(net, 2 * keypoints * views, proprio_dim, vocab_size, width)
+
+
+PATCH_CODE = 16  # each ViT patch token is projected to this many numbers before the context MLP
+
+
+def attach_vit_encoder(net: nn.Module, image_size: int, patch_size: int, hidden: int, layers: int, heads: int,
+                       proprio_dim: int, vocab_size: int, width: int, views: int = 1) -> None:
+    """A SigLIP tower (no pooling head) shared by all ``views``; every patch token, projected to
+    ``PATCH_CODE`` numbers, goes to the context MLP in patch order, so where things are survives."""
+    from transformers import SiglipVisionConfig, SiglipVisionModel
+
+    net.vision = SiglipVisionModel(SiglipVisionConfig(
+        hidden_size=hidden, intermediate_size=2 * hidden, num_hidden_layers=layers, num_attention_heads=heads,
+        image_size=image_size, patch_size=patch_size, vision_use_head=False))
+    net.patch_code = nn.Linear(hidden, PATCH_CODE)
+    tokens = (image_size // patch_size) ** 2
+    _attach_state_and_words(net, tokens * PATCH_CODE * views, proprio_dim, vocab_size, width)
+
+
+def _attach_state_and_words(net: nn.Module, image_features: int, proprio_dim: int, vocab_size: int,
+                            width: int) -> None:
     net.proprio = nn.Sequential(nn.Linear(proprio_dim, 64), nn.GELU())
     net.words = nn.EmbeddingBag(vocab_size, 64, mode="mean", padding_idx=0)
-    net.context = nn.Sequential(nn.Linear(2 * keypoints * views + 128, width), nn.GELU(), nn.Linear(width, width))
+    net.context = nn.Sequential(nn.Linear(image_features + 128, width), nn.GELU(), nn.Linear(width, width))
 
 
 def encode_obs(net: nn.Module, images: torch.Tensor, proprio: torch.Tensor, words: torch.Tensor) -> torch.Tensor:
@@ -46,6 +71,9 @@ def encode_obs(net: nn.Module, images: torch.Tensor, proprio: torch.Tensor, word
     b = images.shape[0]
     flat = images.reshape(-1, *images.shape[-3:])  # [B * V, H, W, 3]
     x = flat.permute(0, 3, 1, 2).float() / 127.5 - 1.0
-    keypoints = net.encoder(x).reshape(b, -1)
-    feats = torch.cat([keypoints, net.proprio(proprio), net.words(words)], dim=1)
+    if hasattr(net, "vision"):  # attach_vit_encoder
+        image = net.patch_code(net.vision(pixel_values=x).last_hidden_state).reshape(b, -1)
+    else:
+        image = net.encoder(x).reshape(b, -1)
+    feats = torch.cat([image, net.proprio(proprio), net.words(words)], dim=1)
     return net.context(feats)

@@ -26,6 +26,9 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | occluded | attempt 11's training scenes: the place target hidden in half of the episodes, the marker a large beacon |
 | beacon | the beacon, the target always in view (the occluded scenes' visible half) |
 | beacon_cue_broken | the beacon placed at random, the target always in view |
+| wide_occluded | attempt 14's training scenes: the occluded scenes in the wide layout |
+| wide_beacon | the wide layout's beacon, the target always in view (the wide occluded scenes' visible half) |
+| wide_beacon_cue_broken | the wide beacon scenes with the beacon placed at random |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
@@ -71,7 +74,10 @@ target when it is shown, which is the policy PCD is for: with the objects masked
 looks like a hidden-target scene, so a policy that learned to follow the beacon there has p_masked
 follow it, and the contrast weighs up the target (RESULTS.md, section 2, has which policies did).
 ``beacon`` / ``beacon_cue_broken`` are the visible half with the beacon right in 80% / placed at random:
-where the check probes and the closed-loop comparison runs.
+where the check probes and the closed-loop comparison runs. ``wide_occluded`` (attempt 14) is the same
+in the wide layout: with no layout prior, a hidden target leaves the beacon as the only evidence of
+where to carry the cube (in the plain layout the mean carry already explains most of it), and
+``wide_beacon`` / ``wide_beacon_cue_broken`` are its visible half.
 """
 
 from __future__ import annotations
@@ -145,5 +151,8 @@ for _name, _scene in {
     "occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0),
     "beacon": replace(TRAIN, marker_scale=2.0),
     "beacon_cue_broken": replace(TRAIN, marker_scale=2.0, cue_correct=0.0),
+    "wide_occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0, spatial="wide"),
+    "wide_beacon": replace(TRAIN, marker_scale=2.0, spatial="wide"),
+    "wide_beacon_cue_broken": replace(TRAIN, marker_scale=2.0, spatial="wide", cue_correct=0.0),
 }.items():
     SHIFTS.register(_name)(_scene)

@@ -10,7 +10,10 @@ from workers.policies.cameras import check_cameras
 @dataclass(frozen=True)
 class DiffusionPolicyConfig:
     """DDPM training with ``train_steps`` noise levels (cosine schedule); DDIM sampling (eta = 0)
-    in ``sample_steps`` steps. Raise ``sample_steps`` for smoother samples, lower it for speed."""
+    in ``sample_steps`` steps. Raise ``sample_steps`` for smoother samples, lower it for speed.
+    ``encoder``: ``cnn`` (the spatial-softmax CNN, ``channels`` / ``keypoints``) or ``vit`` (a SigLIP
+    tower of ``vision_layers`` layers, ``vision_hidden`` wide, ``patch_size`` patches, ``heads`` heads;
+    Octo's design is a transformer backbone under a diffusion head)."""
 
     image_size: int = 128
     horizon: int = 4
@@ -21,6 +24,11 @@ class DiffusionPolicyConfig:
     cameras: tuple[str, ...] = ("base_camera",)  # the views it sees; more than one = multi-view
     channels: int = 32
     keypoints: int = 32
+    encoder: str = "cnn"  # cnn | vit
+    patch_size: int = 16
+    vision_hidden: int = 128
+    vision_layers: int = 2
+    heads: int = 4
     width: int = 256
     train_steps: int = 100
     sample_steps: int = 10
@@ -28,8 +36,12 @@ class DiffusionPolicyConfig:
     def __post_init__(self) -> None:
         object.__setattr__(self, "cameras", check_cameras(self.cameras))
         for name, value in asdict(self).items():
-            if name != "cameras" and value <= 0:
+            if name not in ("cameras", "encoder") and value <= 0:
                 raise ValueError(f"DiffusionPolicyConfig.{name} must be > 0, got {value!r}")
+        if self.encoder not in ("cnn", "vit"):
+            raise ValueError(f"DiffusionPolicyConfig.encoder must be cnn or vit, got {self.encoder!r}")
+        if self.encoder == "vit" and self.image_size % self.patch_size:
+            raise ValueError(f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}")
         if self.sample_steps > self.train_steps:
             raise ValueError("sample_steps must not exceed train_steps")
 

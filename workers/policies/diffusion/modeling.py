@@ -11,7 +11,7 @@ import torch
 from torch import nn
 
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
-from workers.policies.encoders import attach_obs_encoder, encode_obs
+from workers.policies.encoders import attach_obs_encoder, attach_vit_encoder, encode_obs
 
 
 def cosine_alphas_cumprod(steps: int) -> torch.Tensor:
@@ -32,8 +32,12 @@ class DiffusionPolicyNet(nn.Module):
     def __init__(self, cfg: DiffusionPolicyConfig):
         super().__init__()
         self.cfg = cfg
-        attach_obs_encoder(self, cfg.channels, cfg.keypoints, cfg.proprio_dim, cfg.vocab_size, cfg.width,
-                           views=len(cfg.cameras))
+        if cfg.encoder == "vit":
+            attach_vit_encoder(self, cfg.image_size, cfg.patch_size, cfg.vision_hidden, cfg.vision_layers, cfg.heads,
+                               cfg.proprio_dim, cfg.vocab_size, cfg.width, views=len(cfg.cameras))
+        else:
+            attach_obs_encoder(self, cfg.channels, cfg.keypoints, cfg.proprio_dim, cfg.vocab_size, cfg.width,
+                               views=len(cfg.cameras))
         flat = cfg.horizon * cfg.action_dim
         self.denoiser = nn.Sequential(
             nn.Linear(flat + cfg.width + 64, 512), nn.GELU(), nn.Linear(512, 512), nn.GELU(),

@@ -1,0 +1,25 @@
+# #9, attempt 14 (RESULTS.md, section 2): attempt 11's occluded scenes (the place target left out of the
+# image in half of the training episodes, the marker a large beacon, right in 80%) in the wide layout
+# (workers/simulators/scenes.py, "wide_occluded"), where no layout prior tells the policy where to carry
+# the cube, so a hidden target leaves only the beacon. diffusion_multitask fine-tuned on 400 seeds of
+# them beside attempt 11's 200 + 200 demos of pick_cube and put_on_plate (scripts/train_cue_attempts.sh,
+# ATTEMPTS= WIDE_OCCLUDED=1). The check, on the visible half with the beacon placed at random:
+#   pcd reliance configs/results/attempt14.yaml --scale tuned --seeds 100 --shift wide_beacon_cue_broken
+# (--scale reference: the policy it started from, on the same scenes), then base vs PCD (GT masks) on the
+# visible half with the beacon right in 80% and placed at random:
+#   pcd sweep configs/results/attempt14.yaml --scale tuned
+name: results_attempt14
+study: main
+store: results/results.sqlite
+tasks: [move_near]
+policies:
+  diffusion_multitask_wide_occluded: checkpoints/diffusion_multitask_wide_occluded
+  diffusion_multitask: checkpoints/diffusion_multitask
+subgrids:
+  - {method: [base], shift: [wide_beacon, wide_beacon_cue_broken]}
+  - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [wide_beacon, wide_beacon_cue_broken]}
+episodes: 100
+resources: {simulators: 2}
+scales:
+  tuned: {policies: [diffusion_multitask_wide_occluded], store: results/results.sqlite}
+  reference: {policies: [diffusion_multitask], subgrids: [0], store: results/results.sqlite}
