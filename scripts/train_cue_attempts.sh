@@ -123,3 +123,17 @@ if [ "${VIT:-0}" = 1 ]; then
       --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
       --out checkpoints/diffusion_vit_occluded --steps "${STEPS:-6000}" --seed 0 --threads "${THREADS:-1}"
 fi
+# attempts 16 and 17: the ViT-encoder diffusion policy (attempt 15 read the target from scratch, as the
+# CNN did not) on attempt 14's wide occluded scenes, where a hidden target leaves only the beacon:
+# attempt 16 fine-tunes attempt 15's policy (3,000 steps at lr 5e-4), attempt 17 trains the same
+# architecture from fresh weights on the wide data (6,000 steps), in parallel, one thread each. Run as
+# ATTEMPTS= VIT_WIDE=1 after attempts 14 and 15.
+if [ "${VIT_WIDE:-0}" = 1 ]; then
+  REPLAY=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200 \
+    finetune wide_occluded diffusion:diffusion_vit_occluded &
+  [ -f checkpoints/diffusion_vit_wide_occluded/model.safetensors ] ||
+    pcd train --family diffusion --encoder vit \
+      --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_wide_occluded \
+      --out checkpoints/diffusion_vit_wide_occluded --steps "${STEPS:-6000}" --seed 0 --threads "${THREADS:-1}" &
+  wait
+fi

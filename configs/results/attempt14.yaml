@@ -8,6 +8,9 @@
 # (--scale reference: the policy it started from, on the same scenes), then base vs PCD (GT masks) on the
 # visible half with the beacon right in 80% and placed at random:
 #   pcd sweep configs/results/attempt14.yaml --scale tuned
+# Attempts 16 and 17 (ATTEMPTS= VIT_WIDE=1): the ViT-encoder diffusion policy of attempt 15 fine-tuned on
+# these scenes (--scale vit_tuned), and the same architecture trained on them from fresh weights
+# (--scale vit_scratch); the check as above with the scale named.
 name: results_attempt14
 study: main
 store: results/results.sqlite
@@ -15,6 +18,8 @@ tasks: [move_near]
 policies:
   diffusion_multitask_wide_occluded: checkpoints/diffusion_multitask_wide_occluded
   diffusion_multitask: checkpoints/diffusion_multitask
+  diffusion_vit_occluded_wide_occluded: checkpoints/diffusion_vit_occluded_wide_occluded  # attempt 16
+  diffusion_vit_wide_occluded: checkpoints/diffusion_vit_wide_occluded  # attempt 17
 subgrids:
   - {method: [base], shift: [wide_beacon, wide_beacon_cue_broken]}
   - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [wide_beacon, wide_beacon_cue_broken]}
@@ -23,3 +28,5 @@ resources: {simulators: 2}
 scales:
   tuned: {policies: [diffusion_multitask_wide_occluded], store: results/results.sqlite}
   reference: {policies: [diffusion_multitask], subgrids: [0], store: results/results.sqlite}
+  vit_tuned: {policies: [diffusion_vit_occluded_wide_occluded], store: results/results.sqlite}  # attempt 16
+  vit_scratch: {policies: [diffusion_vit_wide_occluded], store: results/results.sqlite}  # attempt 17

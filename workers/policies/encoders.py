@@ -44,6 +44,13 @@ def attach_obs_encoder(net: nn.Module, channels: int, keypoints: int, proprio_di
 PATCH_CODE = 16  # each ViT patch token is projected to this many numbers before the context MLP
 
 
+def siglip_vision_fields(hidden: int, layers: int, heads: int, image_size: int, patch_size: int) -> dict:
+    """The SigLIP vision-tower fields both ViT users set (the MLP is twice the width): the flow
+    family's PaliGemma vision config and the diffusion family's ``attach_vit_encoder``."""
+    return dict(hidden_size=hidden, intermediate_size=2 * hidden, num_hidden_layers=layers,
+                num_attention_heads=heads, image_size=image_size, patch_size=patch_size)
+
+
 def attach_vit_encoder(net: nn.Module, image_size: int, patch_size: int, hidden: int, layers: int, heads: int,
                        proprio_dim: int, vocab_size: int, width: int, views: int = 1) -> None:
     """A SigLIP tower (no pooling head) shared by all ``views``; every patch token, projected to
@@ -51,8 +58,7 @@ def attach_vit_encoder(net: nn.Module, image_size: int, patch_size: int, hidden:
     from transformers import SiglipVisionConfig, SiglipVisionModel
 
     net.vision = SiglipVisionModel(SiglipVisionConfig(
-        hidden_size=hidden, intermediate_size=2 * hidden, num_hidden_layers=layers, num_attention_heads=heads,
-        image_size=image_size, patch_size=patch_size, vision_use_head=False))
+        **siglip_vision_fields(hidden, layers, heads, image_size, patch_size), vision_use_head=False))
     net.patch_code = nn.Linear(hidden, PATCH_CODE)
     tokens = (image_size // patch_size) ** 2
     _attach_state_and_words(net, tokens * PATCH_CODE * views, proprio_dim, vocab_size, width)

@@ -51,12 +51,13 @@ class FlowPolicyConfig:
     def pi0_config(self):
         from transformers import PI0Config
 
+        from workers.policies.encoders import siglip_vision_fields
+
         text = dict(model_type="gemma", vocab_size=self.vocab_size + 1, hidden_size=self.hidden,
                     intermediate_size=2 * self.hidden, num_hidden_layers=self.layers,
                     num_attention_heads=self.heads, num_key_value_heads=1, head_dim=self.head_dim, pad_token_id=0)
-        vision = dict(model_type="siglip_vision_model", hidden_size=self.hidden, intermediate_size=2 * self.hidden,
-                      num_hidden_layers=self.vision_layers, num_attention_heads=self.heads,
-                      image_size=self.image_size, patch_size=self.patch_size)
+        vision = dict(model_type="siglip_vision_model", **siglip_vision_fields(
+            self.hidden, self.vision_layers, self.heads, self.image_size, self.patch_size))
         vlm = dict(model_type="paligemma", text_config=text, vision_config=vision,
                    image_token_index=self.image_token_id, vocab_size=self.vocab_size + 1,
                    projection_dim=self.hidden, hidden_size=self.hidden)
