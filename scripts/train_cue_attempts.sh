@@ -137,3 +137,14 @@ if [ "${VIT_WIDE:-0}" = 1 ]; then
       --out checkpoints/diffusion_vit_wide_occluded --steps "${STEPS:-6000}" --seed 0 --threads "${THREADS:-1}" &
   wait
 fi
+# attempt 18: attempt 17's recipe (the ViT-encoder diffusion policy from fresh weights) on three times
+# the wide occluded data: 1,200 seeds (the flow family began to read objects at about 1,500 demos in all;
+# attempt 14's 400 seeds are the first 400 of these), 8,000 steps. Run as ATTEMPTS= VIT_WIDE_MORE=1.
+if [ "${VIT_WIDE_MORE:-0}" = 1 ]; then
+  pcd record --task move_near --shift wide_occluded --episodes 1200 --out .cache/demos/move_near_wide_occluded_1200 \
+    --workers "${WORKERS:-2}"
+  [ -f checkpoints/diffusion_vit_wide_occluded1200/model.safetensors ] ||
+    pcd train --family diffusion --encoder vit \
+      --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_wide_occluded_1200 \
+      --out checkpoints/diffusion_vit_wide_occluded1200 --steps "${STEPS:-8000}" --seed 0 --threads "${THREADS:-1}"
+fi
