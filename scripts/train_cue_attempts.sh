@@ -148,3 +148,11 @@ if [ "${VIT_WIDE_MORE:-0}" = 1 ]; then
       --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_wide_occluded_1200 \
       --out checkpoints/diffusion_vit_wide_occluded1200 --steps "${STEPS:-8000}" --seed 0 --threads "${THREADS:-1}"
 fi
+# attempt 19: attempt 11's recipe (diffusion_multitask fine-tuned 3,000 steps beside 200 + 200 demos of
+# the other tasks) on scenes that hide the target in 80% of the episodes (scenes.py, "mostly_occluded"):
+# in attempt 11 half the scenes showed the target, and the policy read it and never the beacon; here the
+# beacon is the better evidence in most scenes. Run as ATTEMPTS= MOSTLY_OCCLUDED=1.
+if [ "${MOSTLY_OCCLUDED:-0}" = 1 ]; then
+  pcd record --task move_near --shift mostly_occluded --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
+  REPLAY=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200 finetune mostly_occluded diffusion:diffusion_multitask
+fi

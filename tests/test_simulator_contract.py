@@ -214,9 +214,10 @@ def test_faint_scenes_repaint_the_target_and_enlarge_the_marker():
     assert SceneConfig(target_color="faint").target_color == "faint"
 
 
-@pytest.mark.parametrize("occluded_shift,beacon_shift", [("occluded", "beacon"), ("wide_occluded", "wide_beacon")])
+@pytest.mark.parametrize("occluded_shift,beacon_shift",
+                         [("occluded", "beacon"), ("wide_occluded", "wide_beacon"), ("mostly_occluded", "beacon")])
 def test_occluded_scenes_hide_the_target_in_some_episodes_and_change_nothing_else(occluded_shift, beacon_shift):
-    """Attempts 11 and 14's scenes: in some episodes the place target is left out of the image (no
+    """Attempts 11, 14 and 19's scenes: in some episodes the place target is left out of the image (no
     pixels, no segmentation) while it stays where the same seed puts it in the beacon scenes; in the
     others the image is the beacon scene's, pixel for pixel. Bad fractions are refused."""
     from dataclasses import replace

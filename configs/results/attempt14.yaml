@@ -10,7 +10,8 @@
 #   pcd sweep configs/results/attempt14.yaml --scale tuned
 # Attempts 16 and 17 (ATTEMPTS= VIT_WIDE=1): the ViT-encoder diffusion policy of attempt 15 fine-tuned on
 # these scenes (--scale vit_tuned), and the same architecture trained on them from fresh weights
-# (--scale vit_scratch); the check as above with the scale named.
+# (--scale vit_scratch); attempt 18 (ATTEMPTS= VIT_WIDE_MORE=1), attempt 17's recipe on 1,200 seeds of
+# these scenes (--scale vit_more); the check as above with the scale named.
 name: results_attempt14
 study: main
 store: results/results.sqlite
@@ -20,6 +21,7 @@ policies:
   diffusion_multitask: checkpoints/diffusion_multitask
   diffusion_vit_occluded_wide_occluded: checkpoints/diffusion_vit_occluded_wide_occluded  # attempt 16
   diffusion_vit_wide_occluded: checkpoints/diffusion_vit_wide_occluded  # attempt 17
+  diffusion_vit_wide_occluded1200: checkpoints/diffusion_vit_wide_occluded1200  # attempt 18: 1,200 seeds
 subgrids:
   - {method: [base], shift: [wide_beacon, wide_beacon_cue_broken]}
   - {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], shift: [wide_beacon, wide_beacon_cue_broken]}
@@ -30,3 +32,4 @@ scales:
   reference: {policies: [diffusion_multitask], subgrids: [0], store: results/results.sqlite}
   vit_tuned: {policies: [diffusion_vit_occluded_wide_occluded], store: results/results.sqlite}  # attempt 16
   vit_scratch: {policies: [diffusion_vit_wide_occluded], store: results/results.sqlite}  # attempt 17
+  vit_more: {policies: [diffusion_vit_wide_occluded1200], store: results/results.sqlite}  # attempt 18

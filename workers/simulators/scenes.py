@@ -27,6 +27,7 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | beacon | the beacon, the target always in view (the occluded scenes' visible half) |
 | beacon_cue_broken | the beacon placed at random, the target always in view |
 | wide_occluded | attempt 14's training scenes: the occluded scenes in the wide layout |
+| mostly_occluded | attempt 19's training scenes: the occluded scenes with the target hidden in 80% of the episodes |
 | wide_beacon | the wide layout's beacon, the target always in view (the wide occluded scenes' visible half) |
 | wide_beacon_cue_broken | the wide beacon scenes with the beacon placed at random |
 
@@ -77,7 +78,9 @@ follow it, and the contrast weighs up the target (RESULTS.md, section 2, has whi
 where the check probes and the closed-loop comparison runs. ``wide_occluded`` (attempt 14) is the same
 in the wide layout: with no layout prior, a hidden target leaves the beacon as the only evidence of
 where to carry the cube (in the plain layout the mean carry already explains most of it), and
-``wide_beacon`` / ``wide_beacon_cue_broken`` are its visible half.
+``wide_beacon`` / ``wide_beacon_cue_broken`` are its visible half. ``mostly_occluded`` (attempt 19)
+hides the target in 80% of the episodes (plain layout), so that the beacon, right in 80%, is the
+better evidence in most training scenes; its visible fifth are ``beacon`` scenes.
 """
 
 from __future__ import annotations
@@ -152,6 +155,7 @@ for _name, _scene in {
     "beacon": replace(TRAIN, marker_scale=2.0),
     "beacon_cue_broken": replace(TRAIN, marker_scale=2.0, cue_correct=0.0),
     "wide_occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0, spatial="wide"),
+    "mostly_occluded": replace(TRAIN, target_hidden=0.8, marker_scale=2.0),
     "wide_beacon": replace(TRAIN, marker_scale=2.0, spatial="wide"),
     "wide_beacon_cue_broken": replace(TRAIN, marker_scale=2.0, spatial="wide", cue_correct=0.0),
 }.items():
