@@ -11,7 +11,9 @@
 #   pcd sweep configs/results/attempt11.yaml --scale diffusion   (and flow, token)
 # attempt 12 (the diffusion family from scratch on the same data): --scale scratch, for both; attempt 13
 # (attempt 11's tuned diffusion policy, 6,000 steps more on the same data, LONGER=1): --scale longer;
-# attempt 15 (the diffusion head on a ViT encoder, from scratch on the same data, VIT=1): --scale vit.
+# attempt 15 (the diffusion head on a ViT encoder, from scratch on the same data, VIT=1): --scale vit;
+# attempt 19 (diffusion_multitask fine-tuned on scenes with the target hidden in 80%, MOSTLY_OCCLUDED=1,
+# whose visible fifth are these beacon scenes): --scale mostly.
 # And, for reference, the check on the policies they started from (same scenes):
 #   pcd reliance configs/results/attempt11.yaml --scale reference --seeds 100 --shift beacon_cue_broken
 # and base vs PCD for the one of them the check finds using object and beacon (flow_multitask500):
@@ -27,6 +29,7 @@ policies:
   diffusion_occluded: checkpoints/diffusion_occluded  # attempt 12: attempt 11's data, trained from scratch
   diffusion_multitask_occluded9k: checkpoints/diffusion_multitask_occluded9k  # attempt 13: 6,000 steps more
   diffusion_vit_occluded: checkpoints/diffusion_vit_occluded  # attempt 15: --encoder vit, from scratch
+  diffusion_multitask_mostly_occluded: checkpoints/diffusion_multitask_mostly_occluded  # attempt 19
   diffusion_multitask: checkpoints/diffusion_multitask
   flow_multitask500: checkpoints/flow_multitask500
   ar_multitask: checkpoints/ar_multitask
@@ -45,3 +48,4 @@ scales:
   scratch: {policies: [diffusion_occluded], store: results/results.sqlite}  # attempt 12 (ATTEMPTS= SCRATCH=1)
   longer: {policies: [diffusion_multitask_occluded9k], store: results/results.sqlite}  # attempt 13 (ATTEMPTS= LONGER=1)
   vit: {policies: [diffusion_vit_occluded], store: results/results.sqlite}  # attempt 15 (ATTEMPTS= VIT=1)
+  mostly: {policies: [diffusion_multitask_mostly_occluded], store: results/results.sqlite}  # attempt 19 (ATTEMPTS= MOSTLY_OCCLUDED=1)
