@@ -27,9 +27,9 @@ entry changes exactly one factor of it, so a shift named in a sweep isolates tha
 | beacon | the beacon, the target always in view (the occluded scenes' visible half) |
 | beacon_cue_broken | the beacon placed at random, the target always in view |
 | wide_occluded | attempt 14's training scenes: the occluded scenes in the wide layout |
-| mostly_occluded | attempt 19's training scenes: the occluded scenes with the target hidden in 80% of the episodes |
 | wide_beacon | the wide layout's beacon, the target always in view (the wide occluded scenes' visible half) |
 | wide_beacon_cue_broken | the wide beacon scenes with the beacon placed at random |
+| mostly_occluded | attempt 19's training scenes: the occluded scenes with the target hidden in 80% of the episodes |
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
