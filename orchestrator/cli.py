@@ -65,7 +65,8 @@ def _cmd_reliance(args) -> int:
     from orchestrator.reliance import run
 
     alphas = tuple(float(a) for a in args.alphas.split(",") if a.strip())
-    n = run(args.config, args.scale, args.seeds, args.shift, alphas, args.seed_base, args.workers, args.threads)
+    n = run(args.config, args.scale, args.seeds, args.shift, alphas, args.seed_base, args.workers, args.threads,
+            args.carry_step)
     print(f"{n} object-reliance results in the store (`pcd report` / `pcd dashboard` show them)")
     return 0
 
@@ -106,6 +107,7 @@ def _cmd_train(args) -> int:
     summary = train(TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed,
                                 threads=args.threads, batch_size=args.batch_size,
                                 cameras=tuple(args.cameras.split(",")), init=args.init, encoder=args.encoder,
+                                prediction=args.prediction,
                                 **({"lr": args.lr} if args.lr is not None else {})))
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
@@ -178,6 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
     s.add_argument("--workers", type=int, default=1, help="tasks diagnosed in parallel processes")
     s.add_argument("--threads", type=int, default=1, help="torch threads per process")
+    s.add_argument("--carry-step", type=int, default=27,
+                   help="tabletop tasks: the carry frame probed, 27-36 (default 27, the carry's first; "
+                        "30: three steps in, where the expert's action is rarely clipped; workers/reliance.py)")
     s.set_defaults(func=_cmd_reliance)
 
     s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")
@@ -210,6 +215,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--lr", type=float, help="peak learning rate of the one-cycle schedule (default 1e-3)")
     s.add_argument("--encoder", choices=("cnn", "vit"),
                    help="the diffusion family's image encoder: the spatial-softmax CNN (default) or a SigLIP ViT")
+    s.add_argument("--prediction", choices=("epsilon", "sample"),
+                   help="the diffusion family's denoiser target: the noise (default) or the clean action chunk; "
+                        "with --init, the checkpoint's weights retrained toward it")
     s.set_defaults(func=_cmd_train)
     s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
     s.add_argument("checkpoint")

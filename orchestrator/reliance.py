@@ -13,11 +13,28 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from workers.reliance import CARRY_STEP
+
 KIND = "object_reliance"
 
 
-def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_base: int, alphas) -> str:
-    return f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas)
+def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_base: int, alphas,
+               carry_step: int = CARRY_STEP) -> str:
+    """The default carry frame (27) adds nothing to the key, so results stored before the frame was a
+    choice keep theirs; tasks probed at step 0 (pick_cube: reach) never add it."""
+    from orchestrator.config import KNOWN_TASKS
+
+    frame = f"|carry{carry_step}" if KNOWN_TASKS[task] and carry_step != CARRY_STEP else ""
+    return f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas) + frame
+
+
+def probe_label(r: dict) -> str:
+    """``carry@27``, ``reach@0``: which probe and frame a stored result used (older results: the default)."""
+    if "probe" in r:
+        return r["probe"]
+    from orchestrator.config import KNOWN_TASKS
+
+    return f"carry@{CARRY_STEP}" if KNOWN_TASKS.get(r["task"], True) else "reach@0"
 
 
 def scene_for(task: str, shift: str) -> str:
@@ -28,18 +45,18 @@ def scene_for(task: str, shift: str) -> str:
 
 
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,
-              alphas: tuple[float, ...], threads: int) -> list[str]:
+              alphas: tuple[float, ...], threads: int, carry_step: int = CARRY_STEP) -> list[str]:
     from orchestrator.grid import weights_sha
     from orchestrator.store import ResultStore
     from workers.policies import checkpoint_family, load_policy
-    from workers.reliance import collect_probes, diagnose
+    from workers.reliance import collect_probes, diagnose, probe_for
     from workers.runtime import ensure_render_env, set_threads
     from workers.simulators.maniskill import ManiSkillSimulator
 
     ensure_render_env()
     set_threads(threads)
     scene = scene_for(task, shift)
-    keys = {name: result_key(task, scene, name, weights_sha(ckpt), seeds, seed_base, alphas)
+    keys = {name: result_key(task, scene, name, weights_sha(ckpt), seeds, seed_base, alphas, carry_step)
             for name, ckpt in policies.items()}
     db = ResultStore(store)
     try:
@@ -49,7 +66,8 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
         t0 = time.perf_counter()
         sim = ManiSkillSimulator(task, shift=scene)
         try:
-            probes = collect_probes(sim, range(seed_base, seed_base + seeds))
+            probes = collect_probes(sim, range(seed_base, seed_base + seeds), carry_step=carry_step)
+            probe = f"carry@{carry_step}" if probe_for(sim) == "carry" else "reach@0"
         finally:
             sim.close()
         probe_s = time.perf_counter() - t0
@@ -58,7 +76,7 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
             t1 = time.perf_counter()
             res = diagnose(load_policy(checkpoint_family(ckpt), ckpt), probes, alphas)
             res.update(task=task, shift=scene, policy=name, family=checkpoint_family(ckpt), seed_base=seed_base,
-                       alphas=list(alphas), probe_s=probe_s, policy_s=time.perf_counter() - t1)
+                       alphas=list(alphas), probe=probe, probe_s=probe_s, policy_s=time.perf_counter() - t1)
             db.put_diagnostic(keys[name], KIND, res)
             lines.append(summary_line(res))
         return lines
@@ -69,27 +87,31 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
 def summary_line(r: dict) -> str:
     f = r["fits"]["original"]
     cue = "-" if f["cue"] is None else f"{f['cue']['w']:+.2f} [{f['cue']['lo']:+.2f}, {f['cue']['hi']:+.2f}]"
-    return (f"{r['task']}/{r['shift']} {r['policy']}: object {f['object']['w']:+.2f} "
+    label = probe_label(r)
+    frame = f" ({label})" if label.startswith("carry") and label != f"carry@{CARRY_STEP}" else ""
+    return (f"{r['task']}/{r['shift']}{frame} {r['policy']}: object {f['object']['w']:+.2f} "
             f"[{f['object']['lo']:+.2f}, {f['object']['hi']:+.2f}], cue {cue}, "
             f"W1(p, p_masked) {r['divergence_w1']['mean']:.3f}" + (f"  -- {r['flag']}" if r["flag"] else ""))
 
 
 def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shift: str = "cue_broken",
         alphas: tuple[float, ...] = (0.5, 1.0), seed_base: int = 0, workers: int = 1, threads: int = 1,
-        out=print) -> int:
+        carry_step: int = CARRY_STEP, out=print) -> int:
     """Diagnose every task x local policy of the config; returns how many results the store now holds."""
     from orchestrator.config import is_remote, load_config
     from orchestrator.store import ResultStore
+    from workers.reliance import check_carry_step
     from workers.simulators.scenes import SHIFTS
 
     SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
+    check_carry_step(carry_step)
     if seeds < 3:
         raise ValueError(f"--seeds must be >= 3 (the fit needs a spread), got {seeds}")
     cfg = load_config(config_path, scale=scale)
     local = {n: c for n, c in cfg.policies.items() if not is_remote(c)}
     for n in sorted(set(cfg.policies) - set(local)):
         out(f"{n}: a remote policy; the reliance check runs on local checkpoints only (skipped)")
-    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads) for t in cfg.tasks]
+    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads, carry_step) for t in cfg.tasks]
     if workers <= 1:
         results = [_task_job(*j) for j in jobs]
     else:
@@ -129,15 +151,15 @@ def table_rows(results: list[dict]) -> list[list[str]]:
         for cond, fit in r["fits"].items():
             first = cond == "original"
             div = r["divergence_w1"]
-            rows.append([r["task"], r["shift"], r["policy"], str(r["seeds"]), cond, _ci(fit["object"]), _ci(fit["cue"]),
-                         f"{fit['r2']:.2f}",
+            rows.append([r["task"], r["shift"], r["policy"], str(r["seeds"]), probe_label(r), cond,
+                         _ci(fit["object"]), _ci(fit["cue"]), f"{fit['r2']:.2f}",
                          f"{div['mean']:.3f} [{div['lo']:.3f}, {div['hi']:.3f}]" if first else "",
                          (r["flag"] or ("uses object" + (" and cue" if r["uses_cue"] else ""))) if first else ""])
     return rows
 
 
-HEADERS = ["task", "scene", "policy", "seeds", "image / decoding", "object weight [95% CI]", "cue weight [95% CI]",
-           "R²", "W1(p, p_masked) [95% CI]", "verdict"]
+HEADERS = ["task", "scene", "policy", "seeds", "probe frame", "image / decoding", "object weight [95% CI]",
+           "cue weight [95% CI]", "R²", "W1(p, p_masked) [95% CI]", "verdict"]
 
 
 def markdown(results: list[dict]) -> str:
@@ -160,14 +182,14 @@ def csv_text(results: list[dict]) -> str:
 
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["task", "shift", "policy", "family", "seeds", "condition", "object_w", "object_lo", "object_hi",
-                "cue_w", "cue_lo", "cue_hi", "r2", "divergence_w1", "action_change", "flag"])
+    w.writerow(["task", "shift", "policy", "family", "seeds", "probe", "condition", "object_w", "object_lo",
+                "object_hi", "cue_w", "cue_lo", "cue_hi", "r2", "divergence_w1", "action_change", "flag"])
     for r in results:
         for cond, fit in r["fits"].items():
             cue = fit["cue"] or {"w": None, "lo": None, "hi": None}
-            w.writerow([r["task"], r["shift"], r["policy"], r["family"], r["seeds"], cond, fit["object"]["w"],
-                        fit["object"]["lo"], fit["object"]["hi"], cue["w"], cue["lo"], cue["hi"], fit["r2"],
-                        r["divergence_w1"]["mean"], r["action_change"]["mean"], r["flag"] or ""])
+            w.writerow([r["task"], r["shift"], r["policy"], r["family"], r["seeds"], probe_label(r), cond,
+                        fit["object"]["w"], fit["object"]["lo"], fit["object"]["hi"], cue["w"], cue["lo"], cue["hi"],
+                        fit["r2"], r["divergence_w1"]["mean"], r["action_change"]["mean"], r["flag"] or ""])
     return buf.getvalue()
 
 

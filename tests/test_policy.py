@@ -238,6 +238,43 @@ def test_the_diffusion_family_takes_a_vit_encoder(tmp_path):
         replace(SMALL_DIFF, encoder="vit", image_size=40)
 
 
+def test_the_diffusion_denoiser_may_predict_the_clean_chunk(tmp_path):
+    """`pcd train --family diffusion --prediction sample` (#9, attempt 20): the loss compares the
+    denoiser's output with the clean chunk, eps is derived from it (so DDIM, CFG and PCD sample as
+    before), the checkpoint records the choice, and a fine-tune may retarget an epsilon checkpoint.
+    Random weights and a few steps: code paths, not learning."""
+    from dataclasses import replace
+
+    from workers.policies.ar.train import TrainConfig
+    from workers.policies.ar.train import train as train_ar
+    from workers.policies.diffusion.train import train as train_diffusion
+
+    net = DiffusionPolicyNet(replace(SMALL_DIFF, prediction="sample"))
+    ctx, x = torch.randn(3, SMALL_DIFF.width), torch.randn(3, SMALL_DIFF.horizon, 7)
+    t = torch.tensor([0, SMALL_DIFF.train_steps // 2, SMALL_DIFF.train_steps - 1])
+    a = net.alphas_cumprod[t].view(-1, 1, 1)
+    x0 = net._out(x, t, ctx)
+    torch.testing.assert_close((x - (1 - a).sqrt() * net.eps(x, t, ctx)) / a.sqrt(), x0, atol=1e-4, rtol=1e-4)
+    actions = torch.rand(3, SMALL_DIFF.horizon, 7)
+    net._out = lambda noisy, t, ctx: actions  # a denoiser that knows the clean chunk has zero loss
+    assert float(net.loss(ctx, actions, torch.Generator().manual_seed(0))) == 0.0
+    with pytest.raises(ValueError, match="prediction must be epsilon or sample"):
+        replace(SMALL_DIFF, prediction="v")
+
+    demos = synthetic_demos(tmp_path / "demos")
+    base = dict(demos=str(demos), steps=2, batch_size=4, threads=1, log_every=1)
+    train_diffusion(TrainConfig(out=str(tmp_path / "eps"), **base))
+    train_diffusion(TrainConfig(out=str(tmp_path / "x0"), init=str(tmp_path / "eps"), prediction="sample", **base))
+    config = json.loads((tmp_path / "x0" / "config.json").read_text())["config"]
+    assert config["prediction"] == "sample"
+    assert json.loads((tmp_path / "eps" / "config.json").read_text())["config"]["prediction"] == "epsilon"
+    x = load_policy("diffusion", str(tmp_path / "x0")).sample_actions([obs(0), obs(1)], "pick up the red cube",
+                                                                      n=4, seed=0)
+    assert x.shape == (2, 4, 4, 7) and np.all(np.isfinite(x)) and not np.allclose(x[0], x[1])
+    with pytest.raises(ValueError, match="diffusion family choice"):
+        train_ar(TrainConfig(out=str(tmp_path / "ar"), prediction="sample", **base))
+
+
 @pytest.mark.parametrize("steps", [1, 2, 3, 12])
 def test_fit_runs_any_number_of_steps(steps):
     """Very short runs (OneCycleLR divides by zero on 2 steps) train at a constant rate; the loss of a

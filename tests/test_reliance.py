@@ -73,6 +73,23 @@ def test_diagnose_a_toy_sample_policy_end_to_end():
     assert r["divergence_w1"]["mean"] > 0.1
 
 
+def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key():
+    """`--carry-step`: frames outside the expert's carry are refused by name; the default frame keeps
+    the keys of results stored before the frame was a choice; pick_cube (reach at step 0) never varies."""
+    from orchestrator.reliance import probe_label, result_key
+    from workers.reliance import check_carry_step
+
+    for bad in (26, 37):
+        with pytest.raises(ValueError, match="carry phase, 27-36; got"):
+            check_carry_step(bad)
+    old = "object_reliance|move_near|cue_broken|p|abc|0+100|0.5,1"
+    assert result_key("move_near", "cue_broken", "p", "abc", 100, 0, (0.5, 1.0)) == old
+    assert result_key("move_near", "cue_broken", "p", "abc", 100, 0, (0.5, 1.0), 30) == old + "|carry30"
+    assert result_key("pick_cube", "train", "p", "abc", 100, 0, (1.0,), 30).endswith("|1")
+    assert probe_label({"task": "move_near"}) == "carry@27" and probe_label({"task": "pick_cube"}) == "reach@0"
+    assert probe_label({"task": "move_near", "probe": "carry@30"}) == "carry@30"
+
+
 @pytest.mark.sim
 def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
     from dashboards.app import Dashboard
@@ -89,10 +106,11 @@ def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
     assert main(["reliance", str(cfg), "--seeds", "4", "--alphas", "1.0"]) == 0  # resumes: nothing to redo
     checks = Dashboard(store).reliance()
     assert {r[0] for r in checks["rows"]} == {"pick_cube", "move_near"}
-    assert {r[4] for r in checks["rows"]} == {"original", "masked", "pcd_1"}
-    by_task = {r[0]: r for r in checks["rows"] if r[4] == "original"}
-    assert by_task["pick_cube"][1] == "train" and by_task["pick_cube"][6] == "-"  # no cue on pick_cube
-    assert by_task["move_near"][1] == "cue_broken" and by_task["move_near"][6] != "-"
+    assert {r[5] for r in checks["rows"]} == {"original", "masked", "pcd_1"}
+    by_task = {r[0]: r for r in checks["rows"] if r[5] == "original"}
+    assert by_task["pick_cube"][1] == "train" and by_task["pick_cube"][7] == "-"  # no cue on pick_cube
+    assert by_task["move_near"][1] == "cue_broken" and by_task["move_near"][7] != "-"
+    assert (by_task["pick_cube"][4], by_task["move_near"][4]) == ("reach@0", "carry@27")
     written = write_report(store, tmp_path / "report")
     text = (tmp_path / "report" / "object_reliance.md").read_text()
     assert "Object reliance" in text and "move_near" in text
@@ -104,6 +122,6 @@ def test_report_tables_the_fixture_checks_and_keeps_html_as_text(tmp_path):
 
     checks = reliance_checks()
     rows = table_rows(checks)
-    assert len(rows) == 6 and rows[3][9] == FLAG and rows[3][2] == EVIL_POLICY
-    assert rows[0][9] == "uses object and cue"
+    assert len(rows) == 6 and rows[3][10] == FLAG and rows[3][2] == EVIL_POLICY
+    assert rows[0][10] == "uses object and cue" and rows[0][4] == "carry@27"
     assert "| move_near" in markdown(checks)

@@ -18,6 +18,14 @@ with PCD at each alpha. Two probes, chosen by the task:
 Each direction is written as the expert's xy action toward that goal (same gain and clipping), so a
 policy that follows the object perfectly has object weight 1 and cue weight 0.
 
+The carry probe's frame is a choice (``carry_step``, 27 to 36; `pcd reliance --carry-step`). The
+default, 27, is the carry's first decision, and every stored result of RESULTS.md before its attempt
+20 used it; but there the expert's action is often saturated (on attempt 11's scenes, measured over 60
+seeds: the y direction clipped to 1 in every seed, x in 55%), so the fit sees the object mostly
+through x. Three steps into the carry (30) neither is clipped in more than 7% of the seeds, and the
+expert is still 5+ cm from the target. Later frames lie so close to the target that the object
+direction hardly varies (std < 0.03 at 33), and its weight is not identified.
+
 **Fit.** Ordinary least squares, pooled over x and y with one intercept per axis:
 ``a_d = w_object * o_d + w_cue * c_d + b_d``. 95% intervals: percentile bootstrap over seeds
 (both axes of a seed resampled together). A policy whose object weight interval on the original
@@ -42,6 +50,7 @@ from workers.simulators.base import Observation
 
 EXPERT_GAIN = 15.0  # the scripted experts' xy action per metre to the goal (clip to [-1, 1]): 1.5 / 10 cm
 CARRY_STEP = 27  # tabletop expert: the object is grasped and lifted; the carry toward the target starts
+CARRY_STEPS = range(27, 37)  # the expert's carry phase (tabletop_tasks.waypoint_expert): valid probe frames
 FLAG = "PCD cannot help: object unused"
 
 
@@ -63,14 +72,21 @@ def _toward(goal_xy, tcp_xy) -> np.ndarray:
 PROBES: Registry = Registry("reliance probe")
 
 
+def check_carry_step(step: int) -> int:
+    if step not in CARRY_STEPS:
+        raise ValueError(f"the carry probe's frame must lie in the expert's carry phase, "
+                         f"{CARRY_STEPS.start}-{CARRY_STEPS.stop - 1}; got {step}")
+    return int(step)
+
+
 @PROBES.register("carry")
-def carry_probe(sim, seed: int, masker) -> ProbeFrame:
+def carry_probe(sim, seed: int, masker, carry_step: int = CARRY_STEP) -> ProbeFrame:
     from workers.simulators.tasks.tabletop_tasks import place_point
 
     obs = sim.reset(seed)
     masker.reset(obs, sim.instruction, sim.task_objects)
     expert = sim.expert()
-    for t in range(CARRY_STEP):
+    for t in range(check_carry_step(carry_step)):
         masker.mask(obs)  # trackers other than ground truth need every frame
         obs, _, _ = sim.step(expert(obs, t))
     res = masker.mask(obs)
@@ -85,7 +101,7 @@ def carry_probe(sim, seed: int, masker) -> ProbeFrame:
 
 
 @PROBES.register("reach")
-def reach_probe(sim, seed: int, masker) -> ProbeFrame:
+def reach_probe(sim, seed: int, masker, carry_step: int = CARRY_STEP) -> ProbeFrame:  # step 0; no carry
     obs = sim.reset(seed)
     masker.reset(obs, sim.instruction, sim.task_objects)
     res = masker.mask(obs)
@@ -100,13 +116,15 @@ def probe_for(sim) -> str:
     return "carry" if hasattr(sim.unwrapped, "marker") else "reach"
 
 
-def collect_probes(sim, seeds, masker=None, probe: str | None = None) -> list[ProbeFrame]:
-    """One probe frame per seed; shared by every policy diagnosed on the same scenes (paired)."""
+def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step: int = CARRY_STEP) -> list[ProbeFrame]:
+    """One probe frame per seed; shared by every policy diagnosed on the same scenes (paired).
+    ``carry_step``: the carry probe's frame (see the module docstring); the reach probe ignores it."""
     from workers.maskers import Track2Mask
 
     fn = PROBES.get(probe or probe_for(sim))
+    check_carry_step(carry_step)
     masker = masker or Track2Mask()
-    return [fn(sim, int(s), masker) for s in seeds]
+    return [fn(sim, int(s), masker, carry_step) for s in seeds]
 
 
 # -- decisions --------------------------------------------------------------------------------------

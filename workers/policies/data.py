@@ -78,17 +78,27 @@ def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None)
     the objects is how #9's attempt 8 moves it onto scenes where the cue matters."""
     from workers.policies.base import load_net
 
+    fields = {f.name for f in dataclasses.fields(config_cls)}
     encoder = getattr(cfg, "encoder", None)
-    if encoder and "encoder" not in {f.name for f in dataclasses.fields(config_cls)}:
+    if encoder and "encoder" not in fields:
         raise ValueError(f"the {family} family has one image encoder; an encoder choice ({encoder!r}) is for "
                          "the diffusion family")
+    prediction = getattr(cfg, "prediction", None)
+    if prediction and "prediction" not in fields:
+        raise ValueError(f"a denoiser target ({prediction!r}) is a diffusion family choice, not the {family} family's")
     if not cfg.init:
-        return net_cls(model_cfg or config_cls(**shape_of(data, cfg), **({"encoder": encoder} if encoder else {})))
+        chosen = {k: v for k, v in (("encoder", encoder), ("prediction", prediction)) if v}
+        return net_cls(model_cfg or config_cls(**shape_of(data, cfg), **chosen))
     if model_cfg is not None:
         raise ValueError("give either a model config or a checkpoint to start from (init), not both")
     if encoder:
         raise ValueError(f"a fine-tune keeps its checkpoint's encoder; drop the encoder choice ({encoder!r}) or init")
     net = load_net(cfg.init, family, config_cls, net_cls)
+    if prediction and prediction != net.cfg.prediction:
+        # the same weights, the denoiser retrained toward the other target (#9, attempt 20)
+        state = net.state_dict()
+        net = net_cls(dataclasses.replace(net.cfg, prediction=prediction))
+        net.load_state_dict(state, strict=True)
     want = shape_of(data, cfg)  # the configs keep cameras as a tuple, as shape_of does
     wrong = {k: (getattr(net.cfg, k), v) for k, v in want.items() if getattr(net.cfg, k) != v}
     if wrong:

@@ -156,6 +156,8 @@ for _name, _scene in {
     "beacon_cue_broken": replace(TRAIN, marker_scale=2.0, cue_correct=0.0),
     "wide_occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0, spatial="wide"),
     "mostly_occluded": replace(TRAIN, target_hidden=0.8, marker_scale=2.0),
+    "occluded_cue_broken": replace(TRAIN, target_hidden=0.5, marker_scale=2.0, cue_correct=0.0),
+    "hidden_cue_broken": replace(TRAIN, target_hidden=1.0, marker_scale=2.0, cue_correct=0.0),
     "wide_beacon": replace(TRAIN, marker_scale=2.0, spatial="wide"),
     "wide_beacon_cue_broken": replace(TRAIN, marker_scale=2.0, spatial="wide", cue_correct=0.0),
 }.items():

@@ -34,6 +34,7 @@ class TrainConfig:
     cameras: tuple[str, ...] = ("base_camera",)  # several = a multi-view policy (demos must have the views)
     init: str | None = None  # a checkpoint of the same family to fine-tune (None: fresh weights)
     encoder: str | None = None  # the diffusion family's image encoder, cnn | vit (None: the config's default)
+    prediction: str | None = None  # the diffusion family's denoiser target, epsilon | sample (None: default / init's)
 
 
 def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:

@@ -6,6 +6,8 @@ from dataclasses import asdict, dataclass
 
 from workers.policies.cameras import check_cameras
 
+PREDICTIONS = ("epsilon", "sample")
+
 
 @dataclass(frozen=True)
 class DiffusionPolicyConfig:
@@ -13,7 +15,12 @@ class DiffusionPolicyConfig:
     in ``sample_steps`` steps. Raise ``sample_steps`` for smoother samples, lower it for speed.
     ``encoder``: ``cnn`` (the spatial-softmax CNN, ``channels`` / ``keypoints``) or ``vit`` (a SigLIP
     tower of ``vision_layers`` layers, ``vision_hidden`` wide, ``patch_size`` patches, ``heads`` heads;
-    Octo's design is a transformer backbone under a diffusion head)."""
+    Octo's design is a transformer backbone under a diffusion head).
+    ``prediction``: what the denoiser outputs and the loss compares, ``epsilon`` (the noise, DDPM's and
+    Octo's choice) or ``sample`` (the clean action chunk, Diffusion Policy's other option). Written as
+    an error on the clean chunk, the epsilon loss weighs each noise level by its signal-to-noise ratio,
+    which is near 0 at the high noise levels where the sample's coarse shape (e.g. which way to carry)
+    is decided; the sample loss weighs every level alike (#9, attempt 20)."""
 
     image_size: int = 128
     horizon: int = 4
@@ -32,14 +39,17 @@ class DiffusionPolicyConfig:
     width: int = 256
     train_steps: int = 100
     sample_steps: int = 10
+    prediction: str = "epsilon"  # epsilon | sample (see above)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cameras", check_cameras(self.cameras))
         for name, value in asdict(self).items():
-            if name not in ("cameras", "encoder") and value <= 0:
+            if name not in ("cameras", "encoder", "prediction") and value <= 0:
                 raise ValueError(f"DiffusionPolicyConfig.{name} must be > 0, got {value!r}")
         if self.encoder not in ("cnn", "vit"):
             raise ValueError(f"DiffusionPolicyConfig.encoder must be cnn or vit, got {self.encoder!r}")
+        if self.prediction not in PREDICTIONS:
+            raise ValueError(f"DiffusionPolicyConfig.prediction must be epsilon or sample, got {self.prediction!r}")
         if self.encoder == "vit" and self.image_size % self.patch_size:
             raise ValueError(f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}")
         if self.sample_steps > self.train_steps:

@@ -47,11 +47,19 @@ class DiffusionPolicyNet(nn.Module):
     def encode(self, images, proprio, words) -> torch.Tensor:
         return encode_obs(self, images, proprio, words)
 
-    def eps(self, x: torch.Tensor, t: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
-        """Predicted noise for noisy chunks x [B, H, D] at integer levels t [B]."""
+    def _out(self, x: torch.Tensor, t: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
         b = x.shape[0]
         h = torch.cat([x.reshape(b, -1), context, timestep_embedding(t, 64)], dim=1)
         return self.denoiser(h).view_as(x)
+
+    def eps(self, x: torch.Tensor, t: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        """Predicted noise for noisy chunks x [B, H, D] at integer levels t [B] (from the predicted
+        clean chunk where the denoiser outputs that: ``prediction="sample"``)."""
+        out = self._out(x, t, context)
+        if self.cfg.prediction == "epsilon":
+            return out
+        a = self.alphas_cumprod[t].view(-1, 1, 1)
+        return (x - a.sqrt() * out) / (1 - a).sqrt()
 
     def loss(self, context: torch.Tensor, actions: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
         b = actions.shape[0]
@@ -59,7 +67,8 @@ class DiffusionPolicyNet(nn.Module):
         noise = torch.randn(actions.shape, generator=gen)
         a = self.alphas_cumprod[t].view(b, 1, 1)
         noisy = a.sqrt() * actions + (1 - a).sqrt() * noise
-        return ((self.eps(noisy, t, context) - noise) ** 2).mean()
+        target = noise if self.cfg.prediction == "epsilon" else actions
+        return ((self._out(noisy, t, context) - target) ** 2).mean()
 
     def sample(self, context: torch.Tensor, noise: torch.Tensor, context_uncond: torch.Tensor | None = None,
                guidance: float = 1.0, guidance_start: int = 0) -> torch.Tensor:
