@@ -66,7 +66,7 @@ def _cmd_reliance(args) -> int:
 
     alphas = tuple(float(a) for a in args.alphas.split(",") if a.strip())
     n = run(args.config, args.scale, args.seeds, args.shift, alphas, args.seed_base, args.workers, args.threads,
-            args.carry_step)
+            args.carry_step, args.control)
     print(f"{n} object-reliance results in the store (`pcd report` / `pcd dashboard` show them)")
     return 0
 
@@ -183,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--carry-step", type=int, default=27,
                    help="tabletop tasks: the carry frame probed, 27-36 (default 27, the carry's first; "
                         "30: three steps in, where the expert's action is rarely clipped; workers/reliance.py)")
+    s.add_argument("--control", choices=("none", "tcp"), default="none",
+                   help="tcp: hold the gripper's xy fixed in the fit (both directions are written from it)")
     s.set_defaults(func=_cmd_reliance)
 
     s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")

@@ -19,22 +19,24 @@ KIND = "object_reliance"
 
 
 def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_base: int, alphas,
-               carry_step: int = CARRY_STEP) -> str:
-    """The default carry frame (27) adds nothing to the key, so results stored before the frame was a
-    choice keep theirs; tasks probed at step 0 (pick_cube: reach) never add it."""
+               carry_step: int = CARRY_STEP, control: str = "none") -> str:
+    """The defaults (carry frame 27, no control) add nothing to the key, so results stored before they
+    were choices keep theirs; tasks probed at step 0 (pick_cube: reach) never add the frame."""
     from orchestrator.config import KNOWN_TASKS
 
     frame = f"|carry{carry_step}" if KNOWN_TASKS[task] and carry_step != CARRY_STEP else ""
-    return f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas) + frame
+    extra = "" if control == "none" else f"|{control}"
+    return (f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas)
+            + frame + extra)
 
 
 def probe_label(r: dict) -> str:
-    """``carry@27``, ``reach@0``: which probe and frame a stored result used (older results: the default)."""
-    if "probe" in r:
-        return r["probe"]
+    """``carry@27``, ``reach@0``, ``carry@30 +tcp``: the probe, its frame and the fit's control (older
+    results: the defaults)."""
     from orchestrator.config import KNOWN_TASKS
 
-    return f"carry@{CARRY_STEP}" if KNOWN_TASKS.get(r["task"], True) else "reach@0"
+    label = r.get("probe") or (f"carry@{CARRY_STEP}" if KNOWN_TASKS.get(r["task"], True) else "reach@0")
+    return label + ("" if r.get("control", "none") == "none" else f" +{r['control']}")
 
 
 def scene_for(task: str, shift: str) -> str:
@@ -45,7 +47,8 @@ def scene_for(task: str, shift: str) -> str:
 
 
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,
-              alphas: tuple[float, ...], threads: int, carry_step: int = CARRY_STEP) -> list[str]:
+              alphas: tuple[float, ...], threads: int, carry_step: int = CARRY_STEP,
+              control: str = "none") -> list[str]:
     from orchestrator.grid import weights_sha
     from orchestrator.store import ResultStore
     from workers.policies import checkpoint_family, load_policy
@@ -56,7 +59,7 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
     ensure_render_env()
     set_threads(threads)
     scene = scene_for(task, shift)
-    keys = {name: result_key(task, scene, name, weights_sha(ckpt), seeds, seed_base, alphas, carry_step)
+    keys = {name: result_key(task, scene, name, weights_sha(ckpt), seeds, seed_base, alphas, carry_step, control)
             for name, ckpt in policies.items()}
     db = ResultStore(store)
     try:
@@ -74,9 +77,10 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
         lines = []
         for name, ckpt in todo.items():
             t1 = time.perf_counter()
-            res = diagnose(load_policy(checkpoint_family(ckpt), ckpt), probes, alphas)
+            res = diagnose(load_policy(checkpoint_family(ckpt), ckpt), probes, alphas, control=control)
             res.update(task=task, shift=scene, policy=name, family=checkpoint_family(ckpt), seed_base=seed_base,
-                       alphas=list(alphas), probe=probe, probe_s=probe_s, policy_s=time.perf_counter() - t1)
+                       alphas=list(alphas), probe=probe, control=control, probe_s=probe_s,
+                       policy_s=time.perf_counter() - t1)
             db.put_diagnostic(keys[name], KIND, res)
             lines.append(summary_line(res))
         return lines
@@ -88,7 +92,7 @@ def summary_line(r: dict) -> str:
     f = r["fits"]["original"]
     cue = "-" if f["cue"] is None else f"{f['cue']['w']:+.2f} [{f['cue']['lo']:+.2f}, {f['cue']['hi']:+.2f}]"
     label = probe_label(r)
-    frame = f" ({label})" if label.startswith("carry") and label != f"carry@{CARRY_STEP}" else ""
+    frame = "" if label in (f"carry@{CARRY_STEP}", "reach@0") else f" ({label})"
     return (f"{r['task']}/{r['shift']}{frame} {r['policy']}: object {f['object']['w']:+.2f} "
             f"[{f['object']['lo']:+.2f}, {f['object']['hi']:+.2f}], cue {cue}, "
             f"W1(p, p_masked) {r['divergence_w1']['mean']:.3f}" + (f"  -- {r['flag']}" if r["flag"] else ""))
@@ -96,22 +100,25 @@ def summary_line(r: dict) -> str:
 
 def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shift: str = "cue_broken",
         alphas: tuple[float, ...] = (0.5, 1.0), seed_base: int = 0, workers: int = 1, threads: int = 1,
-        carry_step: int = CARRY_STEP, out=print) -> int:
+        carry_step: int = CARRY_STEP, control: str = "none", out=print) -> int:
     """Diagnose every task x local policy of the config; returns how many results the store now holds."""
     from orchestrator.config import is_remote, load_config
     from orchestrator.store import ResultStore
-    from workers.reliance import check_carry_step
+    from workers.reliance import CONTROLS, check_carry_step
     from workers.simulators.scenes import SHIFTS
 
     SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
     check_carry_step(carry_step)
+    if control not in CONTROLS:
+        raise ValueError(f"--control must be one of {', '.join(CONTROLS)}, got {control!r}")
     if seeds < 3:
         raise ValueError(f"--seeds must be >= 3 (the fit needs a spread), got {seeds}")
     cfg = load_config(config_path, scale=scale)
     local = {n: c for n, c in cfg.policies.items() if not is_remote(c)}
     for n in sorted(set(cfg.policies) - set(local)):
         out(f"{n}: a remote policy; the reliance check runs on local checkpoints only (skipped)")
-    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads, carry_step) for t in cfg.tasks]
+    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads, carry_step, control)
+            for t in cfg.tasks]
     if workers <= 1:
         results = [_task_job(*j) for j in jobs]
     else:

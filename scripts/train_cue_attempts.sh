@@ -156,20 +156,14 @@ if [ "${MOSTLY_OCCLUDED:-0}" = 1 ]; then
   pcd record --task move_near --shift mostly_occluded --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
   REPLAY=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200 finetune mostly_occluded diffusion:diffusion_multitask
 fi
-# attempt 20: the denoiser's target. After attempts 3-19 no diffusion policy follows the beacon, not even
-# on scenes whose target is hidden (where the beacon is the only evidence: `--shift hidden_cue_broken`),
-# while the flow family does. Written as an error on the clean chunk, the epsilon loss weighs each noise
-# level by its signal-to-noise ratio, near 0 where the carry direction is decided; `--prediction sample`
-# weighs every level alike. On attempt 11's data: the shipped policy fine-tuned toward the clean chunk
-# (6,000 steps, as attempt 13's 3,000 + 6,000 epsilon steps would not fit the session), and the same
-# from fresh weights (4,000 steps, attempt 12's recipe). Run as ATTEMPTS= SAMPLE=1; the two side by side.
+# attempt 20: the denoiser's target. After attempts 3-19 no diffusion policy followed the beacon at the
+# carry's first frame, while the flow family did. Written as an error on the clean chunk, the epsilon loss
+# weighs each noise level by its signal-to-noise ratio, near 0 where the carry direction is decided;
+# `--prediction sample` weighs every level alike. Attempt 12's run (attempt 11's data, fresh weights,
+# 4,000 steps) with only the target changed, so the two differ in that alone. Run as ATTEMPTS= SAMPLE=1.
 if [ "${SAMPLE:-0}" = 1 ]; then
-  OCC=.cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded
-  [ -f checkpoints/diffusion_multitask_occluded_x0/model.safetensors ] ||
-    pcd train --family diffusion --init checkpoints/diffusion_multitask --prediction sample --demos "$OCC" \
-      --out checkpoints/diffusion_multitask_occluded_x0 --steps 6000 --lr 5e-4 --seed 0 --threads "${THREADS:-1}" &
   [ -f checkpoints/diffusion_occluded_x0/model.safetensors ] ||
-    pcd train --family diffusion --prediction sample --demos "$OCC" \
-      --out checkpoints/diffusion_occluded_x0 --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}" &
-  wait
+    pcd train --family diffusion --prediction sample \
+      --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
+      --out checkpoints/diffusion_occluded_x0 --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}"
 fi

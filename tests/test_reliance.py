@@ -73,6 +73,25 @@ def test_diagnose_a_toy_sample_policy_end_to_end():
     assert r["divergence_w1"]["mean"] > 0.1
 
 
+def test_the_gripper_control_removes_the_weight_a_proprio_only_policy_gets_on_both_directions():
+    """Both directions are written from the gripper's position; a policy that acts on its gripper's
+    position alone gets weight on both in the plain fit (the confound), none with ``nuisance`` (the
+    gripper xy, `--control tcp`), and one that follows the object keeps weight 1 either way."""
+    rng = np.random.default_rng(0)
+    n = 200
+    tcp = rng.uniform(-0.1, 0.1, (n, 2))
+    obj = 5 * (rng.uniform(-0.1, 0.1, (n, 2)) - tcp)
+    cue = 5 * (rng.uniform(-0.1, 0.1, (n, 2)) - tcp)
+    proprio_only = -5 * tcp + 0.01 * rng.normal(size=(n, 2))
+    plain = fit_reliance(proprio_only, obj, cue, n_boot=300)
+    assert plain["object"]["lo"] > 0.2 and plain["cue"]["lo"] > 0.2
+    held = fit_reliance(proprio_only, obj, cue, n_boot=300, nuisance=tcp)
+    for k in ("object", "cue"):
+        assert held[k]["lo"] < 0 < held[k]["hi"] and abs(held[k]["w"]) < 0.05, held[k]
+    follows = fit_reliance(obj + 0.01 * rng.normal(size=(n, 2)), obj, cue, n_boot=300, nuisance=tcp)
+    assert abs(follows["object"]["w"] - 1) < 0.02 and abs(follows["cue"]["w"]) < 0.02
+
+
 def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key():
     """`--carry-step`: frames outside the expert's carry are refused by name; the default frame keeps
     the keys of results stored before the frame was a choice; pick_cube (reach at step 0) never varies."""
@@ -88,6 +107,8 @@ def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key(
     assert result_key("pick_cube", "train", "p", "abc", 100, 0, (1.0,), 30).endswith("|1")
     assert probe_label({"task": "move_near"}) == "carry@27" and probe_label({"task": "pick_cube"}) == "reach@0"
     assert probe_label({"task": "move_near", "probe": "carry@30"}) == "carry@30"
+    assert probe_label({"task": "move_near", "probe": "carry@30", "control": "tcp"}) == "carry@30 +tcp"
+    assert result_key("move_near", "s", "p", "abc", 100, 0, (1.0,), 30, "tcp").endswith("|1|carry30|tcp")
 
 
 @pytest.mark.sim

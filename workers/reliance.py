@@ -23,11 +23,15 @@ default, 27, is the carry's first decision, and every stored result of RESULTS.m
 20 used it; but there the expert's action is often saturated (on attempt 11's scenes, measured over 60
 seeds: the y direction clipped to 1 in every seed, x in 55%), so the fit sees the object mostly
 through x. Three steps into the carry (30) neither is clipped in more than 7% of the seeds, and the
-expert is still 5+ cm from the target. Later frames lie so close to the target that the object
-direction hardly varies (std < 0.03 at 33), and its weight is not identified.
+gripper is still about 4 cm from the place point on average. Later frames lie so close to it that the
+object direction hardly varies (std < 0.03 at 33), and its weight is not identified.
 
 **Fit.** Ordinary least squares, pooled over x and y with one intercept per axis:
-``a_d = w_object * o_d + w_cue * c_d + b_d``. 95% intervals: percentile bootstrap over seeds
+``a_d = w_object * o_d + w_cue * c_d + b_d``; with ``control="tcp"`` (`pcd reliance --control tcp`)
+also ``+ g_d . tcp_xy``, a slope per axis on the gripper's position. Both directions are written from
+the gripper's position, so they share its variation: a policy that acts only on where its gripper is
+(proprioception plus the layout prior) gets weight on both without the control; with it, a weight
+counts only what the policy does with where the object (or the cue) is. 95% intervals: percentile bootstrap over seeds
 (both axes of a seed resampled together). A policy whose object weight interval on the original
 image reaches 0 is flagged ``PCD cannot help: object unused``.
 
@@ -165,30 +169,38 @@ def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.nd
 
 
 # -- the fit ----------------------------------------------------------------------------------------
-def _design(obj: np.ndarray, cue: np.ndarray | None) -> np.ndarray:
+def _design(obj: np.ndarray, cue: np.ndarray | None, nuisance: np.ndarray | None = None) -> np.ndarray:
     n = len(obj)
     cols = [obj.T.reshape(-1)]  # x of every seed, then y of every seed
     if cue is not None:
         cols.append(cue.T.reshape(-1))
     cols += [np.r_[np.ones(n), np.zeros(n)], np.r_[np.zeros(n), np.ones(n)]]
+    if nuisance is not None:  # each axis its own slope on every nuisance column
+        zeros = np.zeros(n)
+        for k in range(nuisance.shape[1]):
+            cols += [np.r_[nuisance[:, k], zeros], np.r_[zeros, nuisance[:, k]]]
     return np.stack(cols, axis=1)
 
 
-def _ols(actions, obj, cue) -> np.ndarray:
-    coef, *_ = np.linalg.lstsq(_design(obj, cue), actions.T.reshape(-1), rcond=None)
+def _ols(actions, obj, cue, nuisance=None) -> np.ndarray:
+    coef, *_ = np.linalg.lstsq(_design(obj, cue, nuisance), actions.T.reshape(-1), rcond=None)
     return coef
 
 
 def fit_reliance(actions: np.ndarray, obj: np.ndarray, cue: np.ndarray | None, n_boot: int = 2000,
-                 seed: int = 0) -> dict:
-    """Weights on the object (and cue) directions with percentile-bootstrap 95% intervals over seeds."""
+                 seed: int = 0, nuisance: np.ndarray | None = None) -> dict:
+    """Weights on the object (and cue) directions with percentile-bootstrap 95% intervals over seeds.
+    ``nuisance`` [seeds, k]: covariates held fixed (each axis gets its own slope on each), e.g. the
+    gripper's xy: both directions are written from the gripper's position, so a policy that acts on
+    where its gripper is (proprioception and a layout prior) would otherwise get weight on both."""
     actions, obj = np.asarray(actions, float), np.asarray(obj, float)
     cue = None if cue is None else np.asarray(cue, float)
+    nuisance = None if nuisance is None else np.asarray(nuisance, float)
     n = len(actions)
     if n < 3:
         raise ValueError(f"the reliance fit needs at least 3 seeds, got {n}")
-    coef = _ols(actions, obj, cue)
-    pred = _design(obj, cue) @ coef
+    coef = _ols(actions, obj, cue, nuisance)
+    pred = _design(obj, cue, nuisance) @ coef
     y = actions.T.reshape(-1)
     ss = float(((y - y.mean()) ** 2).sum())
     r2 = 1.0 - float(((y - pred) ** 2).sum()) / ss if ss > 0 else float("nan")
@@ -196,7 +208,8 @@ def fit_reliance(actions: np.ndarray, obj: np.ndarray, cue: np.ndarray | None, n
     boots = []
     for _ in range(n_boot):
         idx = rng.integers(0, n, n)
-        boots.append(_ols(actions[idx], obj[idx], None if cue is None else cue[idx]))
+        boots.append(_ols(actions[idx], obj[idx], None if cue is None else cue[idx],
+                          None if nuisance is None else nuisance[idx]))
     lo, hi = np.percentile(np.array(boots), [2.5, 97.5], axis=0)
     names = ["object"] + (["cue"] if cue is not None else [])
     out = {k: {"w": float(coef[i]), "lo": float(lo[i]), "hi": float(hi[i])} for i, k in enumerate(names)}
@@ -211,19 +224,26 @@ def _mean_ci(values: np.ndarray, n_boot: int = 2000, seed: int = 0) -> dict:
     return {"mean": float(values.mean()), "lo": float(lo), "hi": float(hi)}
 
 
-def diagnose(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0), n_boot: int = 2000) -> dict:
+CONTROLS = ("none", "tcp")  # tcp: hold the gripper's xy (proprio[:2]) fixed in the fit
+
+
+def diagnose(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0), n_boot: int = 2000,
+             control: str = "none") -> dict:
     """The diagnostic for one policy on one set of probe frames (see the module docstring)."""
+    if control not in CONTROLS:
+        raise ValueError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
     obj = np.array([f.object_dir for f in probes])
     cue = np.array([f.cue_dir for f in probes]) if probes[0].cue_dir is not None else None
+    nuisance = np.array([f.obs.proprio[:2] for f in probes], dtype=float) if control == "tcp" else None
     return summarize(probe_actions(policy, probes, alphas), obj, cue, divergence(policy, probes), n_boot,
-                     mask_ok=float(np.mean([f.mask_ok for f in probes])))
+                     mask_ok=float(np.mean([f.mask_ok for f in probes])), nuisance=nuisance)
 
 
 def summarize(actions: dict[str, np.ndarray], obj: np.ndarray, cue: np.ndarray | None, div: np.ndarray,
-              n_boot: int = 2000, mask_ok: float = 1.0) -> dict:
+              n_boot: int = 2000, mask_ok: float = 1.0, nuisance: np.ndarray | None = None) -> dict:
     """Fits per condition, the divergence, the verdict. ``actions``: condition -> [seeds, 2], with
     ``original`` and ``masked`` among them."""
-    fits = {k: fit_reliance(a, obj, cue, n_boot) for k, a in actions.items()}
+    fits = {k: fit_reliance(a, obj, cue, n_boot, nuisance=nuisance) for k, a in actions.items()}
     change = np.abs(actions["original"] - actions["masked"]).mean(axis=1)
     uses_object = fits["original"]["object"]["lo"] > 0
     uses_cue = bool(fits["original"]["cue"]["lo"] > 0) if cue is not None else None
