@@ -141,6 +141,47 @@ def _cmd_render_shifts(args) -> int:
     return 0
 
 
+def _add_reliance(sub) -> None:
+    s = sub.add_parser("reliance", help="pre-study check: does each policy use the object, the cue, both? (resumable)")
+    s.add_argument("config")
+    s.add_argument("--scale", help="one of the config's scales (its tasks, policies and store)")
+    s.add_argument("--seeds", type=int, default=100, help="seeded probe scenes per task (default 100)")
+    s.add_argument("--seed-base", type=int, default=0)
+    s.add_argument("--shift", default="cue_broken",
+                   help="scene (default cue_broken: object and cue directions independent)")
+    s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
+    s.add_argument("--workers", type=int, default=1, help="tasks diagnosed in parallel processes")
+    s.add_argument("--threads", type=int, default=1, help="torch threads per process")
+    s.add_argument("--carry-step", type=int, default=27,
+                   help="tabletop tasks: the carry frame probed, 27-36 (default 27, the carry's first; "
+                        "30: three steps in, where the expert's action is rarely clipped; workers/reliance.py)")
+    s.add_argument("--control", choices=("none", "tcp"), default="none",
+                   help="tcp: hold the gripper's xy fixed in the fit (both directions are written from it)")
+    s.set_defaults(func=_cmd_reliance)
+
+
+def _add_train(sub) -> None:
+    s = sub.add_parser("train", help="train a policy on recorded demonstrations")
+    s.add_argument("--family", default="ar")
+    s.add_argument("--demos", default=".cache/demos/pick_cube",
+                   help="demo folder(s), comma-separated for a multi-task policy")
+    s.add_argument("--out", help="default: checkpoints/<family>_pick_cube")
+    s.add_argument("--steps", type=int, default=4000)
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--threads", type=int, default=2)
+    s.add_argument("--batch-size", type=int, default=64)
+    s.add_argument("--cameras", default="base_camera",
+                   help="views the policy sees, comma-separated (base_camera,hand_camera: multi-view)")
+    s.add_argument("--init", help="fine-tune this checkpoint (same family; its config) instead of fresh weights")
+    s.add_argument("--lr", type=float, help="peak learning rate of the one-cycle schedule (default 1e-3)")
+    s.add_argument("--encoder", choices=("cnn", "vit"),
+                   help="the diffusion family's image encoder: the spatial-softmax CNN (default) or a SigLIP ViT")
+    s.add_argument("--prediction", choices=("epsilon", "sample"),
+                   help="the diffusion family's denoiser target: the noise (default) or the clean action chunk; "
+                        "with --init, the checkpoint's weights retrained toward it")
+    s.set_defaults(func=_cmd_train)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pcd", description="Evaluate robot policies with Policy Contrastive Decoding.")
     sub = p.add_subparsers(dest="command", required=True)
@@ -170,22 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--threads", type=int, default=2)
     s.set_defaults(func=_cmd_saliency)
 
-    s = sub.add_parser("reliance", help="pre-study check: does each policy use the object, the cue, both? (resumable)")
-    s.add_argument("config")
-    s.add_argument("--scale", help="one of the config's scales (its tasks, policies and store)")
-    s.add_argument("--seeds", type=int, default=100, help="seeded probe scenes per task (default 100)")
-    s.add_argument("--seed-base", type=int, default=0)
-    s.add_argument("--shift", default="cue_broken",
-                   help="scene (default cue_broken: object and cue directions independent)")
-    s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
-    s.add_argument("--workers", type=int, default=1, help="tasks diagnosed in parallel processes")
-    s.add_argument("--threads", type=int, default=1, help="torch threads per process")
-    s.add_argument("--carry-step", type=int, default=27,
-                   help="tabletop tasks: the carry frame probed, 27-36 (default 27, the carry's first; "
-                        "30: three steps in, where the expert's action is rarely clipped; workers/reliance.py)")
-    s.add_argument("--control", choices=("none", "tcp"), default="none",
-                   help="tcp: hold the gripper's xy fixed in the fit (both directions are written from it)")
-    s.set_defaults(func=_cmd_reliance)
+    _add_reliance(sub)
 
     s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")
     s.add_argument("store")
@@ -202,25 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--noise", type=float, default=0.1)
     s.set_defaults(func=_cmd_record)
 
-    s = sub.add_parser("train", help="train a policy on recorded demonstrations")
-    s.add_argument("--family", default="ar")
-    s.add_argument("--demos", default=".cache/demos/pick_cube",
-                   help="demo folder(s), comma-separated for a multi-task policy")
-    s.add_argument("--out", help="default: checkpoints/<family>_pick_cube")
-    s.add_argument("--steps", type=int, default=4000)
-    s.add_argument("--seed", type=int, default=0)
-    s.add_argument("--threads", type=int, default=2)
-    s.add_argument("--batch-size", type=int, default=64)
-    s.add_argument("--cameras", default="base_camera",
-                   help="views the policy sees, comma-separated (base_camera,hand_camera: multi-view)")
-    s.add_argument("--init", help="fine-tune this checkpoint (same family; its config) instead of fresh weights")
-    s.add_argument("--lr", type=float, help="peak learning rate of the one-cycle schedule (default 1e-3)")
-    s.add_argument("--encoder", choices=("cnn", "vit"),
-                   help="the diffusion family's image encoder: the spatial-softmax CNN (default) or a SigLIP ViT")
-    s.add_argument("--prediction", choices=("epsilon", "sample"),
-                   help="the diffusion family's denoiser target: the noise (default) or the clean action chunk; "
-                        "with --init, the checkpoint's weights retrained toward it")
-    s.set_defaults(func=_cmd_train)
+    _add_train(sub)
     s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
     s.add_argument("checkpoint")
     s.add_argument("--host", default="127.0.0.1", help="default: loopback only")
