@@ -207,7 +207,9 @@ def plot(results: list[dict], out_stem: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    rows = -(-len(results) // 3)  # the legend, three entries a row, below the axes
+    legend_in = 0.125 * rows + 0.9  # inches of legend and x labels under the axes
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.2 + legend_in), sharey=True)
     for ax, which in zip(axes, ("object", "cue"), strict=True):
         for r in results:
             conds = [c for c in r["fits"] if r["fits"][c][which] is not None]
@@ -216,13 +218,16 @@ def plot(results: list[dict], out_stem: Path) -> list[Path]:
             w = [r["fits"][c][which]["w"] for c in conds]
             err = [[r["fits"][c][which]["w"] - r["fits"][c][which]["lo"] for c in conds],
                    [r["fits"][c][which]["hi"] - r["fits"][c][which]["w"] for c in conds]]
-            ax.errorbar(range(len(conds)), w, yerr=err, marker="o", capsize=3, label=f"{r['task']}/{r['policy']}")
+            ax.errorbar(range(len(conds)), w, yerr=err, marker="o", capsize=3,
+                        label=f"{r['task']}/{r['shift']}/{r['policy']} ({probe_label(r)})")
             ax.set_xticks(range(len(conds)), conds)
         ax.axhline(0, color="gray", linewidth=1)
         ax.set_title(f"{which} weight (95% CI)", fontsize=10)
         ax.set_xlabel("image / decoding")
     axes[0].set_ylabel("weight on the direction (1 = follows it)")
-    axes[1].legend(fontsize=7)
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=6, frameon=False)
+    fig.subplots_adjust(bottom=legend_in / (3.2 + legend_in), top=1 - 0.35 / (3.2 + legend_in), wspace=0.08)
     from orchestrator.report import save_figure
 
-    return save_figure(fig, out_stem)
+    return save_figure(fig, out_stem, tight=False)

@@ -298,11 +298,13 @@ def plot(data: dict, out_stem: Path) -> list[Path]:
     return save_figure(fig, out_stem)
 
 
-def save_figure(fig, out_stem: Path) -> list[Path]:
-    """PNG and SVG beside each other; the figure is closed."""
+def save_figure(fig, out_stem: Path, tight: bool = True) -> list[Path]:
+    """PNG and SVG beside each other; the figure is closed. ``tight=False``: keep the figure's own
+    layout (a figure legend, which tight_layout does not make room for)."""
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
+    if tight:
+        fig.tight_layout()
     paths = [out_stem.with_suffix(".png"), out_stem.with_suffix(".svg")]
     for p in paths:
         fig.savefig(p, dpi=120)

@@ -5,9 +5,8 @@
 # beacon right in 80% ("beacon") and placed at random ("beacon_cue_broken"), 100 paired episodes per cell.
 # Base and alpha = 1 are attempt11.yaml --scale longer's trials (same ids, run once):
 #   pcd sweep configs/results/attempt13_alpha.yaml
-# alpha = 0.2 on the beacon-random scenes came out 92% against the base's 84% (p = 0.057); the replicate
-# scale runs that pair of cells on 100 more seeds (100-199; the first 100 are the trials above):
-#   pcd sweep configs/results/attempt13_alpha.yaml --scale replicate
+# alpha = 0.2 on the beacon-random scenes came out 92% against the base's 84% (p = 0.057);
+# attempt13_alpha_replicate.yaml runs that pair of cells on 100 more seeds.
 name: results_attempt13_alpha
 study: alpha
 store: results/results.sqlite
@@ -17,8 +16,5 @@ policies:
 subgrids:
   - {method: [base], shift: [beacon, beacon_cue_broken]}
   - {method: [pcd], alpha: [0.2, 0.5, 1.0], annotator: [gt], tracker: [gt], shift: [beacon, beacon_cue_broken]}
-  - {method: [pcd], alpha: [0.2], annotator: [gt], tracker: [gt], shift: [beacon_cue_broken]}  # in the one above
 episodes: 100
 resources: {simulators: 2}
-scales:
-  replicate: {episodes: 200, subgrids: [0, 2], shifts: [beacon_cue_broken], store: results/results.sqlite}
