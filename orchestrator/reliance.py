@@ -104,13 +104,12 @@ def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shi
     """Diagnose every task x local policy of the config; returns how many results the store now holds."""
     from orchestrator.config import is_remote, load_config
     from orchestrator.store import ResultStore
-    from workers.reliance import CONTROLS, check_carry_step
+    from workers.reliance import check_carry_step, check_control
     from workers.simulators.scenes import SHIFTS
 
     SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
-    check_carry_step(carry_step)
-    if control not in CONTROLS:
-        raise ValueError(f"--control must be one of {', '.join(CONTROLS)}, got {control!r}")
+    check_carry_step(carry_step)  # clear errors before any simulator starts
+    check_control(control)
     if seeds < 3:
         raise ValueError(f"--seeds must be >= 3 (the fit needs a spread), got {seeds}")
     cfg = load_config(config_path, scale=scale)

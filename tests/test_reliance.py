@@ -96,11 +96,13 @@ def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key(
     """`--carry-step`: frames outside the expert's carry are refused by name; the default frame keeps
     the keys of results stored before the frame was a choice; pick_cube (reach at step 0) never varies."""
     from orchestrator.reliance import probe_label, result_key
-    from workers.reliance import check_carry_step
+    from workers.reliance import check_carry_step, check_control
 
     for bad in (26, 37):
         with pytest.raises(ValueError, match="carry phase, 27-36; got"):
             check_carry_step(bad)
+    with pytest.raises(ValueError, match="control must be one of none, tcp, got 'gripper'"):
+        check_control("gripper")
     old = "object_reliance|move_near|cue_broken|p|abc|0+100|0.5,1"
     assert result_key("move_near", "cue_broken", "p", "abc", 100, 0, (0.5, 1.0)) == old
     assert result_key("move_near", "cue_broken", "p", "abc", 100, 0, (0.5, 1.0), 30) == old + "|carry30"

@@ -126,7 +126,6 @@ def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step
     from workers.maskers import Track2Mask
 
     fn = PROBES.get(probe or probe_for(sim))
-    check_carry_step(carry_step)
     masker = masker or Track2Mask()
     return [fn(sim, int(s), masker, carry_step) for s in seeds]
 
@@ -227,11 +226,16 @@ def _mean_ci(values: np.ndarray, n_boot: int = 2000, seed: int = 0) -> dict:
 CONTROLS = ("none", "tcp")  # tcp: hold the gripper's xy (proprio[:2]) fixed in the fit
 
 
+def check_control(control: str) -> str:
+    if control not in CONTROLS:
+        raise ValueError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
+    return control
+
+
 def diagnose(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0), n_boot: int = 2000,
              control: str = "none") -> dict:
     """The diagnostic for one policy on one set of probe frames (see the module docstring)."""
-    if control not in CONTROLS:
-        raise ValueError(f"control must be one of {', '.join(CONTROLS)}, got {control!r}")
+    check_control(control)
     obj = np.array([f.object_dir for f in probes])
     cue = np.array([f.cue_dir for f in probes]) if probes[0].cue_dir is not None else None
     nuisance = np.array([f.obs.proprio[:2] for f in probes], dtype=float) if control == "tcp" else None
