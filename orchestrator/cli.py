@@ -142,7 +142,7 @@ def _cmd_render_shifts(args) -> int:
 
 
 def _add_reliance(sub) -> None:
-    from workers.reliance import CARRY_STEP, CONTROLS
+    from workers.reliance import CARRY_STEP, CONTROLS, parse_carry_step
 
     s = sub.add_parser("reliance", help="pre-study check: does each policy use the object, the cue, both? (resumable)")
     s.add_argument("config")
@@ -154,9 +154,16 @@ def _add_reliance(sub) -> None:
     s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
     s.add_argument("--workers", type=int, default=1, help="tasks diagnosed in parallel processes")
     s.add_argument("--threads", type=int, default=1, help="torch threads per process")
-    s.add_argument("--carry-step", type=int, default=CARRY_STEP,
+    def carry_steps(text: str) -> tuple[int, ...]:  # argparse shows this message, not a generic one
+        try:
+            return parse_carry_step(text)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+
+    s.add_argument("--carry-step", type=carry_steps, default=(CARRY_STEP,),
                    help="tabletop tasks: the carry frame probed, 27-36 (default 27, the carry's first; "
-                        "30: three steps in, where the expert's action is rarely clipped; workers/reliance.py)")
+                        "30: three steps in, where the expert's action is rarely clipped), or a range "
+                        "pooled in one fit (27-30; workers/reliance.py)")
     s.add_argument("--control", choices=CONTROLS, default="none",
                    help="tcp: hold the gripper's xy fixed in the fit (both directions are written from it)")
     s.set_defaults(func=_cmd_reliance)

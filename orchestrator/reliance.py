@@ -19,12 +19,15 @@ KIND = "object_reliance"
 
 
 def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_base: int, alphas,
-               carry_step: int = CARRY_STEP, control: str = "none") -> str:
+               carry_step=CARRY_STEP, control: str = "none") -> str:
     """The defaults (carry frame 27, no control) add nothing to the key, so results stored before they
-    were choices keep theirs; tasks probed at step 0 (pick_cube: reach) never add the frame."""
+    were choices keep theirs; tasks probed at step 0 (pick_cube: reach) never add the frame. Several
+    frames (pooled): ``|carry27-30``."""
     from orchestrator.config import KNOWN_TASKS
+    from workers.reliance import carry_label
 
-    frame = f"|carry{carry_step}" if KNOWN_TASKS[task] and carry_step != CARRY_STEP else ""
+    label = carry_label(carry_step)
+    frame = f"|carry{label}" if KNOWN_TASKS[task] and label != str(CARRY_STEP) else ""
     extra = "" if control == "none" else f"|{control}"
     return (f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas)
             + frame + extra)
@@ -47,12 +50,12 @@ def scene_for(task: str, shift: str) -> str:
 
 
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,
-              alphas: tuple[float, ...], threads: int, carry_step: int = CARRY_STEP,
+              alphas: tuple[float, ...], threads: int, carry_step=CARRY_STEP,
               control: str = "none") -> list[str]:
     from orchestrator.grid import weights_sha
     from orchestrator.store import ResultStore
     from workers.policies import checkpoint_family, load_policy
-    from workers.reliance import collect_probes, diagnose, probe_for
+    from workers.reliance import carry_label, collect_probes, diagnose, probe_for
     from workers.runtime import ensure_render_env, set_threads
     from workers.simulators.maniskill import ManiSkillSimulator
 
@@ -70,7 +73,7 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
         sim = ManiSkillSimulator(task, shift=scene)
         try:
             probes = collect_probes(sim, range(seed_base, seed_base + seeds), carry_step=carry_step)
-            probe = f"carry@{carry_step}" if probe_for(sim) == "carry" else "reach@0"
+            probe = f"carry@{carry_label(carry_step)}" if probe_for(sim) == "carry" else "reach@0"
         finally:
             sim.close()
         probe_s = time.perf_counter() - t0
@@ -100,7 +103,7 @@ def summary_line(r: dict) -> str:
 
 def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shift: str = "cue_broken",
         alphas: tuple[float, ...] = (0.5, 1.0), seed_base: int = 0, workers: int = 1, threads: int = 1,
-        carry_step: int = CARRY_STEP, control: str = "none", out=print) -> int:
+        carry_step=CARRY_STEP, control: str = "none", out=print) -> int:
     """Diagnose every task x local policy of the config; returns how many results the store now holds."""
     from orchestrator.config import is_remote, load_config
     from orchestrator.store import ResultStore
@@ -108,7 +111,7 @@ def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shi
     from workers.simulators.scenes import SHIFTS
 
     SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
-    check_carry_step(carry_step)  # clear errors before any simulator starts
+    carry_step = check_carry_step(carry_step)  # clear errors before any simulator starts
     check_control(control)
     if seeds < 3:
         raise ValueError(f"--seeds must be >= 3 (the fit needs a spread), got {seeds}")

@@ -92,15 +92,47 @@ def test_the_gripper_control_removes_the_weight_a_proprio_only_policy_gets_on_bo
     assert abs(follows["object"]["w"] - 1) < 0.02 and abs(follows["cue"]["w"]) < 0.02
 
 
+def test_a_pooled_fit_takes_an_intercept_per_frame_and_resamples_whole_seeds():
+    """Frames pooled (`--carry-step 27-30`): each frame has its own offset, which one shared intercept
+    would read as object weight (the offset tracks the object direction's mean per frame); the pooled
+    fit recovers the weight, and its bootstrap, over seeds rather than frames, is not narrower than a
+    fit that (wrongly) counts the four frames of a seed as independent."""
+    rng = np.random.default_rng(0)
+    seeds, steps = 60, (27, 28, 29, 30)
+    scene = rng.uniform(-1, 1, (seeds, 2))  # per-seed component shared by its frames
+    obj = np.concatenate([0.3 * scene + 0.2 * k + 0.1 * rng.normal(size=(seeds, 2)) for k in range(4)])
+    cue = rng.uniform(-1, 1, (4 * seeds, 2))
+    offset = np.repeat(np.array([0.0, 0.3, 0.6, 0.9]), seeds)[:, None]
+    per_seed = np.tile(0.1 * rng.normal(size=(seeds, 2)), (4, 1))  # a seed's error, shared by its frames
+    actions = 0.5 * obj + 0.2 * cue + offset + per_seed + 0.02 * rng.normal(size=(4 * seeds, 2))
+    groups, clusters = np.repeat(steps, seeds), np.tile(np.arange(seeds), 4)
+    shared = fit_reliance(actions, obj, cue, n_boot=300)
+    pooled = fit_reliance(actions, obj, cue, n_boot=300, groups=groups, clusters=clusters)
+    naive = fit_reliance(actions, obj, cue, n_boot=300, groups=groups)
+    assert abs(shared["object"]["w"] - 0.5) > 0.3  # the frames' offsets leak into the weight
+    assert abs(pooled["object"]["w"] - 0.5) < 0.05 and abs(pooled["cue"]["w"] - 0.2) < 0.05
+    assert pooled["n"] == seeds and naive["n"] == 4 * seeds
+    width = {k: f["object"]["hi"] - f["object"]["lo"] for k, f in (("pooled", pooled), ("naive", naive))}
+    assert width["pooled"] > 1.2 * width["naive"], width
+    one = fit_reliance(actions[:seeds], obj[:seeds], cue[:seeds], n_boot=300, seed=3)
+    assert one == fit_reliance(actions[:seeds], obj[:seeds], cue[:seeds], n_boot=300, seed=3,
+                               groups=groups[:seeds], clusters=clusters[:seeds])  # one frame: as before
+
+
 def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key():
     """`--carry-step`: frames outside the expert's carry are refused by name; the default frame keeps
     the keys of results stored before the frame was a choice; pick_cube (reach at step 0) never varies."""
     from orchestrator.reliance import probe_label, result_key
-    from workers.reliance import check_carry_step, check_control
+    from workers.reliance import carry_label, check_carry_step, check_control, parse_carry_step
 
-    for bad in (26, 37):
+    for bad in (26, 37, (30, 40)):
         with pytest.raises(ValueError, match="carry phase, 27-36; got"):
             check_carry_step(bad)
+    assert parse_carry_step("30") == (30,) and parse_carry_step("27-30") == (27, 28, 29, 30)
+    for bad, why in (("27-", "a frame"), ("a", "a frame"), ("30-27", "is empty"), ("26-30", "got 26")):
+        with pytest.raises(ValueError, match=why):
+            parse_carry_step(bad)
+    assert carry_label((30, 27, 28, 29)) == "27-30" and carry_label(30) == "30" and carry_label((27, 30)) == "27,30"
     with pytest.raises(ValueError, match="control must be one of none, tcp, got 'gripper'"):
         check_control("gripper")
     old = "object_reliance|move_near|cue_broken|p|abc|0+100|0.5,1"
@@ -111,6 +143,9 @@ def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key(
     assert probe_label({"task": "move_near", "probe": "carry@30"}) == "carry@30"
     assert probe_label({"task": "move_near", "probe": "carry@30", "control": "tcp"}) == "carry@30 +tcp"
     assert result_key("move_near", "s", "p", "abc", 100, 0, (1.0,), 30, "tcp").endswith("|1|carry30|tcp")
+    assert result_key("move_near", "s", "p", "abc", 100, 0, (1.0,), (27,)) == result_key(
+        "move_near", "s", "p", "abc", 100, 0, (1.0,))
+    assert result_key("move_near", "s", "p", "abc", 100, 0, (1.0,), range(27, 31), "tcp").endswith("|carry27-30|tcp")
 
 
 @pytest.mark.sim
@@ -134,6 +169,11 @@ def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
     assert by_task["pick_cube"][1] == "train" and by_task["pick_cube"][7] == "-"  # no cue on pick_cube
     assert by_task["move_near"][1] == "cue_broken" and by_task["move_near"][7] != "-"
     assert (by_task["pick_cube"][4], by_task["move_near"][4]) == ("reach@0", "carry@27")
+    assert main(["reliance", str(cfg), "--seeds", "4", "--alphas", "1.0", "--carry-step", "29-30"]) == 0
+    pooled = [r for r in Dashboard(store).reliance()["rows"] if r[4] == "carry@29-30" and r[5] == "original"]
+    assert len(pooled) == 1 and pooled[0][3] == "4"  # two frames per seed, four seeds
+    with pytest.raises(SystemExit):
+        main(["reliance", str(cfg), "--carry-step", "20-30"])
     written = write_report(store, tmp_path / "report")
     text = (tmp_path / "report" / "object_reliance.md").read_text()
     assert "Object reliance" in text and "move_near" in text

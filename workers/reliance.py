@@ -25,7 +25,10 @@ default, 27, is the carry's first decision, and every stored result of RESULTS.m
 fit sees the object mostly through x. Three steps into the carry (30) neither is clipped in more than
 7% of the seeds, and the gripper is still about 4 cm from the place point on average. Later frames lie
 so close to it that the object direction hardly varies (std 0.02-0.03 at 33), and its weight is not
-identified.
+identified. A range (``carry_step=(27, 28, 29, 30)``, `pcd reliance --carry-step 27-30`) probes every
+frame of it on the same rollout and pools them in one fit, with an intercept per frame and axis; the
+bootstrap resamples seeds (all frames of a seed together), so the interval does not count the frames of
+one scene as independent evidence.
 
 **Fit.** Ordinary least squares, pooled over x and y with one intercept per axis:
 ``a_d = w_object * o_d + w_cue * c_d + b_d``; with ``control="tcp"`` (`pcd reliance --control tcp`)
@@ -68,6 +71,7 @@ class ProbeFrame:
     object_dir: np.ndarray  # [2] the expert's xy action toward the true goal
     cue_dir: np.ndarray | None  # [2] toward the goal the spurious cue implies; None: the task has no cue
     mask_ok: bool
+    step: int = 0  # the frame's step in the expert's rollout
 
 
 def _toward(goal_xy, tcp_xy) -> np.ndarray:
@@ -77,24 +81,58 @@ def _toward(goal_xy, tcp_xy) -> np.ndarray:
 PROBES: Registry = Registry("reliance probe")
 
 
-def check_carry_step(step: int) -> int:
-    if step not in CARRY_STEPS:
-        raise ValueError(f"the carry probe's frame must lie in the expert's carry phase, "
-                         f"{CARRY_STEPS.start}-{CARRY_STEPS.stop - 1}; got {step}")
-    return int(step)
+def check_carry_step(step) -> tuple[int, ...]:
+    """One frame (an int) or several (a sequence) -> the sorted frames; each must lie in the carry."""
+    steps = (step,) if np.ndim(step) == 0 else tuple(step)
+    if not steps:
+        raise ValueError("the carry probe needs at least one frame")
+    for s in steps:
+        if s not in CARRY_STEPS:
+            raise ValueError(f"the carry probe's frame must lie in the expert's carry phase, "
+                             f"{CARRY_STEPS.start}-{CARRY_STEPS.stop - 1}; got {s}")
+    return tuple(sorted({int(s) for s in steps}))
+
+
+def parse_carry_step(text: str) -> tuple[int, ...]:
+    """``"30"`` -> (30,); ``"27-30"`` -> (27, 28, 29, 30): `pcd reliance --carry-step`."""
+    try:
+        lo, dash, hi = str(text).partition("-")
+        steps = range(int(lo), int(hi if dash else lo) + 1)
+    except ValueError:
+        raise ValueError(f"--carry-step takes a frame (30) or a range (27-30), got {text!r}") from None
+    if not steps:
+        raise ValueError(f"--carry-step range {text!r} is empty (write the first frame first)")
+    return check_carry_step(steps)
+
+
+def carry_label(steps) -> str:
+    """(30,) -> ``30``; (27, 28, 29, 30) -> ``27-30``; gaps listed: ``27,30``."""
+    steps = check_carry_step(steps)
+    if len(steps) > 1 and steps == tuple(range(steps[0], steps[-1] + 1)):
+        return f"{steps[0]}-{steps[-1]}"
+    return ",".join(map(str, steps))
 
 
 @PROBES.register("carry")
-def carry_probe(sim, seed: int, masker, carry_step: int = CARRY_STEP) -> ProbeFrame:
-    from workers.simulators.tasks.tabletop_tasks import place_point
-
+def carry_probe(sim, seed: int, masker, carry_step=CARRY_STEP) -> list[ProbeFrame]:
+    """One frame per step of ``carry_step`` (an int or several), all on the same expert rollout."""
+    steps = check_carry_step(carry_step)
     obs = sim.reset(seed)
     masker.reset(obs, sim.instruction, sim.task_objects)
     expert = sim.expert()
-    for t in range(check_carry_step(carry_step)):
-        masker.mask(obs)  # trackers other than ground truth need every frame
-        obs, _, _ = sim.step(expert(obs, t))
-    res = masker.mask(obs)
+    frames = []
+    for t in range(steps[-1] + 1):
+        res = masker.mask(obs)  # trackers other than ground truth need every frame
+        if t in steps:
+            frames.append(_carry_frame(sim, seed, obs, res, t))
+        if t < steps[-1]:
+            obs, _, _ = sim.step(expert(obs, t))
+    return frames
+
+
+def _carry_frame(sim, seed: int, obs, res, step: int) -> ProbeFrame:
+    from workers.simulators.tasks.tabletop_tasks import place_point
+
     env = sim.unwrapped
     stage = env.stages[0]
     tgt = env.actors[stage.place].pose.p[0].cpu().numpy()
@@ -102,18 +140,18 @@ def carry_probe(sim, seed: int, masker, carry_step: int = CARRY_STEP) -> ProbeFr
     implied = tgt.copy()
     implied[:2] = env.cue_goal  # the marker's or the table tint's (workers/simulators/scenes.py)
     return ProbeFrame(seed, sim.instruction, obs, res.masked, _toward(place_point(env, stage, tgt)[:2], tcp[:2]),
-                      _toward(place_point(env, stage, implied)[:2], tcp[:2]), bool(res.ok))
+                      _toward(place_point(env, stage, implied)[:2], tcp[:2]), bool(res.ok), step)
 
 
 @PROBES.register("reach")
-def reach_probe(sim, seed: int, masker, carry_step: int = CARRY_STEP) -> ProbeFrame:  # step 0; no carry
+def reach_probe(sim, seed: int, masker, carry_step=CARRY_STEP) -> list[ProbeFrame]:  # step 0; no carry
     obs = sim.reset(seed)
     masker.reset(obs, sim.instruction, sim.task_objects)
     res = masker.mask(obs)
     env = sim.unwrapped
     cube = env.cube.pose.p[0].cpu().numpy()
     tcp = env.agent.tcp.pose.p[0].cpu().numpy()
-    return ProbeFrame(seed, sim.instruction, obs, res.masked, _toward(cube[:2], tcp[:2]), None, bool(res.ok))
+    return [ProbeFrame(seed, sim.instruction, obs, res.masked, _toward(cube[:2], tcp[:2]), None, bool(res.ok))]
 
 
 def probe_for(sim) -> str:
@@ -121,14 +159,15 @@ def probe_for(sim) -> str:
     return "carry" if hasattr(sim.unwrapped, "marker") else "reach"
 
 
-def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step: int = CARRY_STEP) -> list[ProbeFrame]:
-    """One probe frame per seed; shared by every policy diagnosed on the same scenes (paired).
-    ``carry_step``: the carry probe's frame (see the module docstring); the reach probe ignores it."""
+def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step=CARRY_STEP) -> list[ProbeFrame]:
+    """Probe frames, seed by seed; shared by every policy diagnosed on the same scenes (paired).
+    ``carry_step``: the carry probe's frame or frames (see the module docstring), one ProbeFrame each;
+    the reach probe (one frame, step 0) ignores it."""
     from workers.maskers import Track2Mask
 
     fn = PROBES.get(probe or probe_for(sim))
     masker = masker or Track2Mask()
-    return [fn(sim, int(s), masker, carry_step) for s in seeds]
+    return [f for s in seeds for f in fn(sim, int(s), masker, carry_step)]
 
 
 # -- decisions --------------------------------------------------------------------------------------
@@ -169,57 +208,84 @@ def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.nd
 
 
 # -- the fit ----------------------------------------------------------------------------------------
-def _design(obj: np.ndarray, cue: np.ndarray | None, nuisance: np.ndarray | None = None) -> np.ndarray:
+def _design(obj: np.ndarray, cue: np.ndarray | None, nuisance: np.ndarray | None = None,
+            groups: np.ndarray | None = None) -> np.ndarray:
     n = len(obj)
-    cols = [obj.T.reshape(-1)]  # x of every seed, then y of every seed
+    cols = [obj.T.reshape(-1)]  # x of every row, then y of every row
     if cue is not None:
         cols.append(cue.T.reshape(-1))
-    cols += [np.r_[np.ones(n), np.zeros(n)], np.r_[np.zeros(n), np.ones(n)]]
+    zeros = np.zeros(n)
+    groups = np.zeros(n) if groups is None else np.asarray(groups)
+    for g in np.unique(groups):  # an intercept per axis and group (probe frame)
+        ind = (groups == g).astype(float)
+        cols += [np.r_[ind, zeros], np.r_[zeros, ind]]
     if nuisance is not None:  # each axis its own slope on every nuisance column
-        zeros = np.zeros(n)
         for k in range(nuisance.shape[1]):
             cols += [np.r_[nuisance[:, k], zeros], np.r_[zeros, nuisance[:, k]]]
     return np.stack(cols, axis=1)
 
 
-def _ols(actions, obj, cue, nuisance=None) -> np.ndarray:
-    coef, *_ = np.linalg.lstsq(_design(obj, cue, nuisance), actions.T.reshape(-1), rcond=None)
+def _ols(actions, obj, cue, nuisance=None, groups=None) -> np.ndarray:
+    coef, *_ = np.linalg.lstsq(_design(obj, cue, nuisance, groups), actions.T.reshape(-1), rcond=None)
     return coef
 
 
+def _cluster_rows(clusters, n: int) -> list[np.ndarray]:
+    """Row indices of each cluster (seed), in order of first appearance; None: every row its own."""
+    if clusters is None:
+        return [np.array([i]) for i in range(n)]
+    clusters = np.asarray(clusters)
+    _, first, inverse = np.unique(clusters, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    return [np.flatnonzero(inverse == k) for k in order]
+
+
+def _resample(rows: list[np.ndarray], rng) -> np.ndarray:
+    return np.concatenate([rows[k] for k in rng.integers(0, len(rows), len(rows))])
+
+
 def fit_reliance(actions: np.ndarray, obj: np.ndarray, cue: np.ndarray | None, n_boot: int = 2000,
-                 seed: int = 0, nuisance: np.ndarray | None = None) -> dict:
-    """Weights on the object (and cue) directions with percentile-bootstrap 95% intervals over seeds.
-    ``nuisance`` [seeds, k]: covariates held fixed (each axis gets its own slope on each), e.g. the
+                 seed: int = 0, nuisance: np.ndarray | None = None, groups=None, clusters=None) -> dict:
+    """Weights on the object (and cue) directions with percentile-bootstrap 95% intervals.
+    ``nuisance`` [rows, k]: covariates held fixed (each axis gets its own slope on each), e.g. the
     gripper's xy: both directions are written from the gripper's position, so a policy that acts on
-    where its gripper is (proprioception and a layout prior) would otherwise get weight on both."""
+    where its gripper is (proprioception and a layout prior) would otherwise get weight on both.
+    ``groups`` [rows]: an intercept per axis and group (the probe frame of a pooled fit); ``clusters``
+    [rows]: what the bootstrap resamples (the seed; default: every row alone)."""
     actions, obj = np.asarray(actions, float), np.asarray(obj, float)
     cue = None if cue is None else np.asarray(cue, float)
     nuisance = None if nuisance is None else np.asarray(nuisance, float)
-    n = len(actions)
-    if n < 3:
-        raise ValueError(f"the reliance fit needs at least 3 seeds, got {n}")
-    coef = _ols(actions, obj, cue, nuisance)
-    pred = _design(obj, cue, nuisance) @ coef
+    groups = None if groups is None else np.asarray(groups)
+    rows = _cluster_rows(clusters, len(actions))
+    if len(rows) < 3:
+        raise ValueError(f"the reliance fit needs at least 3 seeds, got {len(rows)}")
+
+    def pick(x, idx):
+        return None if x is None else x[idx]
+
+    coef = _ols(actions, obj, cue, nuisance, groups)
+    pred = _design(obj, cue, nuisance, groups) @ coef
     y = actions.T.reshape(-1)
     ss = float(((y - y.mean()) ** 2).sum())
     r2 = 1.0 - float(((y - pred) ** 2).sum()) / ss if ss > 0 else float("nan")
     rng = np.random.default_rng(seed)
     boots = []
     for _ in range(n_boot):
-        idx = rng.integers(0, n, n)
-        boots.append(_ols(actions[idx], obj[idx], None if cue is None else cue[idx],
-                          None if nuisance is None else nuisance[idx]))
+        idx = _resample(rows, rng)
+        boots.append(_ols(actions[idx], obj[idx], pick(cue, idx), pick(nuisance, idx), pick(groups, idx))[:2])
     lo, hi = np.percentile(np.array(boots), [2.5, 97.5], axis=0)
     names = ["object"] + (["cue"] if cue is not None else [])
     out = {k: {"w": float(coef[i]), "lo": float(lo[i]), "hi": float(hi[i])} for i, k in enumerate(names)}
-    out.update(cue=out.get("cue"), r2=r2, n=n)
+    out.update(cue=out.get("cue"), r2=r2, n=len(rows))
     return out
 
 
-def _mean_ci(values: np.ndarray, n_boot: int = 2000, seed: int = 0) -> dict:
+def _mean_ci(values: np.ndarray, n_boot: int = 2000, seed: int = 0, clusters=None) -> dict:
+    """Mean with a percentile-bootstrap interval; ``clusters``: each cluster's rows averaged first."""
+    values = np.asarray(values, float)
+    per = np.array([values[r].mean() for r in _cluster_rows(clusters, len(values))])
     rng = np.random.default_rng(seed)
-    means = [values[rng.integers(0, len(values), len(values))].mean() for _ in range(n_boot)]
+    means = [per[rng.integers(0, len(per), len(per))].mean() for _ in range(n_boot)]
     lo, hi = np.percentile(means, [2.5, 97.5])
     return {"mean": float(values.mean()), "lo": float(lo), "hi": float(hi)}
 
@@ -241,17 +307,22 @@ def diagnose(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0), n_boot: int = 
     cue = np.array([f.cue_dir for f in probes]) if probes[0].cue_dir is not None else None
     nuisance = np.array([f.obs.proprio[:2] for f in probes], dtype=float) if control == "tcp" else None
     return summarize(probe_actions(policy, probes, alphas), obj, cue, divergence(policy, probes), n_boot,
-                     mask_ok=float(np.mean([f.mask_ok for f in probes])), nuisance=nuisance)
+                     mask_ok=float(np.mean([f.mask_ok for f in probes])), nuisance=nuisance,
+                     groups=[f.step for f in probes], clusters=[f.seed for f in probes])
 
 
 def summarize(actions: dict[str, np.ndarray], obj: np.ndarray, cue: np.ndarray | None, div: np.ndarray,
-              n_boot: int = 2000, mask_ok: float = 1.0, nuisance: np.ndarray | None = None) -> dict:
-    """Fits per condition, the divergence, the verdict. ``actions``: condition -> [seeds, 2], with
-    ``original`` and ``masked`` among them."""
-    fits = {k: fit_reliance(a, obj, cue, n_boot, nuisance=nuisance) for k, a in actions.items()}
+              n_boot: int = 2000, mask_ok: float = 1.0, nuisance: np.ndarray | None = None, groups=None,
+              clusters=None) -> dict:
+    """Fits per condition, the divergence, the verdict. ``actions``: condition -> [rows, 2], with
+    ``original`` and ``masked`` among them; rows are probe frames (``groups``: their frame, ``clusters``:
+    their seed; see fit_reliance)."""
+    fits = {k: fit_reliance(a, obj, cue, n_boot, nuisance=nuisance, groups=groups, clusters=clusters)
+            for k, a in actions.items()}
     change = np.abs(actions["original"] - actions["masked"]).mean(axis=1)
     uses_object = fits["original"]["object"]["lo"] > 0
     uses_cue = bool(fits["original"]["cue"]["lo"] > 0) if cue is not None else None
-    return {"seeds": len(obj), "mask_ok": mask_ok, "fits": fits,
-            "divergence_w1": _mean_ci(np.asarray(div, float), n_boot), "action_change": _mean_ci(change, n_boot),
+    return {"seeds": fits["original"]["n"], "frames": len(obj), "mask_ok": mask_ok, "fits": fits,
+            "divergence_w1": _mean_ci(div, n_boot, clusters=clusters),
+            "action_change": _mean_ci(change, n_boot, clusters=clusters),
             "uses_object": bool(uses_object), "uses_cue": uses_cue, "flag": None if uses_object else FLAG}
