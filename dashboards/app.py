@@ -120,11 +120,12 @@ class Dashboard:
 
     def reliance(self) -> dict:
         """The stored object-reliance checks (`pcd reliance`), as the report tables them."""
-        from orchestrator.reliance import HEADERS, reliance_data, table_rows
+        from orchestrator.reliance import HEADERS, SETTING_HEADERS, reliance_data, setting_rows, table_rows
 
         checks = reliance_data(self.store_path)
         row_flags = [bool(r["flag"]) for r in checks for _ in r["fits"]]  # every row of a flagged policy
         return {"headers": HEADERS, "rows": table_rows(checks), "row_flags": row_flags,
+                "setting_headers": SETTING_HEADERS, "settings": setting_rows(checks),
                 "flagged": sorted({f"{r['task']}/{r['shift']}/{r['policy']}" for r in checks if r["flag"]})}
 
     def episodes(self) -> list[dict]:

@@ -171,13 +171,32 @@ HEADERS = ["task", "scene", "policy", "seeds", "probe frame", "image / decoding"
            "cue weight [95% CI]", "R²", "W1(p, p_masked) [95% CI]", "verdict"]
 
 
+SETTING_HEADERS = ["probe frame", "family", "checked", "use the object", "use object and cue"]
+
+
+def setting_rows(results: list[dict]) -> list[list[str]]:
+    """Per check setting (probe frame and control) and family: how many (task, scene, policy) checks,
+    how many use the object, and which use both; the verdict can change with the setting (README)."""
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in results:
+        groups.setdefault((probe_label(r), r["family"]), []).append(r)
+    rows = []
+    for (label, family), rs in sorted(groups.items()):
+        both = sorted(f"{r['task']}/{r['shift']}/{r['policy']}" for r in rs if r["uses_object"] and r["uses_cue"])
+        rows.append([label, family, str(len(rs)), str(sum(r["uses_object"] for r in rs)), ", ".join(both) or "none"])
+    return rows
+
+
 def markdown(results: list[dict]) -> str:
     from tabulate import tabulate
 
     if not results:
         return ""
-    return ("### Object reliance (pre-study check, `pcd reliance`)\n\n" + tabulate(table_rows(results), HEADERS,
-                                                                                  tablefmt="github")
+    return ("### Object reliance (pre-study check, `pcd reliance`)\n\n"
+            + tabulate(setting_rows(results), SETTING_HEADERS, tablefmt="github")
+            + "\n\nPer check setting and family: the checks stored, how many find the object used, and which "
+              "(task/scene/policy) use both object and cue. Every check:\n\n"
+            + tabulate(table_rows(results), HEADERS, tablefmt="github")
             + "\n\nThe policy's xy action at a probe frame, regressed on the expert's action toward the true object "
               "and toward where the spurious cue says it is (weight 1 = follows it fully), on the original image, "
               "the object-masked image and with PCD; 95% percentile-bootstrap intervals over seeds. An object "

@@ -161,6 +161,8 @@ def test_reliance_page_shows_the_report_rows_and_flags_the_object_blind_policy(f
             assert cell in text
     assert page.locator("#reliance tr.flagged").count() == 3  # the flagged policy's three conditions
     assert "flagged: move_near/cue_broken/" in page.inner_text("#flagged")
+    settings = page.inner_text("#reliance-settings")  # per setting and family: 2 checked, 1 uses the object
+    assert "carry@27\tdiffusion\t2\t1\tmove_near/cue_broken/follows_both" in settings, settings
     assert page.evaluate("window.PWNED") is None  # its HTML name stayed text
     page.screenshot(path=str(tmp_path / "reliance.png"), full_page=True)
     assert errors == []

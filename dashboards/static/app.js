@@ -249,6 +249,10 @@ async function reliance() {
       "spurious cue implies, for the original image, the object-masked image and PCD; 95% bootstrap intervals. " +
       "An object weight whose interval reaches 0: PCD has nothing to amplify."),
     el("p", { id: "flagged" }, r.flagged.length ? "flagged: " + r.flagged.join(", ") : "no policy flagged"),
+    el("h3", {}, "Per check setting and family"),
+    el("table", { id: "reliance-settings" }, el("tr", {}, ...r.setting_headers.map((h) => el("th", {}, h))),
+      ...r.settings.map((cells) => el("tr", {}, ...cells.map((c, i) => el("td", i === 2 || i === 3 ? { class: "num" } : {}, c))))),
+    el("h3", {}, "Every check"),
     el("table", { id: "reliance" }, el("tr", {}, ...r.headers.map((h) => el("th", {}, h))), ...rows));
 }
 
