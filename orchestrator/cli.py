@@ -154,6 +154,7 @@ def _add_reliance(sub) -> None:
     s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
     s.add_argument("--workers", type=int, default=1, help="tasks diagnosed in parallel processes")
     s.add_argument("--threads", type=int, default=1, help="torch threads per process")
+
     def carry_steps(text: str) -> tuple[int, ...]:  # argparse shows this message, not a generic one
         try:
             return parse_carry_step(text)

@@ -32,16 +32,16 @@ def main() -> None:
     ensure_render_env()
     set_threads(1)
     sim = ManiSkillSimulator(args.task, shift=args.shift)
-    try:
-        for step in (int(s) for s in args.steps.split(",")):
-            probes = collect_probes(sim, range(args.seeds), carry_step=step)
-            obj = np.array([f.object_dir for f in probes])
-            cue = np.array([f.cue_dir for f in probes])
-            clipped = (np.abs(obj) > 0.999).mean(axis=0)
-            print(f"step {step}: object clipped x {clipped[0]:.0%} y {clipped[1]:.0%}; "
-                  f"std object {obj.std(axis=0).round(2)}, cue {cue.std(axis=0).round(2)}", flush=True)
+    try:  # every frame of a seed from its one expert rollout
+        probes = collect_probes(sim, range(args.seeds), carry_step=[int(s) for s in args.steps.split(",")])
     finally:
         sim.close()
+    for step in sorted({f.step for f in probes}):
+        obj = np.array([f.object_dir for f in probes if f.step == step])
+        cue = np.array([f.cue_dir for f in probes if f.step == step])
+        clipped = (np.abs(obj) > 0.999).mean(axis=0)
+        print(f"step {step}: object clipped x {clipped[0]:.0%} y {clipped[1]:.0%}; "
+              f"std object {obj.std(axis=0).round(2)}, cue {cue.std(axis=0).round(2)}")
 
 
 if __name__ == "__main__":
