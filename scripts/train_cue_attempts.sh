@@ -167,3 +167,16 @@ if [ "${SAMPLE:-0}" = 1 ]; then
       --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_200,.cache/demos/move_near_occluded \
       --out checkpoints/diffusion_occluded_x0 --steps "${STEPS:-4000}" --seed 0 --threads "${THREADS:-1}"
 fi
+# attempt 21: the token family. Its shipped policy reads the plate on put_on_plate (the one task where
+# it reads a target) and the marker weakly: both weights at the carry's first frame, the marker's gone
+# when steps 27-30 are pooled (+0.02 [-0.01, +0.05]). Attempt 11's recipe moved to put_on_plate: the
+# plate hidden from the image in half of the episodes, the marker a beacon right in 80% (scenes.py,
+# "occluded"), 400 seeds, ar_multitask fine-tuned 3,000 steps at lr 5e-4 beside pick_cube's 200 demos
+# (move_near left out: the token policy reads nothing there, section 1). Run as ATTEMPTS= TOKEN_PLATE=1.
+if [ "${TOKEN_PLATE:-0}" = 1 ]; then
+  pcd record --task pick_cube --episodes 200 --out .cache/demos/pick_cube_200 --workers "${WORKERS:-2}"
+  pcd record --task put_on_plate --shift occluded --episodes "${EPISODES:-400}" --workers "${WORKERS:-2}"
+  [ -f checkpoints/ar_multitask_plate_occluded/model.safetensors ] ||
+    pcd train --family ar --init checkpoints/ar_multitask --demos .cache/demos/pick_cube_200,.cache/demos/put_on_plate_occluded \
+      --out checkpoints/ar_multitask_plate_occluded --steps "${STEPS:-3000}" --lr 5e-4 --seed 0 --threads "${THREADS:-1}"
+fi
