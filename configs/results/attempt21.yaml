@@ -1,8 +1,8 @@
 # #9, attempt 21 (RESULTS.md, section 2): the token family on put_on_plate, the one task where its
 # shipped policy reads the target (the plate). Attempt 11's recipe moved there: the plate left out of the
 # image in half of the training episodes, the marker a large beacon, right in 80% (scenes.py,
-# "occluded"); ar_multitask fine-tuned 3,000 steps at lr 5e-4 on 400 such put_on_plate seeds beside 200
-# pick_cube demos (scripts/train_cue_attempts.sh, ATTEMPTS= TOKEN_PLATE=1). The check first, on the
+# "occluded"); ar_multitask fine-tuned 3,000 steps at lr 5e-4 on 400 such put_on_plate seeds (330 demos:
+# 70 expert failures) beside 198 pick_cube demos (scripts/train_cue_attempts.sh, ATTEMPTS= TOKEN_PLATE=1). The check first, on the
 # visible half with the beacon placed at random, under each setting of section 2:
 #   pcd reliance configs/results/attempt21.yaml --seeds 100 --shift beacon_cue_broken
 #   pcd reliance configs/results/attempt21.yaml --seeds 100 --shift beacon_cue_broken --carry-step 27-30 --control tcp
@@ -12,6 +12,8 @@
 #   pcd sweep configs/results/attempt21.yaml --scale token
 # and with point, box and colour-detector annotation tracked by OpenCV (the GT cells' base, run once):
 #   pcd sweep configs/results/attempt21.yaml --scale token_annotation
+# and the shipped policy on the same scenes, base vs PCD (GT masks):
+#   pcd sweep configs/results/attempt21.yaml --scale reference
 name: results_attempt21
 study: main
 store: results/results.sqlite
