@@ -138,6 +138,7 @@ class SimulatorWorkerImpl:
         try:
             result = rollout(self._sim(spec.task, spec.shift), RemoteAgent(self.policies[spec.policy]), masker,
                              EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None,
+                                         window=spec.window(),
                                          keep_frames=self.frames,
                                          keep_trace=self.traces), heartbeat=self.watchdog.beat)
         except (RayActorError, GetTimeoutError) as err:

@@ -47,11 +47,28 @@ class CellSummary:
     beta: float
     strategy: str | None
     decoder_preset: str
+    plausibility: float | None
+    keep_threshold: float | None
+    bandwidth_factor: float | None
+    contrast_dims: str | None
+    pcd_steps: tuple[int, int] | None
+    gripper_phase: str | None
+    preset_version: int | None
     any_step: Rate
     final_step: Rate
     mask_failure_rate: float
+    pcd_fallback: float | None  # share of PCD steps a default-preset safeguard decided (None: not recorded)
     policy_ms: float
     step_ms: float
+
+
+def fallback_rate(rows: list[dict]) -> float | None:
+    """Step-weighted share of steps where a default-preset safeguard decided; None where no trial recorded it
+    (base trials, and trials stored before it was recorded)."""
+    have = [r for r in rows if r.get("pcd_fallback") is not None]
+    if not have:
+        return None
+    return sum(r["pcd_fallback"] * r["steps"] for r in have) / max(sum(r["steps"] for r in have), 1)
 
 
 def _per_step_mean(rows: list[dict], key: str) -> float:
@@ -75,11 +92,24 @@ def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
                 any_step=wilson(sum(r["success_any"] for r in rows), n),
                 final_step=wilson(sum(r["success_final"] for r in rows), n),
                 mask_failure_rate=sum(r["mask_failures"] for r in rows) / max(steps, 1),
+                pcd_fallback=fallback_rate(rows),
                 policy_ms=per_step["policy_ms"],
                 step_ms=sum(per_step.values()),
             )
         )
     return out
+
+
+def decoder_knobs(c) -> str:
+    """A cell's decoder preset and the knobs set on it, in a few characters ("-" for the plain default)."""
+    parts = [] if c.decoder_preset == "default" else [
+        c.decoder_preset if c.preset_version else f"{c.decoder_preset}-v1 (old arithmetic)"]
+    for name, short in (("plausibility", "plaus"), ("keep_threshold", "keep"), ("bandwidth_factor", "bw"),
+                        ("contrast_dims", "dims"), ("pcd_steps", "steps"), ("gripper_phase", "grip")):
+        v = getattr(c, name)
+        if v is not None:
+            parts.append(f"{short}={f'[{v[0]},{v[1]})' if name == 'pcd_steps' else f'{v:g}' if isinstance(v, float) else v}")
+    return " ".join(parts) or "-"
 
 
 def _knob(c: CellSummary) -> str:
@@ -101,9 +131,11 @@ def format_table(cells: list[CellSummary]) -> str:
             c.inpainter or "-",
             "-" if c.method == "base" else f"{c.beta:g}",
             c.strategy or "-",
+            decoder_knobs(c),
             str(c.any_step),
             str(c.final_step),
             f"{100 * c.mask_failure_rate:.1f}%",
+            "-" if c.pcd_fallback is None else f"{100 * c.pcd_fallback:.1f}%",
             f"{c.policy_ms:.1f}",
             f"{c.step_ms:.1f}",
         ]
@@ -120,9 +152,11 @@ def format_table(cells: list[CellSummary]) -> str:
         "inpaint",
         "beta",
         "strategy",
+        "decoder",
         "success any-step (95% Wilson CI)",
         "success final-step (95% CI)",
         "mask fail",
+        "PCD fallback",
         "policy ms",
         "step ms",
     ]

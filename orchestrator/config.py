@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import difflib
 import functools
+import math
 from pathlib import Path
 from typing import Literal
 
@@ -33,6 +34,31 @@ KNOWN_TASKS = {"pick_cube": False, "move_near": True, "move_near_wrist": True, "
 
 class ConfigError(ValueError):
     """A sweep config that cannot run; the message names the file, the field and the value."""
+
+
+def _in_range(x: float | None, what: str, low: float, high: float, high_open: bool = False) -> float | None:
+    if x is None:
+        return None
+    if not (low <= x <= high) or (high_open and x == high):
+        raise ValueError(f"{what} must lie in [{low:g}, {high:g}{')' if high_open else ']'}, got {x}")
+    return float(x)
+
+
+def _contrast_dims_name(x: str | list[int] | None) -> str | None:
+    """A named set or an index list -> the set's name, or "i,j,..." for other lists; "arm" (the default)
+    is None, so an explicit default and an unset axis give the same trial id."""
+    from workers.pcd.config import CONTRAST_DIM_SETS, contrast_dims_of
+
+    if x is None:
+        return None
+    if isinstance(x, str) and x not in CONTRAST_DIM_SETS and not x.replace(",", "").strip().isdigit():
+        close = difflib.get_close_matches(x, tuple(CONTRAST_DIM_SETS), n=1)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        raise ValueError(f"unknown contrast_dims '{x}'{hint} (choices: {', '.join(CONTRAST_DIM_SETS)}, "
+                         "or a list of action-dim indices 0-6)")
+    dims = contrast_dims_of(x)
+    name = next((k for k, v in CONTRAST_DIM_SETS.items() if v == dims), None)
+    return None if name == "arm" else name or ",".join(map(str, dims))
 
 
 def _choice(value: str, choices: tuple[str, ...], what: str) -> str:
@@ -58,6 +84,54 @@ class Grid(BaseModel):
     cfg_weight: list[float] = Field(default_factory=lambda: [1.5], min_length=1)
     cfg_start: list[int] = Field(default_factory=lambda: [0], min_length=1)
     num_samples: list[int] = Field(default_factory=lambda: [24], min_length=1)
+    # Decoder knobs (PCD trials only; None = the preset's own value). See docs/axes.md.
+    plausibility: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # token policies
+    keep_threshold: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # sample policies
+    bandwidth_factor: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # sample policies
+    contrast_dims: list[str | list[int] | None] = Field(default_factory=lambda: [None], min_length=1)
+    pcd_steps: list[list[int] | None] = Field(default_factory=lambda: [None], min_length=1)
+    gripper_phase: list[str | None] = Field(default_factory=lambda: [None], min_length=1)
+
+    @field_validator("plausibility")
+    @classmethod
+    def _plausibility(cls, v):
+        return [_in_range(x, "plausibility", 0.0, 1.0, high_open=True) for x in v]
+
+    @field_validator("keep_threshold")
+    @classmethod
+    def _keep(cls, v):
+        return [_in_range(x, "keep_threshold", 0.0, 1.0) for x in v]
+
+    @field_validator("bandwidth_factor")
+    @classmethod
+    def _bandwidth(cls, v):
+        for x in v:
+            if x is not None and not (x > 0 and math.isfinite(x)):
+                raise ValueError(f"bandwidth_factor must be a finite number > 0, got {x}")
+        return v
+
+    @field_validator("contrast_dims")
+    @classmethod
+    def _contrast_dims(cls, v):
+        return [_contrast_dims_name(x) for x in v]
+
+    @field_validator("pcd_steps")
+    @classmethod
+    def _pcd_steps(cls, v):
+        out = []
+        for x in v:
+            if x is not None and not (len(x) == 2 and 0 <= x[0] < x[1]):
+                raise ValueError(f"pcd_steps must be [start, stop) env steps with 0 <= start < stop, got {x}")
+            out.append(None if x is None else (int(x[0]), int(x[1])))
+        return out
+
+    @field_validator("gripper_phase")
+    @classmethod
+    def _gripper_phase(cls, v):
+        from workers.pcd.config import GRIPPER_PHASES
+
+        out = [None if x is None else _choice(x, GRIPPER_PHASES, "gripper_phase") for x in v]
+        return [None if x == "always" else x for x in out]  # "always" is the default: one trial id for both
 
     @field_validator("cfg_weight")
     @classmethod
@@ -89,8 +163,8 @@ class Grid(BaseModel):
     @classmethod
     def _alphas(cls, v):
         for a in v:
-            if not a >= 0:
-                raise ValueError(f"alpha must be >= 0 (0 is the base policy), got {a}")
+            if not (a >= 0 and math.isfinite(a)):
+                raise ValueError(f"alpha must be a finite number >= 0 (0 is the base policy), got {a}")
         return v
 
     @field_validator("annotator")

@@ -14,7 +14,7 @@ from functools import cache
 from pathlib import Path
 
 from orchestrator.config import Grid, SweepConfig
-from orchestrator.spec import TrialSpec
+from orchestrator.spec import DECODER_AXES, PRESET_VERSION, TrialSpec
 
 MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")
 NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strategy=None)
@@ -59,20 +59,39 @@ def _method_variants(g: Grid, method: str, sampled: bool) -> list[dict]:
     return [{**k, **s} for k in knobs for s in samples]
 
 
+# Decoder axes that mean nothing for a family: token policies have no KDE, sample policies no token cutoff.
+_NOT_FOR = {True: ("plausibility",), False: ("keep_threshold", "bandwidth_factor")}
+
+
+def _decoder_variants(g: Grid, method: str, sampled: bool) -> list[dict]:
+    if method != "pcd":
+        return [dict.fromkeys(DECODER_AXES)]
+    axes = {a: [None] if a in _NOT_FOR[sampled] else getattr(g, a) for a in DECODER_AXES}
+    return _product(**axes)
+
+
 def _expand_grid(cfg: SweepConfig, g: Grid):
     for task, shift, (policy, ckpt), method, preset in itertools.product(
             cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset):
         family = cfg.family(policy)
-        for knobs, episode in itertools.product(_method_variants(g, method, family != "ar"), range(cfg.episodes)):
+        sampled = family != "ar"
+        preset = preset if method == "pcd" else "default"
+        variants = itertools.product(_method_variants(g, method, sampled), _decoder_variants(g, method, sampled))
+        for (knobs, decoder), episode in itertools.product(variants, range(cfg.episodes)):
             yield TrialSpec(task=task, policy=policy, family=family, policy_sha=weights_sha(ckpt), method=method,
-                            decoder_preset=preset if method == "pcd" else "default", shift=shift,
-                            episode=episode, seed=cfg.seed_base + episode,
+                            decoder_preset=preset, preset_version=PRESET_VERSION.get(preset), shift=shift,
+                            episode=episode, seed=cfg.seed_base + episode, **decoder,
                             **{**knobs, "alpha": float(knobs["alpha"]), "beta": float(knobs["beta"])})
+
+
+def _hashable(v):
+    return tuple(v) if isinstance(v, list) else v
 
 
 def axis_sizes(cfg: SweepConfig) -> dict[str, int]:
     """Distinct values per axis over all sub-grids."""
-    axes = ("shift", "method", "alpha", *MASKING_AXES, "cfg_weight", "cfg_start", "num_samples", "decoder_preset")
-    union = {a: len({v for g in cfg.grids for v in getattr(g, a)}) for a in axes}
+    axes = ("shift", "method", "alpha", *MASKING_AXES, "cfg_weight", "cfg_start", "num_samples", "decoder_preset",
+            *DECODER_AXES)
+    union = {a: len({_hashable(v) for g in cfg.grids for v in getattr(g, a)}) for a in axes}
     return {"task": len(cfg.tasks), "policy": len(cfg.policies), "sub-grids": len(cfg.grids), **union,
             "episodes": cfg.episodes}

@@ -22,12 +22,13 @@ from pathlib import Path
 
 from scipy.stats import binomtest
 
-from orchestrator.aggregate import wilson
+from orchestrator.aggregate import decoder_knobs, fallback_rate, wilson
+from orchestrator.spec import OPTIONAL
 from orchestrator.store import ResultStore
 from orchestrator.studies import STUDIES, Study, setting
 
 CELL_FIELDS = ("task", "shift", "policy", "family", "method", "alpha", "annotator", "tracker", "inpainter", "beta",
-               "strategy", "cfg_weight", "cfg_start", "decoder_preset")
+               "strategy", "cfg_weight", "cfg_start", "decoder_preset", *OPTIONAL)
 
 
 def mcnemar_p(pairs: list[tuple[bool, bool]]) -> float:
@@ -71,10 +72,12 @@ def study_rows(results, study: Study, saliency: dict[str, float] | None = None) 
         keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
         row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
         row["setting"] = setting(spec)
+        row["decoder"] = decoder_knobs(spec)
         row["series"] = " / ".join(_label(getattr(spec, f)) for f in study.series)
         row["any_step"] = _rate(sum(r["success_any"] for r in res), n)
         row["final_step"] = _rate(sum(r["success_final"] for r in res), n)
         row["mask_failure_rate"] = sum(r["mask_failures"] for r in res) / max(steps, 1)
+        row["pcd_fallback"] = fallback_rate(res)
         row["policy_ms"] = _mean_per_step(res, "policy_ms")
         row["step_ms"] = sum(_mean_per_step(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
         row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
@@ -148,8 +151,8 @@ def report_data(store_path: str | Path) -> list[dict]:
 
 # -- tables ----------------------------------------------------------------------------------------
 HEADERS = ["task", "scene", "policy", "method", "x", "setting", "success any-step [95% CI]",
-           "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms",
-           "step ms", "saliency in objects"]
+           "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "PCD fallback",
+           "policy ms", "step ms", "saliency in objects"]
 
 
 def _pct(r: dict) -> str:
@@ -165,6 +168,7 @@ def table_rows(data: dict) -> list[list[str]]:
         p = "-" if r["p_any"] is None else f"{r['p_any']:.3g}"
         out.append([r["task"], r["shift"], r["policy"], r["method"], _label(r["x"]), r["setting"], _pct(r["any_step"]),
                     _pct(r["final_step"]), gain, p, str(r["pairs"]), f"{100 * r['mask_failure_rate']:.1f}%",
+                    "-" if r["pcd_fallback"] is None else f"{100 * r['pcd_fallback']:.1f}%",
                     f"{r['policy_ms']:.1f}", f"{r['step_ms']:.1f}",
                     "-" if r["saliency_in_objects"] is None else
                     f"{100 * r['saliency_in_objects']:.1f}% (n={r['saliency_episodes']})"])
@@ -218,12 +222,12 @@ def csv_text(data: dict) -> str:
     w = csv.writer(buf)
     w.writerow([*CELL_FIELDS, "x", "setting", "series", "any_k", "any_n", "any_rate", "any_low", "any_high", "final_k",
                 "final_rate", "final_low", "final_high", "gain_any", "p_any", "gain_final", "p_final", "pairs",
-                "mask_failure_rate", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects"])
+                "mask_failure_rate", "pcd_fallback", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects"])
     for r in data["rows"]:
         a, f = r["any_step"], r["final_step"]
         w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
                     a["low"], a["high"], f["k"], f["rate"], f["low"], f["high"], r["gain_any"], r["p_any"],
-                    r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["policy_ms"], r["step_ms"],
+                    r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["pcd_fallback"], r["policy_ms"], r["step_ms"],
                     r["policy_rss_mb"], r["saliency_in_objects"]])
     return buf.getvalue()
 

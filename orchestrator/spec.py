@@ -8,10 +8,17 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields, replace
 
 METHODS = ("base", "pcd", "cfg")
 DECODER_PRESETS = ("default", "reference")
+# The decoder knobs a grid may sweep (None: the preset's own value). They enter a trial's JSON, and so its
+# id, only when set, so trials stored before these axes existed keep their ids.
+DECODER_AXES = ("plausibility", "keep_threshold", "bandwidth_factor", "contrast_dims", "pcd_steps", "gripper_phase")
+# Bumped when a preset's arithmetic changes, so trials run under the old arithmetic are never merged with
+# new ones: 2 = the corrected reference (independent token decodes, Octo ddof 0, π0's own preset).
+PRESET_VERSION = {"reference": 2}
+OPTIONAL = (*DECODER_AXES, "preset_version")
 
 
 @dataclass(frozen=True)
@@ -34,6 +41,13 @@ class TrialSpec:
     shift: str
     episode: int
     seed: int
+    plausibility: float | None = None  # token policies: VCD's cutoff
+    keep_threshold: float | None = None  # sample policies: KDE-PM's plausibility
+    bandwidth_factor: float | None = None  # sample policies: KDE bandwidth factor
+    contrast_dims: str | None = None  # a named set (arm, translation, xy) or "0,2"; None = arm
+    pcd_steps: tuple[int, int] | None = None  # [start, stop) env steps where PCD acts; None = every step
+    gripper_phase: str | None = None  # open | closed; None = always
+    preset_version: int | None = None  # see PRESET_VERSION; None for the default preset and for old trials
 
     @property
     def trial_id(self) -> str:
@@ -43,14 +57,23 @@ class TrialSpec:
     def cell(self) -> tuple:
         """What a table row groups by: everything but the episode and its seed."""
         return (self.task, self.shift, self.policy, self.method, self.alpha, self.cfg_weight, self.cfg_start,
-                self.annotator, self.tracker, self.inpainter, self.beta, self.strategy, self.decoder_preset)
+                self.annotator, self.tracker, self.inpainter, self.beta, self.strategy, self.decoder_preset,
+                *(getattr(self, a) for a in OPTIONAL))
 
     def to_json(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        out = {k: v for k, v in asdict(self).items() if not (k in OPTIONAL and v is None)}
+        return json.dumps(out, sort_keys=True, separators=(",", ":"))
 
     @classmethod
     def from_json(cls, text: str) -> TrialSpec:
-        return cls(**json.loads(text))
+        data = json.loads(text)
+        if data.get("pcd_steps") is not None:
+            data["pcd_steps"] = tuple(data["pcd_steps"])
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"trial spec has unknown fields {sorted(unknown)}")
+        return cls(**data)
 
     def masker_options(self, unit_options: dict | None = None) -> dict:
         """Track2MaskConfig fields for this trial (seeded by the trial's seed); ``unit_options`` maps a
@@ -66,15 +89,31 @@ class TrialSpec:
         return self.method in ("pcd", "cfg")
 
     def decoder(self):
-        """The decoding config the policy replica applies: token contrast or sample decoding."""
+        """The decoding config the policy replica applies: token contrast or sample decoding. The
+        ``reference`` preset is each family's own: tokens -> OpenVLA's, diffusion -> Octo's, flow -> π0's."""
         from workers.pcd import KDEConfig, TokenContrastConfig
+        from workers.pcd.config import contrast_dims_of
         from workers.pcd.sample_agent import SampleDecoding
 
         alpha = self.alpha if self.method == "pcd" else 0.0
+        reference = self.decoder_preset == "reference"
+        dims = {} if self.contrast_dims is None else {"contrast_dims": contrast_dims_of(self.contrast_dims)}
         if self.family == "ar":
-            if self.decoder_preset == "reference":
-                return TokenContrastConfig.reference(alpha=alpha)
-            return TokenContrastConfig(alpha=alpha)
-        kde = KDEConfig.reference_octo(alpha=alpha) if self.decoder_preset == "reference" else KDEConfig(alpha=alpha)
-        return SampleDecoding(kde=kde, num_samples=self.num_samples, seed=self.seed,
+            cfg = TokenContrastConfig.reference(alpha=alpha) if reference else TokenContrastConfig(alpha=alpha)
+            knobs = {"plausibility": self.plausibility} if self.plausibility is not None else {}
+            return replace(cfg, **dims, **knobs)
+        if reference:
+            kde = (KDEConfig.reference_pi0 if self.family == "flow" else KDEConfig.reference_octo)(alpha=alpha)
+        else:
+            kde = KDEConfig(alpha=alpha)
+        knobs = {k: getattr(self, k) for k in ("keep_threshold", "bandwidth_factor") if getattr(self, k) is not None}
+        return SampleDecoding(kde=replace(kde, **dims, **knobs), num_samples=self.num_samples, seed=self.seed,
                               cfg_weight=self.cfg_weight if self.method == "cfg" else 0.0, cfg_start=self.cfg_start)
+
+    def window(self):
+        """When PCD acts in the episode (``pcd_steps``, ``gripper_phase``); None = at every step."""
+        from workers.pcd.config import PCDWindow
+
+        if self.pcd_steps is None and self.gripper_phase is None:
+            return None
+        return PCDWindow(steps=self.pcd_steps, gripper_phase=self.gripper_phase or "always")

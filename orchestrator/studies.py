@@ -48,8 +48,11 @@ def setting(spec) -> str:
     if spec.method == "base":
         return "-"
     knob = f"α={spec.alpha:g}" if spec.method == "pcd" else f"w={spec.cfg_weight:g} k={spec.cfg_start}"
+    from orchestrator.aggregate import decoder_knobs
+
+    knobs = decoder_knobs(spec)
     extra = "".join([f" β={spec.beta:g}" if spec.beta else "", f" {spec.strategy}" if spec.strategy != "all" else "",
-                     " ref" if spec.decoder_preset != "default" else ""])
+                     f" {knobs}" if knobs != "-" else ""])
     return f"{knob} {spec.annotator}+{spec.tracker}+{spec.inpainter}{extra}"
 
 

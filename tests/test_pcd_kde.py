@@ -1,5 +1,7 @@
 """KDE-PM: the reference semantics against a plain re-derivation, plus the safe defaults."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -14,7 +16,7 @@ samples = arrays(np.float64, (N, T, D), elements=st.floats(-1, 1, width=32))
 alphas = st.floats(0.0, 3.0)
 
 
-def naive_reference(x, xm, alpha, factor, keep):
+def naive_reference(x, xm, alpha, factor, keep, ddof=0):
     """The authors' KDE-PM, element by element, with no vectorisation.
 
     Returns, per (t, d), the score of every sample; the decoded value must be a sample whose score ties
@@ -23,8 +25,8 @@ def naive_reference(x, xm, alpha, factor, keep):
     scores = np.zeros(x.shape)
     for t in range(x.shape[1]):
         for d in range(x.shape[2]):
-            h = factor * 1.06 * np.std(x[:, t, d], ddof=1) * n ** (-0.2)
-            hm = factor * 1.06 * np.std(xm[:, t, d], ddof=1) * n ** (-0.2)
+            h = factor * 1.06 * np.std(x[:, t, d], ddof=ddof) * n ** (-0.2)
+            hm = factor * 1.06 * np.std(xm[:, t, d], ddof=ddof) * n ** (-0.2)
             p = np.array([np.mean(np.exp(-0.5 * ((xj - x[:, t, d]) / h) ** 2)) / (h * np.sqrt(2 * np.pi))
                           for xj in x[:, t, d]])
             pm = np.array([np.mean(np.exp(-0.5 * ((xj - xm[:, t, d]) / hm) ** 2)) / (hm * np.sqrt(2 * np.pi))
@@ -33,6 +35,22 @@ def naive_reference(x, xm, alpha, factor, keep):
             star[p < keep * p.max()] = 0
             scores[:, t, d] = star if d < 6 else p
     return scores
+
+
+def log_space_pcd(x, xm, alpha, factor, keep, ddof=1):
+    """KDE-PM in log space with no floor at all (scipy's logsumexp): what the default preset computes
+    when none of its safeguards acts."""
+    from scipy.special import logsumexp
+
+    n = x.shape[0]
+    h = factor * 1.06 * np.std(x, axis=0, ddof=ddof) * n ** -0.2
+    hm = factor * 1.06 * np.std(xm, axis=0, ddof=ddof) * n ** -0.2
+    logp = logsumexp(-0.5 * ((x[:, None] - x[None]) / h) ** 2, axis=1) - np.log(n * h * np.sqrt(2 * np.pi))
+    logpm = logsumexp(-0.5 * ((x[:, None] - xm[None]) / hm) ** 2, axis=1) - np.log(n * hm * np.sqrt(2 * np.pi))
+    star = np.where(logp >= np.log(keep) + logp.max(axis=0), (1 + alpha) * logp - alpha * logpm, -np.inf)
+    out = np.take_along_axis(x, np.argmax(star, axis=0)[None], axis=0)[0]
+    out[:, 6] = np.take_along_axis(x, np.argmax(logp, axis=0)[None], axis=0)[0][:, 6]
+    return out
 
 
 def assert_picks_a_best_sample(got, x, scores, rtol=1e-9):
@@ -51,7 +69,11 @@ def test_reference_preset_matches_the_reference_formula(x, xm, alpha):
     x, xm = x + spread, xm + spread[::-1]
     cfg = KDEConfig.reference_octo(alpha=alpha)
     with np.errstate(all="ignore"):
-        scores = naive_reference(x, xm, alpha, 2.0, 0.5)
+        scores = naive_reference(x, xm, alpha, 2.0, 0.5, ddof=0)
+    assert_picks_a_best_sample(decode_samples(x, xm, cfg), x, scores)
+    cfg = KDEConfig.reference_pi0(alpha=alpha)
+    with np.errstate(all="ignore"):
+        scores = naive_reference(x, xm, alpha, 1.0, 0.5, ddof=1)
     assert_picks_a_best_sample(decode_samples(x, xm, cfg), x, scores)
 
 
@@ -62,7 +84,7 @@ def test_a_rounding_tie_between_symmetric_samples_is_not_a_mismatch():
     spread = np.linspace(0, 0.5, N)[:, None, None]
     x, xm = x + spread, x + spread[::-1]
     with np.errstate(all="ignore"):
-        scores = naive_reference(x, xm, 1.0, 2.0, 0.5)
+        scores = naive_reference(x, xm, 1.0, 2.0, 0.5, ddof=0)
     got = decode_samples(x, xm, KDEConfig.reference_octo(alpha=1.0))
     assert_picks_a_best_sample(got, x, scores)
     with pytest.raises(AssertionError):
@@ -162,3 +184,89 @@ def test_sample_agent_counts_the_dims_pcd_moved():
     assert pcd[0] > 0 and info["changed_dims"] == 1  # the contrast moves dim 0 only, to the mode p_masked lacks
     np.testing.assert_array_equal(pcd[1:], base[1:])
     assert agent.act(orig, orig, "", dec)[1]["changed_dims"] == 0  # masked image = original: p* = p
+
+
+def test_the_octo_and_pi0_presets_use_their_own_std():
+    """On random N = 24, T = 4 inputs ddof changes the pick often: each preset must match its own path
+    (Octo: jnp.std, ddof 0; π0: torch.std, ddof 1) and not the other one."""
+    rng = np.random.default_rng(3)
+    differ = {"octo": 0, "pi0": 0}
+    for _ in range(20):
+        x, xm = rng.normal(size=(24, 4, 7)), rng.normal(0.3, 1.0, size=(24, 4, 7))
+        for name, cfg, factor, ddof in (("octo", KDEConfig.reference_octo(), 2.0, 0),
+                                        ("pi0", KDEConfig.reference_pi0(), 1.0, 1)):
+            got = decode_samples(x, xm, cfg)
+            assert_picks_a_best_sample(got, x, naive_reference(x, xm, cfg.alpha, factor, 0.5, ddof=ddof))
+            other = decode_samples(x, xm, replace(cfg, std_ddof=1 - ddof))
+            differ[name] += not np.array_equal(got, other)
+    assert differ["octo"] >= 10 and differ["pi0"] >= 10, differ
+
+
+def test_bfloat16_rounding_matches_torch():
+    torch = pytest.importorskip("torch")
+    from workers.pcd.kde import round_bfloat16
+
+    rng = np.random.default_rng(0)
+    x = np.concatenate([rng.normal(size=5000), [0.0, -0.0, 1.0, 1 + 2**-8, 1 + 3 * 2**-8, 3.4e38, 1e-40]])
+    want = torch.from_numpy(x.astype(np.float32)).to(torch.bfloat16).to(torch.float64).numpy()
+    np.testing.assert_array_equal(round_bfloat16(x), want)
+
+
+def test_sample_dtype_rounds_the_samples_before_the_kde():
+    rng = np.random.default_rng(4)
+    x, xm = rng.normal(size=(24, 1, 7)), rng.normal(size=(24, 1, 7))
+    from workers.pcd.kde import round_bfloat16
+
+    cfg = KDEConfig.reference_pi0(sample_dtype="bfloat16")
+    got = decode_samples(x, xm, cfg)
+    np.testing.assert_array_equal(got, decode_samples(round_bfloat16(x), round_bfloat16(xm), KDEConfig.reference_pi0()))
+    assert np.all(np.isin(got, round_bfloat16(x)))
+
+
+@pytest.mark.parametrize("masked_std", [0.05, 0.01])
+def test_the_epsilon_floor_is_counted_when_it_switches_pcd_off(masked_std):
+    """Tight or far masked samples: the floor on p_masked flattens the contrast to the base pick."""
+    from workers.pcd.kde import decide
+
+    rng = np.random.default_rng(5)
+    counted, moved_ref = 0, 0
+    for _ in range(20):
+        x, xm = rng.normal(0.5, 0.2, (24, 1, 7)), rng.normal(0.0, masked_std, (24, 1, 7))
+        d = decide(x, xm, KDEConfig(alpha=1.0))
+        assert d.fallback == (not np.array_equal(d.action, log_space_pcd(x, xm, 1.0, 2.0, 0.5)))
+        counted += d.fallback
+        moved_ref += not np.array_equal(decode_samples(x, xm, KDEConfig.reference_octo()), d.base)
+    assert counted >= 5 and moved_ref >= 5, (counted, moved_ref)
+
+
+def test_no_fallback_on_ordinary_inputs_and_a_broken_masked_pass_is_counted():
+    from workers.pcd.kde import decide
+
+    rng = np.random.default_rng(6)
+    x, xm = rng.normal(size=(24, 1, 7)), rng.normal(size=(24, 1, 7))
+    assert not decide(x, xm, KDEConfig()).fallback
+    xm[0, 0, 0] = np.nan
+    d = decide(x, xm, KDEConfig())
+    assert d.fallback and np.array_equal(d.action, d.base)
+
+
+def test_decoding_the_executed_step_alone_gives_the_chunks_first_action():
+    from workers.pcd.kde import decide
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        x, xm = rng.normal(size=(24, 4, 7)), rng.normal(0.2, 0.8, size=(24, 4, 7))
+        for cfg in (KDEConfig(), KDEConfig.reference_octo(), KDEConfig.reference_pi0()):
+            full, first = decide(x, xm, cfg), decide(x[:, :1], xm[:, :1], cfg)
+            np.testing.assert_array_equal(full.action[:1], first.action)
+            np.testing.assert_array_equal(full.base[:1], first.base)
+
+
+def test_contrast_dims_select_which_dims_are_contrasted():
+    rng = np.random.default_rng(8)
+    x, xm = rng.normal(size=(24, 1, 7)), rng.normal(0.5, 0.5, size=(24, 1, 7))
+    full = decode_samples(x, xm, KDEConfig(alpha=2.0))
+    xy = decode_samples(x, xm, KDEConfig(alpha=2.0, contrast_dims=(0, 1)))
+    base = base_action(x, KDEConfig())
+    np.testing.assert_array_equal(xy[:, :2], full[:, :2])
+    np.testing.assert_array_equal(xy[:, 2:], base[:, 2:])

@@ -13,6 +13,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from workers.maskers.post import gripper_closed
+from workers.pcd.config import PCDWindow
+
 
 @dataclass(frozen=True)
 class EpisodeSpec:
@@ -22,6 +25,7 @@ class EpisodeSpec:
     stop_on_success: bool = False  # False: run the full horizon so final-step success means something
     keep_frames: bool = False  # keep original / mask / masked frames per step (for the episode viewer)
     keep_trace: bool = False  # keep one row per step (action, success, mask ok, timings)
+    window: PCDWindow | None = None  # when PCD acts (env-step window, gripper phase); None = every step
 
 
 @dataclass
@@ -33,6 +37,7 @@ class EpisodeResult:
     mask_failures: int
     timings_ms: dict[str, float] = field(default_factory=dict)  # mean per step, by stage
     changed_dims: int = 0  # summed over steps: action dims where PCD's pick differed from the base's (token or sample)
+    pcd_fallback: float | None = None  # share of steps where a default-preset safeguard decided (None: no masker)
     policy_rss_mb: float = 0.0  # peak resident memory the policy reported (replica process), if it does
     frames: dict | None = None  # with keep_frames: camera -> {"original", "gt_mask", "mask", "masked"} [T, ...],
     #                             plus "proprio" [T, P] and "action" [T, D]
@@ -67,7 +72,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     if use_masker:
         masker.reset(obs, sim.instruction, sim.task_objects)
     success_any, first, failures, changed, steps = False, None, 0, 0, 0
-    success, rss = False, 0.0
+    success, rss, fallbacks = False, 0.0, 0
     frames = _FrameLog() if spec.keep_frames else None
     if frames is not None:
         frames.instruction = sim.instruction
@@ -81,7 +86,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             res = masker.mask(obs)
             timer.add("mask_ms", 1e3 * (time.perf_counter() - t1))
             failures += not res.ok
-            masked = res.masked if res.ok else None
+            masked = res.masked if res.ok and _pcd_acts(spec.window, obs) else None
         if frames is not None:
             frames.add(obs, res)
         action, info = agent.act(obs, masked, sim.instruction, spec.decoder)
@@ -91,6 +96,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         if "queue_ms" in info:  # behind a batching replica: time spent waiting for the batch to start
             timer.add("queue_ms", info["queue_ms"])
         changed += info.get("changed_dims", 0)
+        fallbacks += bool(info.get("pcd_fallback", 0))
         rss = max(rss, info.get("policy_rss_mb", 0.0))
         t2 = time.perf_counter()
         obs, success, done = sim.step(np.asarray(action))
@@ -100,7 +106,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             trace.append({"step": t, "action": np.asarray(action, dtype=np.float32).tolist(), "success": bool(success),
                           "mask_ok": None if res is None else bool(res.ok), "policy_ms": info.get("policy_ms", 0.0),
                           "env_ms": env_ms, "changed_dims": info.get("changed_dims", 0),
-                          "batch_size": info.get("batch_size", 1)})
+                          "batch_size": info.get("batch_size", 1), "pcd_fallback": int(info.get("pcd_fallback", 0)),
+                          "pcd_acts": masked is not None})
         steps = t + 1
         if success and not success_any:
             success_any, first = True, t
@@ -109,7 +116,12 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     return EpisodeResult(success_any=success_any, success_final=bool(success), first_success_step=first,
                          steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
                          changed_dims=changed, policy_rss_mb=rss, trace=trace,
+                         pcd_fallback=round(fallbacks / max(steps, 1), 6) if use_masker else None,
                          frames=frames.arrays() if frames is not None else None)
+
+
+def _pcd_acts(window: PCDWindow | None, obs) -> bool:
+    return window is None or window.active(obs.step, gripper_closed(obs.proprio))
 
 
 class _FrameLog:

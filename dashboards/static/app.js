@@ -64,7 +64,8 @@ async function overview() {
 }
 
 // -- a study ---------------------------------------------------------------------------------------
-const FILTERS = [["task", "task"], ["policy", "policy"], ["annotator", "annotation"], ["shift", "scene"]];
+const FILTERS = [["task", "task"], ["policy", "policy"], ["annotator", "annotation"], ["shift", "scene"],
+  ["decoder", "decoder"]];
 
 function seriesOf(rows, plot) {
   const series = new Map();
@@ -149,8 +150,8 @@ function drawChart(canvas, data, rows) {
 function studyTable(rows, xLabel, xRepeats) {
   // A study whose x is the scene, task, policy or method leaves its own column out: it would repeat one.
   const heads = ["task", "scene", "policy", "method", ...(xRepeats ? [] : [xLabel]), "setting", "success any-step [95% CI]",
-    "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "policy ms", "step ms",
-    "policy MB", "saliency in objects"];
+    "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "PCD fallback", "policy ms",
+    "step ms", "policy MB", "saliency in objects"];
   return el("table", { id: "study-table" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
     ...rows.map((r) => el("tr", {},
       el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy), el("td", {}, r.method),
@@ -158,6 +159,8 @@ function studyTable(rows, xLabel, xRepeats) {
       el("td", { class: "num" }, r.gain_any == null ? "-" : `${r.gain_any >= 0 ? "+" : ""}${(100 * r.gain_any).toFixed(0)}%`),
       el("td", { class: "num" }, r.p_any == null ? "-" : Number(r.p_any).toPrecision(3)),
       el("td", { class: "num" }, r.pairs), el("td", { class: "num" }, (100 * r.mask_failure_rate).toFixed(1) + "%"),
+      el("td", { class: "num", title: "share of PCD steps where a default-preset safeguard decided" },
+        r.pcd_fallback == null ? "-" : (100 * r.pcd_fallback).toFixed(1) + "%"),
       el("td", { class: "num" }, r.policy_ms.toFixed(1)), el("td", { class: "num" }, r.step_ms.toFixed(1)),
       el("td", { class: "num" }, r.policy_rss_mb ? r.policy_rss_mb.toFixed(0) : "-"),
       el("td", { class: "num" }, r.saliency_in_objects == null ? "-" :
@@ -179,7 +182,7 @@ async function study(name) {
   const tableBox = el("div", {});
   function render() {
     const rows = data.rows.filter((r) => FILTERS.every(([k]) => !selects[k].value || label(r[k]) === selects[k].value
-      || (k === "annotator" && r.method === "base")));
+      || ((k === "annotator" || k === "decoder") && r.method === "base")));
     tableBox.replaceChildren(studyTable(rows, data.x_label, data.x_repeats));
     drawChart(canvas, data, rows);
   }

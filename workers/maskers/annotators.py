@@ -6,6 +6,7 @@ when it cannot find the object (the episode then runs as the base policy, flagge
 | name | source | what it gives |
 | --- | --- | --- |
 | gt | the simulator's segmentation (oracle) | the exact mask |
+| placebo | the control: the exact mask, moved by Track2Mask to a seeded place off the task objects and robot | the exact mask |
 | point | k random points inside the GT mask (the reference: k = 5), or user-given points | points |
 | box | the GT mask's bounding box, or a user-given box | box |
 | color_detector | weight-free: colour word + shape word of the noun, HSV ranges, connected components | box + mask |
@@ -51,6 +52,14 @@ def annotate_gt(obs: Observation, camera: str, nouns, rng, **_) -> dict[str, Ann
         m = gt_mask(obs, camera, noun)
         out[noun] = Annotation(box=mask_box(m), mask=m) if m.any() else None
     return out
+
+
+@ANNOTATORS.register("placebo")
+def annotate_placebo(obs: Observation, camera: str, nouns, rng, **kwargs) -> dict[str, Annotation | None]:
+    """The masking control. It annotates like ``gt`` (the tracker follows the real objects); Track2Mask
+    then moves the mask, same area and shape, to a place that overlaps neither the task objects nor
+    the robot (fixed per episode by the trial's seed) and inpaints there instead."""
+    return annotate_gt(obs, camera, nouns, rng, **kwargs)
 
 
 @ANNOTATORS.register("point")

@@ -23,6 +23,11 @@ BETA_SCHEMES = ("cut", "random")
 GRIPPER_CLOSED_BELOW = 0.07  # metres of finger opening (proprio[3]); fully open is 0.08
 
 
+def gripper_closed(proprio) -> bool:
+    """Whether the gripper is closed, from the robot's own state (finger opening, proprio[3])."""
+    return float(proprio[3]) < GRIPPER_CLOSED_BELOW
+
+
 def dilate(mask: np.ndarray, pixels: int) -> np.ndarray:
     if pixels <= 0:
         return mask
@@ -57,7 +62,7 @@ class StrategyState:
         self.grasped_once, self.closed, self.stage = False, False, 0
 
     def update(self, gripper_width: float) -> None:
-        closed = gripper_width < GRIPPER_CLOSED_BELOW
+        closed = gripper_width < GRIPPER_CLOSED_BELOW  # as gripper_closed(proprio)
         if self.closed and not closed:  # a release
             self.stage = min(self.stage + 1, len(self.subtasks) - 1)
         self.grasped_once |= closed
@@ -74,3 +79,29 @@ class StrategyState:
         if s == "first_then_second":
             return self.nouns[1:2] if self.grasped_once else self.nouns[:1]
         return tuple(n for n in self.subtasks[self.stage] if n in self.nouns)
+
+
+def shift_mask(mask: np.ndarray, offset: tuple[int, int]) -> np.ndarray:
+    """``mask`` moved by (dy, dx) pixels; what leaves the frame is dropped, what enters is False."""
+    dy, dx = offset
+    h, w = mask.shape
+    out = np.zeros_like(mask)
+    ys, yd = (slice(0, h - dy), slice(dy, h)) if dy >= 0 else (slice(-dy, h), slice(0, h + dy))
+    xs, xd = (slice(0, w - dx), slice(dx, w)) if dx >= 0 else (slice(-dx, w), slice(0, w + dx))
+    out[yd, xd] = mask[ys, xs]
+    return out
+
+
+def placebo_offset(mask: np.ndarray, forbidden: np.ndarray, rng, tries: int = 500) -> tuple[int, int] | None:
+    """A seeded (dy, dx) that moves the whole of ``mask`` inside the frame onto pixels that are not
+    ``forbidden`` (the task objects and the robot); None when no such place is found in ``tries``."""
+    ys, xs = np.nonzero(mask)
+    if len(xs) == 0:
+        return None
+    h, w = mask.shape
+    lo_y, hi_y, lo_x, hi_x = -ys.min(), h - 1 - ys.max(), -xs.min(), w - 1 - xs.max()
+    for _ in range(tries):
+        dy, dx = int(rng.integers(lo_y, hi_y + 1)), int(rng.integers(lo_x, hi_x + 1))
+        if (dy, dx) != (0, 0) and not forbidden[ys + dy, xs + dx].any():
+            return dy, dx
+    return None

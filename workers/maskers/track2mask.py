@@ -20,7 +20,7 @@ import numpy as np
 from workers.maskers.annotators import ANNOTATORS
 from workers.maskers.base import MASKERS, MaskResult
 from workers.maskers.inpainters import INPAINTERS
-from workers.maskers.post import BETA_SCHEMES, StrategyState, dilate, exclude_fraction
+from workers.maskers.post import BETA_SCHEMES, StrategyState, dilate, exclude_fraction, placebo_offset, shift_mask
 from workers.maskers.trackers import TRACKERS
 from workers.simulators.base import Observation
 
@@ -84,7 +84,18 @@ class Track2Mask:
         seen = {noun for _, found in self.views.values() for noun in found}
         self.missing = tuple(n for n in objects if n not in seen)
         self.strategy = StrategyState(self.cfg.strategy, tuple(objects), subtasks)
+        # The placebo control: per view, a seeded offset chosen on the first masked frame (see mask()).
+        self.placebo = {} if self.cfg.annotator == "placebo" else None
+        self.placebo_rng = np.random.default_rng([self.cfg.seed, 0x91ACEB0])
         self.reset_ms = 1e3 * (time.perf_counter() - t0)
+
+    def _forbidden(self, obs: Observation, camera: str) -> np.ndarray:
+        """Where a placebo mask may not go: the task objects (dilated like a mask) and the robot."""
+        if camera not in obs.segmentation:
+            raise ValueError(f"annotator 'placebo' needs the simulator's segmentation of camera {camera!r}")
+        ids = [i for group in obs.object_ids.values() for i in group]
+        seg = obs.segmentation[camera]
+        return dilate(np.isin(seg, ids), self.cfg.dilation) | np.isin(seg, obs.robot_ids)
 
     def combine(self, obs: Observation, masks: dict[str, np.ndarray], camera: str) -> np.ndarray:
         h, w = obs.images[camera].shape[:2]
@@ -106,6 +117,13 @@ class Track2Mask:
             tracked = tracker.track(obs) if found else {}
             t1 = time.perf_counter()
             masks[cam] = self.combine(obs, tracked, cam)
+            if self.placebo is not None:  # the control: the same mask, moved off the objects and robot
+                forbidden = self._forbidden(obs, cam)
+                if cam not in self.placebo and masks[cam].any():  # placed once, where the mask first shows
+                    self.placebo[cam] = placebo_offset(masks[cam], forbidden, self.placebo_rng)
+                offset = self.placebo.get(cam)
+                moved = shift_mask(masks[cam], offset) if offset else np.zeros_like(masks[cam])
+                masks[cam] = moved & ~forbidden
             t2 = time.perf_counter()
             if masks[cam].any():
                 images[cam] = self.inpaint(obs.images[cam], masks[cam])

@@ -4,9 +4,16 @@ For every action element (t, d), a 1-D Gaussian KDE over N samples, evaluated on
 samples themselves. p* = p · (p / p_masked)^α; entries with p < keep_threshold · max p are dropped;
 each element takes the sample value with the largest p* (elements of different samples can mix).
 Contrasted dims follow cfg.contrast_dims; the others take the argmax of p.
+
+``decide`` computes the base pick and the contrasted pick from one KDE of the original samples, and
+says whether a default-preset safeguard (bandwidth floor, epsilon floor on p_masked, non-finite masked
+samples) changed the contrasted pick. Callers that execute only the first steps of a chunk pass only
+those steps: every element is decoded on its own, so the picks are the same.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,10 +22,18 @@ from workers.pcd.config import KDEConfig
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
 
-def bandwidth(x: np.ndarray, factor: float) -> np.ndarray:
-    """Silverman's rule per element: factor · 1.06 · std(ddof=1) · N^(-1/5); x is [N, ...]."""
+def round_bfloat16(x: np.ndarray) -> np.ndarray:
+    """Round to the nearest bfloat16 (ties to even), as torch's ``.to(torch.bfloat16)`` does; float64 out."""
+    f = np.ascontiguousarray(x, dtype=np.float32)
+    bits = f.view(np.uint32).astype(np.uint64)
+    rounded = ((bits + 0x7FFF + ((bits >> 16) & 1)) & 0xFFFF0000).astype(np.uint32).view(np.float32)
+    return np.where(np.isnan(f), f, rounded).astype(np.float64)
+
+
+def bandwidth(x: np.ndarray, factor: float, ddof: int = 1) -> np.ndarray:
+    """Silverman's rule per element: factor · 1.06 · std(ddof) · N^(-1/5); x is [N, ...]."""
     n = x.shape[0]
-    return factor * 1.06 * np.std(x, axis=0, ddof=1) * n ** (-0.2)
+    return factor * 1.06 * np.std(x, axis=0, ddof=ddof) * n ** (-0.2)
 
 
 def kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -27,9 +42,13 @@ def kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray) -> np.ndar
     return np.exp(-0.5 * z**2).sum(axis=1) / (samples.shape[0] * h * np.sqrt(2 * np.pi))
 
 
-def log_kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray) -> np.ndarray:
+def log_kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray, self_grid: bool = False) -> np.ndarray:
+    """log of ``kde_on_grid``, computed stably. ``self_grid``: the grid is the samples themselves, so the
+    largest kernel term is exp(0) = 1 and no max needs subtracting."""
     z = (grid[:, None] - samples[None, :]) / h
-    e = -0.5 * z**2
+    e = -0.5 * z * z
+    if self_grid:
+        return np.log(np.exp(e).sum(axis=1)) - np.log(samples.shape[0] * h) - _LOG_SQRT_2PI
     top = e.max(axis=1)
     return top + np.log(np.exp(e - top[:, None]).sum(axis=1)) - np.log(samples.shape[0] * h) - _LOG_SQRT_2PI
 
@@ -40,56 +59,109 @@ def _pick(x: np.ndarray, score: np.ndarray) -> np.ndarray:
     return np.take_along_axis(x, idx[None], axis=0)[0]
 
 
+@dataclass(frozen=True)
+class KDEDecision:
+    action: np.ndarray  # [T, D]: contrasted dims from p*, the others from p
+    base: np.ndarray  # [T, D]: the KDE mode pick of the original samples alone (what alpha = 0 returns)
+    fallback: bool  # a safeguard changed the contrasted pick (default preset only)
+
+
+def _prepare(x, cfg: KDEConfig) -> np.ndarray:
+    x = np.asarray(x, dtype=np.float64)
+    return round_bfloat16(x) if cfg.sample_dtype == "bfloat16" else x
+
+
+def _floored(h: np.ndarray, cfg: KDEConfig) -> np.ndarray:
+    return np.maximum(np.nan_to_num(h, nan=0.0), cfg.min_bandwidth)
+
+
+def _keep(logp: np.ndarray, cfg: KDEConfig) -> np.ndarray:
+    if cfg.keep_threshold <= 0:
+        return np.ones_like(logp, dtype=bool)
+    return logp >= np.log(cfg.keep_threshold) + logp.max(axis=0, keepdims=True)
+
+
 def base_action(x: np.ndarray, cfg: KDEConfig) -> np.ndarray:
     """The KDE mode pick of the original samples alone (what α = 0 returns)."""
-    x = np.asarray(x, dtype=np.float64)
-    h = bandwidth(x, cfg.bandwidth_factor)
+    x = _prepare(x, cfg)
+    h = bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof)
     if cfg.safe:
         if not np.all(np.isfinite(x)):
             raise ValueError("policy samples are not finite")
-        h = np.maximum(np.nan_to_num(h, nan=0.0), cfg.min_bandwidth)
-        return _pick(x, log_kde_on_grid(x, x, h))
-    return _pick(x, kde_on_grid(x, x, h))
+        return _pick(x, log_kde_on_grid(x, x, _floored(h, cfg), self_grid=True))
+    with np.errstate(all="ignore"):
+        return _pick(x, kde_on_grid(x, x, h))
+
+
+def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDecision:
+    """x, x_masked: [N, T, D] samples for the original and the masked observation."""
+    x = _prepare(x, cfg)
+    if x.ndim != 3 or x.shape[0] < 2:
+        raise ValueError(f"samples must be [N >= 2, T, D], got shape {x.shape}")
+    if cfg.alpha == 0 or x_masked is None:
+        base = base_action(x, cfg)
+        return KDEDecision(base, base, False)
+    x_masked = _prepare(x_masked, cfg)
+    if x_masked.shape[1:] != x.shape[1:] or x_masked.shape[0] < 2:
+        raise ValueError(f"masked samples {x_masked.shape} do not match original samples {x.shape}")
+    if not cfg.safe:
+        return _reference(x, x_masked, cfg)
+    if not np.all(np.isfinite(x)):
+        raise ValueError("policy samples are not finite")
+    if not np.all(np.isfinite(x_masked)):
+        base = base_action(x, cfg)  # a broken masked forward never steers the action
+        return KDEDecision(base, base, True)
+    return _safe(x, x_masked, cfg)
 
 
 def decode_samples(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> np.ndarray:
     """x, x_masked: [N, T, D] samples for the original and the masked observation -> action [T, D]."""
-    x = np.asarray(x, dtype=np.float64)
-    if x.ndim != 3 or x.shape[0] < 2:
-        raise ValueError(f"samples must be [N >= 2, T, D], got shape {x.shape}")
-    if cfg.alpha == 0 or x_masked is None:
-        return base_action(x, cfg)
-    x_masked = np.asarray(x_masked, dtype=np.float64)
-    if cfg.safe and not np.all(np.isfinite(x)):
-        raise ValueError("policy samples are not finite")
-    if cfg.safe and not np.all(np.isfinite(x_masked)):
-        return base_action(x, cfg)  # a broken masked forward never steers the action
-    if x_masked.shape[1:] != x.shape[1:] or x_masked.shape[0] < 2:
-        raise ValueError(f"masked samples {x_masked.shape} do not match original samples {x.shape}")
-    star = _safe_scores(x, x_masked, cfg) if cfg.safe else _reference_scores(x, x_masked, cfg)
-    out = star[0]
-    base_dims = [d for d in range(x.shape[2]) if d not in cfg.contrast_dims]
-    out[:, base_dims] = star[1][:, base_dims]
+    return decide(x, x_masked, cfg).action
+
+
+def _combine(cfg: KDEConfig, contrasted: np.ndarray, base: np.ndarray) -> np.ndarray:
+    out = base.copy()
+    dims = [d for d in cfg.contrast_dims if d < base.shape[1]]
+    out[:, dims] = contrasted[:, dims]
     return out
 
 
-def _reference_scores(x, x_masked, cfg):
-    p = kde_on_grid(x, x, bandwidth(x, cfg.bandwidth_factor))
-    p_m = kde_on_grid(x, x_masked, bandwidth(x_masked, cfg.bandwidth_factor))
-    with np.errstate(divide="ignore", invalid="ignore"):
+def _reference(x, x_masked, cfg):
+    with np.errstate(all="ignore"):
+        p = kde_on_grid(x, x, bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof))
+        p_m = kde_on_grid(x, x_masked, bandwidth(x_masked, cfg.bandwidth_factor, cfg.std_ddof))
         star = p * (p / p_m) ** cfg.alpha
-    keep = p >= cfg.keep_threshold * p.max(axis=0, keepdims=True)
-    star = np.where(keep, star, 0.0)
-    return _pick(x, star), _pick(x, p)
+        keep = p >= cfg.keep_threshold * p.max(axis=0, keepdims=True)
+    base = _pick(x, p)
+    return KDEDecision(_combine(cfg, _pick(x, np.where(keep, star, 0.0)), base), base, False)
 
 
-def _safe_scores(x, x_masked, cfg):
-    h = np.maximum(np.nan_to_num(bandwidth(x, cfg.bandwidth_factor), nan=0.0), cfg.min_bandwidth)
-    h_m = np.maximum(np.nan_to_num(bandwidth(x_masked, cfg.bandwidth_factor), nan=0.0), cfg.min_bandwidth)
-    logp = log_kde_on_grid(x, x, h)
-    logp_m = np.maximum(log_kde_on_grid(x, x_masked, h_m), np.log(cfg.eps))
-    star = (1 + cfg.alpha) * logp - cfg.alpha * logp_m
-    keep = logp >= np.log(cfg.keep_threshold) + logp.max(axis=0, keepdims=True) if cfg.keep_threshold > 0 \
-        else np.ones_like(logp, dtype=bool)
-    star = np.where(keep, star, -np.inf)
-    return _pick(x, star), _pick(x, logp)
+def _safe(x, x_masked, cfg):
+    h_raw = bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof)
+    h_m_raw = bandwidth(x_masked, cfg.bandwidth_factor, cfg.std_ddof)
+    h, h_m = _floored(h_raw, cfg), _floored(h_m_raw, cfg)
+    logp = log_kde_on_grid(x, x, h, self_grid=True)
+    logp_m = log_kde_on_grid(x, x_masked, h_m)
+    keep = _keep(logp, cfg)
+    floor = np.log(cfg.eps)
+    star = np.where(keep, (1 + cfg.alpha) * logp - cfg.alpha * np.maximum(logp_m, floor), -np.inf)
+    base = _pick(x, logp)
+    action = _combine(cfg, _pick(x, star), base)
+    dims = list(cfg.contrast_dims)
+    floored_h = bool((h_raw[:, dims] < cfg.min_bandwidth).any() or (h_m_raw[:, dims] < cfg.min_bandwidth).any())
+    if floored_h or bool((logp_m[:, :, dims] < floor).any()):
+        unguarded = _unguarded(x, x_masked, h_raw, h_m_raw, cfg) if floored_h else \
+            _pick(x, np.where(keep, (1 + cfg.alpha) * logp - cfg.alpha * logp_m, -np.inf))
+        fallback = not np.array_equal(_combine(cfg, unguarded, base), action)
+    else:
+        fallback = False
+    return KDEDecision(action, base, fallback)
+
+
+def _unguarded(x, x_masked, h, h_m, cfg):
+    """The same log-space pick with neither floor (a zero bandwidth gives NaN/inf, as the reference would)."""
+    with np.errstate(all="ignore"):
+        logp = log_kde_on_grid(x, x, h)
+        logp_m = log_kde_on_grid(x, x_masked, h_m)
+        star = np.where(_keep(logp, cfg), (1 + cfg.alpha) * logp - cfg.alpha * logp_m, -np.inf)
+    return _pick(x, star)

@@ -42,8 +42,9 @@ class PCDTokenAgent:
             results = [decode_lockstep([d], self.policy.session(b, r[2]))[0]
                        for d, b, r in zip(decodes, batches, requests, strict=True)]
         ms = 1e3 * (time.perf_counter() - t0)
-        return [(self.policy.tokens_to_action(tokens), {"changed_dims": int((tokens != base).sum()), "policy_ms": ms})
-                for tokens, base in results]
+        return [(self.policy.tokens_to_action(tokens),
+                 {"changed_dims": int((tokens != base).sum()), "pcd_fallback": int(fallbacks > 0), "policy_ms": ms})
+                for tokens, base, fallbacks in results]
 
 
 def _contrasts(masked_obs, cfg) -> bool:

@@ -18,8 +18,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from workers.pcd.config import KDEConfig
-from workers.pcd.kde import base_action, decode_samples
+from workers.pcd.kde import base_action, decide
 from workers.policies.base import SampleRequest
+
+EXECUTED = 1  # action steps of each sampled chunk that the rollout executes
 
 
 @dataclass(frozen=True)
@@ -63,16 +65,22 @@ class PCDSampleAgent:
                 batch = [obs, masked] if masked is not None and dec.kde.alpha > 0 else [obs]
                 sampled.append((i, SampleRequest(batch, instr, dec.num_samples, seed)))
         samples = self._sample_many([r for _, r in sampled]) if sampled else []
-        chunks = {i: base_action(x, requests[i][3].kde) for i, x in guided.items()}
+        # Only the chunk's first action is executed, and every element is decoded on its own, so decoding
+        # just that step gives the same action as decoding the whole chunk (at a fraction of the cost).
+        chunks = {i: base_action(x[:, :EXECUTED], requests[i][3].kde) for i, x in guided.items()}
         changed = dict.fromkeys(range(len(requests)), 0)
+        fallback = dict.fromkeys(range(len(requests)), 0)
         for (i, req), x in zip(sampled, samples, strict=True):
             kde = requests[i][3].kde
-            chunks[i] = base_action(x[0], kde)
             if len(req.obs_batch) == 2:  # PCD: which dims of the executed action the contrast moved
-                base, chunks[i] = chunks[i], decode_samples(x[0], x[1], kde)
-                changed[i] = int((chunks[i][0] != base[0]).sum())
+                decision = decide(x[0][:, :EXECUTED], x[1][:, :EXECUTED], kde)
+                chunks[i], fallback[i] = decision.action, int(decision.fallback)
+                changed[i] = int((decision.action[0] != decision.base[0]).sum())
+            else:
+                chunks[i] = base_action(x[0][:, :EXECUTED], kde)
         ms = 1e3 * (time.perf_counter() - t0)
-        return [(np.clip(chunks[i][0], -1.0, 1.0).astype(np.float32), {"policy_ms": ms, "changed_dims": changed[i]})
+        return [(np.clip(chunks[i][0], -1.0, 1.0).astype(np.float32),
+                 {"policy_ms": ms, "changed_dims": changed[i], "pcd_fallback": fallback[i]})
                 for i in range(len(requests))]
 
     def _sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
