@@ -89,7 +89,7 @@ class Grid(BaseModel):
     keep_threshold: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # sample policies
     bandwidth_factor: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # sample policies
     contrast_dims: list[str | list[int] | None] = Field(default_factory=lambda: [None], min_length=1)
-    pcd_steps: list[list[int] | None] = Field(default_factory=lambda: [None], min_length=1)
+    pcd_steps: list[tuple[int, int] | None] = Field(default_factory=lambda: [None], min_length=1)
     gripper_phase: list[str | None] = Field(default_factory=lambda: [None], min_length=1)
 
     @field_validator("plausibility")

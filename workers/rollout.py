@@ -116,7 +116,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     return EpisodeResult(success_any=success_any, success_final=bool(success), first_success_step=first,
                          steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
                          changed_dims=changed, policy_rss_mb=rss, trace=trace,
-                         pcd_fallback=round(fallbacks / max(steps, 1), 6) if use_masker else None,
+                         pcd_fallback=fallbacks / max(steps, 1) if use_masker else None,
                          frames=frames.arrays() if frames is not None else None)
 
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workers.pcd.config import KDEConfig
+from workers.pcd.kde_default import Decision, row_bandwidths, self_log_kde
 
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
@@ -71,10 +72,6 @@ def _prepare(x, cfg: KDEConfig) -> np.ndarray:
     return round_bfloat16(x) if cfg.sample_dtype == "bfloat16" else x
 
 
-def _floored(h: np.ndarray, cfg: KDEConfig) -> np.ndarray:
-    return np.maximum(np.nan_to_num(h, nan=0.0), cfg.min_bandwidth)
-
-
 def _keep(logp: np.ndarray, cfg: KDEConfig) -> np.ndarray:
     if cfg.keep_threshold <= 0:
         return np.ones_like(logp, dtype=bool)
@@ -84,13 +81,18 @@ def _keep(logp: np.ndarray, cfg: KDEConfig) -> np.ndarray:
 def base_action(x: np.ndarray, cfg: KDEConfig) -> np.ndarray:
     """The KDE mode pick of the original samples alone (what α = 0 returns)."""
     x = _prepare(x, cfg)
-    h = bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof)
     if cfg.safe:
         if not np.all(np.isfinite(x)):
             raise ValueError("policy samples are not finite")
-        return _pick(x, log_kde_on_grid(x, x, _floored(h, cfg), self_grid=True))
+        xt = np.ascontiguousarray(x.reshape(x.shape[0], -1).T)
+        h = np.fmax(row_bandwidths(xt, cfg.bandwidth_factor, cfg.std_ddof), cfg.min_bandwidth)
+        return xt[np.arange(len(xt)), np.argmax(self_log_kde(xt, h), axis=1)].reshape(x.shape[1:])
     with np.errstate(all="ignore"):
-        return _pick(x, kde_on_grid(x, x, h))
+        return _pick(x, kde_on_grid(x, x, bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof)))
+
+
+def _all_finite(x: np.ndarray) -> bool:
+    return bool(np.isfinite(x.sum()) or np.isfinite(x).all())  # the sum is finite when every sample is (or overflows)
 
 
 def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDecision:
@@ -106,9 +108,9 @@ def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDec
         raise ValueError(f"masked samples {x_masked.shape} do not match original samples {x.shape}")
     if not cfg.safe:
         return _reference(x, x_masked, cfg)
-    if not np.all(np.isfinite(x)):
+    if not np.isfinite(x.sum() + x_masked.sum()) and not _all_finite(x):
         raise ValueError("policy samples are not finite")
-    if not np.all(np.isfinite(x_masked)):
+    if not _all_finite(x_masked):
         base = base_action(x, cfg)  # a broken masked forward never steers the action
         return KDEDecision(base, base, True)
     return _safe(x, x_masked, cfg)
@@ -137,25 +139,16 @@ def _reference(x, x_masked, cfg):
 
 
 def _safe(x, x_masked, cfg):
-    h_raw = bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof)
-    h_m_raw = bandwidth(x_masked, cfg.bandwidth_factor, cfg.std_ddof)
-    h, h_m = _floored(h_raw, cfg), _floored(h_m_raw, cfg)
-    logp = log_kde_on_grid(x, x, h, self_grid=True)
-    logp_m = log_kde_on_grid(x, x_masked, h_m)
-    keep = _keep(logp, cfg)
-    floor = np.log(cfg.eps)
-    star = np.where(keep, (1 + cfg.alpha) * logp - cfg.alpha * np.maximum(logp_m, floor), -np.inf)
-    base = _pick(x, logp)
-    action = _combine(cfg, _pick(x, star), base)
-    dims = list(cfg.contrast_dims)
-    floored_h = bool((h_raw[:, dims] < cfg.min_bandwidth).any() or (h_m_raw[:, dims] < cfg.min_bandwidth).any())
-    if floored_h or bool((logp_m[:, :, dims] < floor).any()):
-        unguarded = _unguarded(x, x_masked, h_raw, h_m_raw, cfg) if floored_h else \
-            _pick(x, np.where(keep, (1 + cfg.alpha) * logp - cfg.alpha * logp_m, -np.inf))
-        fallback = not np.array_equal(_combine(cfg, unguarded, base), action)
-    else:
-        fallback = False
-    return KDEDecision(action, base, fallback)
+    fast = Decision(x, x_masked, cfg.alpha, cfg.bandwidth_factor, cfg.keep_threshold, cfg.std_ddof,
+                    tuple(cfg.contrast_dims), cfg.eps, cfg.min_bandwidth)
+    fallback = False
+    if fast.bandwidth_floored:  # compare with the pick that has neither floor (NaN/inf where h = 0)
+        unguarded = _unguarded(x, x_masked, bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof),
+                               bandwidth(x_masked, cfg.bandwidth_factor, cfg.std_ddof), cfg)
+        fallback = not np.array_equal(_combine(cfg, unguarded, fast.base), fast.action)
+    elif fast.eps_floored:  # the epsilon floor acted somewhere: would the pick differ without it?
+        fallback = not np.array_equal(fast.unfloored_action(), fast.action)
+    return KDEDecision(fast.action, fast.base, fallback)
 
 
 def _unguarded(x, x_masked, h, h_m, cfg):

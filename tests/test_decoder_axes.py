@@ -1,0 +1,163 @@
+"""The decoder's knobs as grid axes, each family's reference preset, the PCD window, and the placebo mask."""
+
+import json
+import textwrap
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from orchestrator.config import ConfigError, load_config
+from orchestrator.grid import expand
+from orchestrator.spec import TrialSpec
+from tests.conftest import ROOT
+from tests.test_masker import run, toy_obs
+from tests.test_store_and_grid import spec
+from workers.maskers import Track2MaskConfig
+from workers.pcd import KDEConfig, TokenContrastConfig
+from workers.pcd.config import PCDWindow, contrast_dims_of
+
+POLICIES = {"ar": ROOT / "checkpoints" / "ar_pick_cube", "diff": ROOT / "checkpoints" / "diffusion_pick_cube"}
+
+
+def config(tmp_path, grid: str):
+    p = tmp_path / "sweep.yaml"
+    p.write_text(textwrap.dedent(f"""
+        name: t
+        store: {tmp_path}/t.sqlite
+        tasks: [pick_cube]
+        policies: {{ar: {POLICIES['ar']}, diff: {POLICIES['diff']}}}
+        grid: {grid}
+        episodes: 2
+    """))
+    return load_config(p)
+
+
+def test_new_axes_stay_out_of_old_trial_ids():
+    """Trials stored before the axes existed keep their ids: unset knobs are not in the JSON."""
+    data = json.loads(spec().to_json())
+    assert not {"plausibility", "contrast_dims", "pcd_steps", "gripper_phase", "preset_version"} & set(data)
+    s = spec(pcd_steps=(0, 20), contrast_dims="xy")
+    assert TrialSpec.from_json(s.to_json()) == s and s.trial_id != spec().trial_id
+    with pytest.raises(ValueError, match="unknown fields"):
+        TrialSpec.from_json(json.dumps({**data, "plausability": 0.1}))
+
+
+def test_each_axis_expands_only_for_the_families_it_means_something_for(tmp_path):
+    cfg = config(tmp_path, "{method: [base, pcd], plausibility: [null, 0.1], keep_threshold: [null, 0.3],"
+                           " contrast_dims: [arm, xy, [0, 1]], pcd_steps: [null, [0, 10]], gripper_phase: [always, open]}")
+    specs = expand(cfg)
+    ar = [s for s in specs if s.policy == "ar" and s.method == "pcd"]
+    diff = [s for s in specs if s.policy == "diff" and s.method == "pcd"]
+    # 2 plausibility x 2 dims (arm; xy = [0, 1]) x 2 windows x 2 phases (always = unset), 2 episodes
+    assert len(ar) == 2 * 2 * 2 * 2 * 2 and all(s.keep_threshold is None for s in ar)
+    assert len(diff) == 2 * 2 * 2 * 2 * 2 and all(s.plausibility is None for s in diff)
+    assert {s.contrast_dims for s in ar} == {None, "xy"} and {s.gripper_phase for s in ar} == {None, "open"}
+    assert all(s.plausibility is None and s.pcd_steps is None for s in specs if s.method == "base")
+
+
+@pytest.mark.parametrize("grid, field, words", [
+    ("{plausibility: [1.0]}", "grid.plausibility", ["[0, 1)", "1.0"]),
+    ("{keep_threshold: [1.5]}", "grid.keep_threshold", ["[0, 1]"]),
+    ("{bandwidth_factor: [-1]}", "grid.bandwidth_factor", ["> 0"]),
+    ("{contrast_dims: [transl]}", "grid.contrast_dims", ["did you mean 'translation'"]),
+    ("{contrast_dims: [[0, 7]]}", "grid.contrast_dims", ["0..6"]),
+    ("{pcd_steps: [[10, 10]]}", "grid.pcd_steps", ["start < stop"]),
+    ("{gripper_phase: [closd]}", "grid.gripper_phase", ["did you mean 'closed'"]),
+    ("{annotator: [placeb]}", "grid.annotator", ["did you mean 'placebo'"]),
+    ("{alpha: [.inf]}", "grid.alpha", ["finite"]),
+])
+def test_bad_axis_values_name_the_field(tmp_path, grid, field, words):
+    with pytest.raises(ConfigError) as err:
+        config(tmp_path, grid)
+    assert f"'{field}'" in str(err.value)
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_each_family_gets_its_own_reference_preset():
+    ar = spec(decoder_preset="reference", family="ar", alpha=0.8).decoder()
+    assert ar == TokenContrastConfig.reference(0.8) and ar.prefix == "independent"
+    octo = spec(decoder_preset="reference", family="diffusion", alpha=1.0, num_samples=24).decoder().kde
+    assert octo == KDEConfig.reference_octo(1.0) and octo.std_ddof == 0 and octo.bandwidth_factor == 2.0
+    pi0 = spec(decoder_preset="reference", family="flow", alpha=0.2, num_samples=24).decoder().kde
+    assert pi0 == KDEConfig.reference_pi0(0.2) and pi0.std_ddof == 1 and pi0.bandwidth_factor == 1.0
+
+
+def test_knobs_override_the_preset():
+    tok = spec(plausibility=0.1, contrast_dims="translation").decoder()
+    assert tok.plausibility == 0.1 and tok.contrast_dims == (0, 1, 2) and tok.safe
+    kde = spec(family="flow", num_samples=24, keep_threshold=0.3, bandwidth_factor=1.5, decoder_preset="reference",
+               contrast_dims="0,2").decoder().kde
+    assert (kde.keep_threshold, kde.bandwidth_factor, kde.contrast_dims, kde.std_ddof) == (0.3, 1.5, (0, 2), 1)
+    assert spec().window() is None
+    assert spec(pcd_steps=(5, 9), gripper_phase="closed").window() == PCDWindow((5, 9), "closed")
+
+
+def test_named_contrast_dim_sets():
+    assert contrast_dims_of("arm") == (0, 1, 2, 3, 4, 5) and contrast_dims_of("xy") == (0, 1)
+    assert contrast_dims_of([2, 0, 2]) == (0, 2)
+    with pytest.raises(ValueError, match="indices"):
+        contrast_dims_of([7])
+
+
+def test_the_window_gates_pcd_by_step_and_gripper_phase():
+    w = PCDWindow((2, 5), "open")
+    assert [w.active(t, False) for t in range(7)] == [False, False, True, True, True, False, False]
+    assert not w.active(3, True)
+    assert PCDWindow(gripper_phase="closed").active(100, True)
+    with pytest.raises(ValueError, match="gripper_phase"):
+        PCDWindow(gripper_phase="half")
+
+
+class _Sim:
+    instruction, task_objects, max_steps = "pick up the red cube", ("red cube",), 6
+
+    def reset(self, seed):
+        self.t = 0
+        return toy_obs()
+
+    def step(self, action):
+        self.t += 1
+        return replace(toy_obs(gripper=0.08 if self.t < 3 else 0.02), step=self.t), False, False
+
+
+class _Agent:
+    def __init__(self):
+        self.masked = []
+
+    def act(self, obs, masked, instruction, decoder):
+        self.masked.append(masked is not None)
+        return np.zeros(4), {"pcd_fallback": int(masked is not None and obs.step == 1)}
+
+
+def test_rollout_passes_the_masked_image_only_inside_the_window():
+    from workers.maskers import Track2Mask
+    from workers.rollout import EpisodeSpec, rollout
+
+    agent = _Agent()
+    res = rollout(_Sim(), agent, Track2Mask(Track2MaskConfig()), EpisodeSpec(
+        seed=0, decoder=None, window=PCDWindow((1, 5), "open")))
+    # steps 0..5; the gripper closes from step 3 on: PCD acts at steps 1 and 2 only
+    assert agent.masked == [False, True, True, False, False, False]
+    assert res.pcd_fallback == pytest.approx(1 / 6)
+    assert rollout(_Sim(), _Agent(), None, EpisodeSpec(seed=0, decoder=None)).pcd_fallback is None
+
+
+def test_placebo_mask_has_the_objects_shape_and_avoids_objects_and_robot():
+    frames = [toy_obs(), toy_obs(shift=1)]
+    gt = run(Track2MaskConfig(), frames)
+    for seed in range(5):
+        res = run(Track2MaskConfig(annotator="placebo", seed=seed), frames)
+        again = run(Track2MaskConfig(annotator="placebo", seed=seed), frames)
+        for t, (r, g, f, a) in enumerate(zip(res, gt, frames, again, strict=True)):
+            m, seg = r.masks["cam"], f.segmentation["cam"]
+            # the same area where it is placed; later frames lose what the moving objects cover
+            assert r.ok and (m.sum() == g.masks["cam"].sum() if t == 0 else 0 < m.sum() <= g.masks["cam"].sum())
+            assert not (m & np.isin(seg, (5, 6, 9))).any()  # neither task object nor robot
+            assert not (m & g.masks["cam"]).any()
+            np.testing.assert_array_equal(m, a.masks["cam"])  # fixed by the seed
+            assert (r.masked.images["cam"][seg == 5] == f.images["cam"][seg == 5]).all()  # the object stays
+    offsets = {tuple(np.argwhere(run(Track2MaskConfig(annotator="placebo", seed=s), frames)[0].masks["cam"])[0])
+               for s in range(5)}
+    assert len(offsets) > 1  # the place depends on the seed
