@@ -108,7 +108,8 @@ def decoder_knobs(c) -> str:
                         ("contrast_dims", "dims"), ("pcd_steps", "steps"), ("gripper_phase", "grip")):
         v = getattr(c, name)
         if v is not None:
-            parts.append(f"{short}={f'[{v[0]},{v[1]})' if name == 'pcd_steps' else f'{v:g}' if isinstance(v, float) else v}")
+            text = f"[{v[0]},{v[1]})" if name == "pcd_steps" else f"{v:g}" if isinstance(v, float) else str(v)
+            parts.append(f"{short}={text}")
     return " ".join(parts) or "-"
 
 

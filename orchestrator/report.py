@@ -227,8 +227,8 @@ def csv_text(data: dict) -> str:
         a, f = r["any_step"], r["final_step"]
         w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
                     a["low"], a["high"], f["k"], f["rate"], f["low"], f["high"], r["gain_any"], r["p_any"],
-                    r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["pcd_fallback"], r["policy_ms"], r["step_ms"],
-                    r["policy_rss_mb"], r["saliency_in_objects"]])
+                    r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["pcd_fallback"],
+                    r["policy_ms"], r["step_ms"], r["policy_rss_mb"], r["saliency_in_objects"]])
     return buf.getvalue()
 
 

@@ -11,7 +11,7 @@ import os
 import time
 from pathlib import Path
 
-from orchestrator.aggregate import CellSummary
+from orchestrator.aggregate import CellSummary, decoder_knobs
 from orchestrator.spec import TrialSpec
 
 
@@ -66,6 +66,8 @@ class Tracker:
         "first_success_step",
         "steps",
         "mask_failures",
+        "pcd_fallback",
+        "decoder",
         "policy_ms",
     ]
 
@@ -90,6 +92,8 @@ class Tracker:
             result["first_success_step"],
             result["steps"],
             result["mask_failures"],
+            result.get("pcd_fallback"),
+            decoder_knobs(spec),
             result["timings_ms"].get("policy_ms", 0.0),
         ]
         self.rows.append(row)
@@ -106,9 +110,13 @@ class Tracker:
             if c.method != "base":
                 key += f"/a{c.alpha:g}" if c.method == "pcd" else f"/w{c.cfg_weight:g}k{c.cfg_start}"
                 key += f"/{c.annotator}/{c.tracker}/{c.inpainter}/b{c.beta:g}/{c.strategy}"
+                knobs = decoder_knobs(c)
+                key += f"/{knobs.replace(' ', '/')}" if knobs != "-" else ""
             self.run.summary[f"{key}/success_any"] = c.any_step.rate
             self.run.summary[f"{key}/success_final"] = c.final_step.rate
             self.run.summary[f"{key}/n"] = c.any_step.n
+            if c.pcd_fallback is not None:
+                self.run.summary[f"{key}/pcd_fallback"] = c.pcd_fallback
         log = Path(self.run.dir).parent / f"run-{self.run.id}.wandb"
         self.run.finish()
         self.run = None

@@ -45,7 +45,8 @@ def test_new_axes_stay_out_of_old_trial_ids():
 
 def test_each_axis_expands_only_for_the_families_it_means_something_for(tmp_path):
     cfg = config(tmp_path, "{method: [base, pcd], plausibility: [null, 0.1], keep_threshold: [null, 0.3],"
-                           " contrast_dims: [arm, xy, [0, 1]], pcd_steps: [null, [0, 10]], gripper_phase: [always, open]}")
+                           " contrast_dims: [arm, xy, [0, 1]], pcd_steps: [null, [0, 10]],"
+                           " gripper_phase: [always, open]}")
     specs = expand(cfg)
     ar = [s for s in specs if s.policy == "ar" and s.method == "pcd"]
     diff = [s for s in specs if s.policy == "diff" and s.method == "pcd"]

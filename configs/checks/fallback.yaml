@@ -11,6 +11,6 @@ policies:
 grid: {method: [pcd], alpha: [1.0], annotator: [gt], tracker: [gt], inpainter: [telea]}
 episodes: 100
 resources: {simulators: 2}
-tracking: {wandb: off}
+tracking: {wandb: "off"}
 scales:
   smoke: {episodes: 1, policies: [diffusion_pick_cube]}

@@ -6,7 +6,7 @@ when it cannot find the object (the episode then runs as the base policy, flagge
 | name | source | what it gives |
 | --- | --- | --- |
 | gt | the simulator's segmentation (oracle) | the exact mask |
-| placebo | the control: the exact mask, moved by Track2Mask to a seeded place off the task objects and robot | the exact mask |
+| placebo | the control: the GT mask, moved by Track2Mask to a seeded place off the objects and robot | the exact mask |
 | point | k random points inside the GT mask (the reference: k = 5), or user-given points | points |
 | box | the GT mask's bounding box, or a user-given box | box |
 | color_detector | weight-free: colour word + shape word of the noun, HSV ranges, connected components | box + mask |
