@@ -69,4 +69,16 @@ _register("distractors", Study("Distractors", "shift", "scene", series=("policy"
 _register("shifts", Study("Shift factors vs the training scenes", "shift", "scene", series=("policy", "method")))
 _register("multiview", Study("Single-view vs multi-view (base + wrist camera) policies", "policy", "policy",
                              series=("method",)))
+def _decoder_arm(spec) -> str:
+    if spec.method != "pcd":
+        return spec.method
+    from orchestrator.aggregate import decoder_knobs
+
+    knobs = decoder_knobs(spec)
+    label = "PCD" if knobs == "-" else f"PCD {knobs}"
+    return label if spec.annotator != "placebo" else f"{label} placebo"
+
+
+_register("decoder", Study("The decoder's knobs, each varied alone (with the reference preset and the placebo)",
+                           _decoder_arm, "decoder", series=("task", "policy")))
 _register("overhead", Study("Computational overhead per decision", "method", "method", plot="overhead"))

@@ -92,7 +92,7 @@ def base_action(x: np.ndarray, cfg: KDEConfig) -> np.ndarray:
 
 
 def _all_finite(x: np.ndarray) -> bool:
-    return bool(np.isfinite(x.sum()) or np.isfinite(x).all())  # the sum is finite when every sample is (or overflows)
+    return bool(np.isfinite(x).all())
 
 
 def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDecision:
@@ -108,11 +108,12 @@ def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDec
         raise ValueError(f"masked samples {x_masked.shape} do not match original samples {x.shape}")
     if not cfg.safe:
         return _reference(x, x_masked, cfg)
-    if not np.isfinite(x.sum() + x_masked.sum()) and not _all_finite(x):
-        raise ValueError("policy samples are not finite")
-    if not _all_finite(x_masked):
-        base = base_action(x, cfg)  # a broken masked forward never steers the action
-        return KDEDecision(base, base, True)
+    if not np.isfinite(x.sum() + x_masked.sum()):  # a finite sum means every sample is finite
+        if not _all_finite(x):
+            raise ValueError("policy samples are not finite")
+        if not _all_finite(x_masked):
+            base = base_action(x, cfg)  # a broken masked forward never steers the action
+            return KDEDecision(base, base, True)
     return _safe(x, x_masked, cfg)
 
 

@@ -15,6 +15,7 @@ checks that both choose the same actions.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -46,8 +47,9 @@ def contrasted_rows(dims: tuple[int, ...], t: int, d: int) -> np.ndarray:
 def row_bandwidths(rows: np.ndarray, factor: float, ddof: int) -> np.ndarray:
     """Silverman's rule per row of [R, N]: factor · 1.06 · std(ddof) · N^(-1/5)."""
     n = rows.shape[1]
-    dev = rows - rows.sum(axis=1, keepdims=True) * (1.0 / n)
-    return np.sqrt(np.einsum("ij,ij->i", dev, dev)) * (factor * 1.06 * n ** (-0.2) / np.sqrt(n - ddof))
+    dev = rows - np.add.reduce(rows, axis=1, keepdims=True) * (1.0 / n)
+    dev *= dev
+    return np.sqrt(np.add.reduce(dev, axis=1)) * (factor * 1.06 * n ** (-0.2) / math.sqrt(n - ddof))
 
 
 def self_log_kde(xt: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -101,15 +103,21 @@ class Decision:
         contrasted = contrasted_rows(dims, t, d)
         self.logp = logp = self_log_kde(xt, h[:, 0])
         self.logp_m = logp_m = cross_log_kde(xt, mt, h[:, 1])
-        floor = np.log(eps)
-        self.keep = logp >= logp.max(axis=1, keepdims=True) + np.log(keep) if keep > 0 else np.ones_like(logp, bool)
-        star = np.where(self.keep, (1 + alpha) * logp - alpha * np.maximum(logp_m, floor), -np.inf)
+        floor = math.log(eps)
+        dropped = logp < logp.max(axis=1, keepdims=True) + math.log(keep) if keep > 0 else np.zeros_like(logp, bool)
+        self.keep = ~dropped
+        star = np.maximum(logp_m, floor)  # log p* = (1 + a) log p - a log p_m = log p + a (log p - log p_m)
+        np.subtract(logp, star, out=star)
+        star *= alpha
+        star += logp
+        np.putmask(star, dropped, -np.inf)
         rows = np.arange(e)
         base_idx = np.argmax(logp, axis=1)
         idx = np.where(contrasted, np.argmax(star, axis=1), base_idx)
         self.base = xt[rows, base_idx].reshape(t, d)
         self.action = xt[rows, idx].reshape(t, d)
-        self.bandwidth_floored = not (h_raw[contrasted] >= min_bandwidth).all()
+        # Cheap flags over every row (a NaN fails >=); the caller's exact check then looks at the picks.
+        self.bandwidth_floored = not h_raw.min() >= min_bandwidth
         self.eps_floored = bool(logp_m.min() < floor)
         self._kept = (xt, mt, h, contrasted, base_idx, alpha)
 
