@@ -126,7 +126,8 @@ def main() -> None:
         e2e = [b["wall"] / a["wall"] for a, b in zip(runs, base, strict=True)]
         steady = [steady_rate(a["finishes"], a["workers"]) for a in runs]
         steady_x = [s / steady_rate(b["finishes"], 1) for s, b in zip(steady, base, strict=True)]
-        step_ms = [1e3 * a["workers"] / (s * a["steps"] / len(a["outcomes"])) for a, s in zip(runs, steady, strict=True)]
+        step_ms = [1e3 * a["workers"] / (s * a["steps"] / len(a["outcomes"]))
+                   for a, s in zip(runs, steady, strict=True)]
         print(f"{side:8s} {statistics.median(a['wall'] for a in runs):13.1f} "
               f"{' / '.join(f'{x:.2f}' for x in e2e):>14s} {statistics.median(a['startup'] for a in runs):11.1f} "
               f"{statistics.median(steady):12.3f} {' / '.join(f'{x:.2f}' for x in steady_x):>14s} "

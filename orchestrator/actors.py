@@ -8,6 +8,7 @@ whole episodes, calling the other two. Every remote wait has a timeout.
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -75,14 +76,66 @@ class MaskerServiceImpl:
         self.sessions.pop(key, None)
 
 
+def policy_view(obs):
+    """What a policy reads of an observation: images, proprio and the step, not the simulator's
+    segmentation and ids (oracle data for maskers; tens of KB a step that a policy never needs)."""
+    if obs is None:
+        return None
+    from workers.simulators.base import Observation
+
+    return Observation(images=obs.images, proprio=obs.proprio, step=obs.step)
+
+
 class RemoteAgent:
-    """The agent contract over a PolicyReplica handle."""
+    """The agent contract over a PolicyReplica handle: one round trip per step, carrying only what the
+    policy reads. ``info["transport_ms"]``: the round trip less the replica's queue and compute time."""
 
     def __init__(self, handle):
         self.handle = handle
 
     def act(self, obs, masked_obs, instruction, decoder):
-        return ray.get(self.handle.act.remote(obs, masked_obs, instruction, decoder), timeout=CALL_TIMEOUT_S)
+        t0 = time.perf_counter()
+        action, info = ray.get(self.handle.act.remote(policy_view(obs), policy_view(masked_obs), instruction, decoder),
+                               timeout=CALL_TIMEOUT_S)
+        wall = 1e3 * (time.perf_counter() - t0)
+        compute = info.get("batch_ms", info.get("policy_ms", 0.0))
+        info["transport_ms"] = max(0.0, wall - info.get("queue_ms", 0.0) - compute)
+        return action, info
+
+
+# Masker stages light enough to run inside the simulator worker's process (no model weights): there a
+# step costs ~1 ms, against 6-10 ms as an actor call carrying two frames. The others (SAM2, LaMa,
+# Grounding DINO) get the masker actor, which a GPU node can host.
+HEAVY_MASKER_UNITS = {"annotator": ("grounding_dino",), "tracker": ("sam2",), "inpainter": ("lama",)}
+
+
+def masker_in_worker(placement: str, options: dict) -> bool:
+    """Where a trial's masker runs: ``worker`` (in the simulator worker's process), ``actor`` (the masker
+    service), or ``auto``: in the worker unless a stage needs model weights."""
+    if placement != "auto":
+        return placement == "worker"
+    return not any(options.get(stage) in units for stage, units in HEAVY_MASKER_UNITS.items())
+
+
+def needs_masker_actor(placement: str, specs) -> bool:
+    return placement == "actor" or (placement == "auto" and any(
+        s.uses_masker and not masker_in_worker("auto", s.masker_options()) for s in specs))
+
+
+class LocalMasker:
+    """A masker in the simulator worker's own process (a crash in it is a worker death: the trial re-runs)."""
+
+    def __init__(self, masker):
+        self.masker = masker
+
+    def reset(self, first_obs, instruction, objects) -> None:
+        self.masker.reset(first_obs, instruction, tuple(objects))
+
+    def mask(self, obs):
+        return self.masker.mask(obs)
+
+    def close(self) -> None:
+        pass
 
 
 class RemoteMasker:
@@ -96,7 +149,11 @@ class RemoteMasker:
                 timeout=CALL_TIMEOUT_S)
 
     def mask(self, obs):
-        return ray.get(self.handle.mask.remote(self.key, obs), timeout=CALL_TIMEOUT_S)
+        t0 = time.perf_counter()
+        res = ray.get(self.handle.mask.remote(self.key, obs), timeout=CALL_TIMEOUT_S)
+        wall = 1e3 * (time.perf_counter() - t0)
+        res.timings["transport_ms"] = max(0.0, wall - sum(v for k, v in res.timings.items() if k != "annotate_ms"))
+        return res
 
     def close(self) -> None:
         self.handle.close.remote(self.key)
@@ -105,12 +162,15 @@ class RemoteMasker:
 class SimulatorWorkerImpl:
     def __init__(self, policies: dict, masker, image_size: int = 128, artifacts: str | None = None,
                  masker_options: dict | None = None, frames: bool = False, traces: bool = False,
-                 step_timeout_s: float = 120.0):
+                 step_timeout_s: float = 120.0, masker_placement: str = "auto"):
         from workers.runtime import ensure_render_env, set_threads
 
         ensure_render_env(reexec=False)
         set_threads(1)
+        # name -> a PolicyReplica handle, or (family, checkpoint) for a policy this worker loads itself
         self.policies, self.masker, self.image_size = policies, masker, image_size
+        self.local_agents: dict[str, object] = {}
+        self.masker_placement = masker_placement  # auto | worker | actor (see masker_in_worker)
         self.artifacts = artifacts  # frames go to <artifacts>/<trial id>.npz, traces to traces/<trial id>.parquet
         self.masker_options = masker_options or {}
         self.frames, self.traces = frames and artifacts is not None, traces and artifacts is not None
@@ -127,16 +187,35 @@ class SimulatorWorkerImpl:
             self.sims[task, shift] = ManiSkillSimulator(task, image_size=self.image_size, shift=shift)
         return self.sims[task, shift]
 
+    def _agent(self, name: str):
+        """The policy's agent: a round trip to its replica, or the policy loaded in this process."""
+        where = self.policies[name]
+        if not isinstance(where, tuple):
+            return RemoteAgent(where)
+        if name not in self.local_agents:
+            from workers.pcd.plugin import agent_for
+            from workers.policies import load_policy
+
+            self.local_agents[name] = agent_for(load_policy(*where))
+        return self.local_agents[name]
+
     def run_trial(self, spec_json: str) -> dict:
         from orchestrator.spec import TrialSpec
         from workers.rollout import EpisodeSpec, rollout
 
         spec = TrialSpec.from_json(spec_json)
+        started_at = time.time()
         masker = None
         if spec.uses_masker:
-            masker = RemoteMasker(self.masker, spec.trial_id, "track2mask", spec.masker_options(self.masker_options))
+            options = spec.masker_options(self.masker_options)
+            if self.masker is None or masker_in_worker(self.masker_placement, options):
+                from workers.maskers import MASKERS
+
+                masker = LocalMasker(MASKERS.get("track2mask")(**options))
+            else:
+                masker = RemoteMasker(self.masker, spec.trial_id, "track2mask", options)
         try:
-            result = rollout(self._sim(spec.task, spec.shift), RemoteAgent(self.policies[spec.policy]), masker,
+            result = rollout(self._sim(spec.task, spec.shift), self._agent(spec.policy), masker,
                              EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None,
                                          window=spec.window(),
                                          keep_frames=self.frames,
@@ -158,6 +237,8 @@ class SimulatorWorkerImpl:
             save_trace(Path(self.artifacts) / "traces" / f"{spec.trial_id}.parquet", spec, result.trace)
         out = result.to_dict()
         out["worker_pid"] = os.getpid()
+        out["started_at"] = started_at  # wall clock when the worker took the trial (start-up measurements)
+        out["masker_in"] = None if masker is None else ("worker" if isinstance(masker, LocalMasker) else "actor")
         return out
 
     def pid(self) -> int:

@@ -58,6 +58,7 @@ class CellSummary:
     final_step: Rate
     mask_failure_rate: float
     pcd_fallback: float | None  # share of PCD steps a default-preset safeguard decided (None: not recorded)
+    budget: dict[str, float] | None  # ms per step by stage (step_budget)
     policy_ms: float
     step_ms: float
 
@@ -69,6 +70,27 @@ def fallback_rate(rows: list[dict]) -> float | None:
     if not have:
         return None
     return sum(r["pcd_fallback"] * r["steps"] for r in have) / max(sum(r["steps"] for r in have), 1)
+
+
+BUDGET = ("render", "physics", "policy", "mask", "transport", "queue")
+
+
+def step_budget(rows: list[dict]) -> dict[str, float] | None:
+    """Where a step's time goes, ms per step (step-weighted over the cell's trials): rendering and readback,
+    physics and control, the policy's decision, masking, Ray transport (policy and masker round trips less
+    their compute) and the replica's batching queue. None for trials stored before the sim split its time."""
+    have = [r for r in rows if "physics_ms" in r.get("timings_ms", {})]
+    if not have:
+        return None
+    mean = {k: _per_step_mean(have, k) for k in ("render_ms", "physics_ms", "policy_ms", "mask_ms", "transport_ms",
+                                                 "mask_transport_ms", "queue_ms")}
+    return {"render": mean["render_ms"], "physics": mean["physics_ms"], "policy": mean["policy_ms"],
+            "mask": mean["mask_ms"] - mean["mask_transport_ms"],
+            "transport": mean["transport_ms"] + mean["mask_transport_ms"], "queue": mean["queue_ms"]}
+
+
+def format_budget(budget: dict[str, float] | None) -> str:
+    return "-" if budget is None else " / ".join(f"{budget[k]:.1f}" for k in BUDGET)
 
 
 def _per_step_mean(rows: list[dict], key: str) -> float:
@@ -93,6 +115,7 @@ def summarise(results: list[tuple[TrialSpec, dict]]) -> list[CellSummary]:
                 final_step=wilson(sum(r["success_final"] for r in rows), n),
                 mask_failure_rate=sum(r["mask_failures"] for r in rows) / max(steps, 1),
                 pcd_fallback=fallback_rate(rows),
+                budget=step_budget(rows),
                 policy_ms=per_step["policy_ms"],
                 step_ms=sum(per_step.values()),
             )
@@ -139,6 +162,7 @@ def format_table(cells: list[CellSummary]) -> str:
             "-" if c.pcd_fallback is None else f"{100 * c.pcd_fallback:.1f}%",
             f"{c.policy_ms:.1f}",
             f"{c.step_ms:.1f}",
+            format_budget(c.budget),
         ]
         for c in cells
     ]
@@ -160,5 +184,6 @@ def format_table(cells: list[CellSummary]) -> str:
         "PCD fallback",
         "policy ms",
         "step ms",
+        "ms: render / physics / policy / mask / transport / queue",
     ]
     return tabulate(rows, headers=headers, tablefmt="github")

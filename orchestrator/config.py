@@ -238,6 +238,14 @@ class Resources(BaseModel):
     trial_timeout_s: float = Field(default=600.0, gt=0)
     step_timeout_s: float = Field(default=120.0, gt=0)  # a simulator step longer than this kills its worker
     policy_threads: int = Field(default=1, ge=1)  # torch threads per policy replica
+    # Where maskers run: "auto" (in the simulator worker unless a stage needs model weights: SAM2, LaMa,
+    # Grounding DINO go to the masker actor), "worker" (always in-process), "actor" (always the actor).
+    masker_placement: Literal["auto", "worker", "actor"] = "auto"
+    # Where policies run: "replica" (a PolicyReplica actor per policy, batching across simulator workers:
+    # for GPU nodes and clusters), "worker" (each simulator worker loads the policy: no round trip per
+    # step), or "auto": "worker" for local checkpoints when the sweep runs on this machine (no RAY_ADDRESS),
+    # "replica" otherwise. Measured in BENCHMARKS.md, "Throughput".
+    policy_placement: Literal["auto", "worker", "replica"] = "auto"
     batching: Batching = Field(default_factory=Batching)
 
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from scipy.stats import binomtest
 
-from orchestrator.aggregate import decoder_knobs, fallback_rate, wilson
+from orchestrator.aggregate import BUDGET, decoder_knobs, fallback_rate, format_budget, step_budget, wilson
 from orchestrator.spec import OPTIONAL
 from orchestrator.store import ResultStore
 from orchestrator.studies import STUDIES, Study, setting
@@ -80,6 +80,7 @@ def study_rows(results, study: Study, saliency: dict[str, float] | None = None) 
         row["pcd_fallback"] = fallback_rate(res)
         row["policy_ms"] = _mean_per_step(res, "policy_ms")
         row["step_ms"] = sum(_mean_per_step(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
+        row["budget_ms"] = step_budget(res)
         row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
         sal = [saliency[s.trial_id] for s, _ in members if s.trial_id in saliency]
         row["saliency_in_objects"] = float(sum(sal) / len(sal)) if sal else None
@@ -152,7 +153,7 @@ def report_data(store_path: str | Path) -> list[dict]:
 # -- tables ----------------------------------------------------------------------------------------
 HEADERS = ["task", "scene", "policy", "method", "x", "setting", "success any-step [95% CI]",
            "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "PCD fallback",
-           "policy ms", "step ms", "saliency in objects"]
+           "policy ms", "step ms", "ms: render / physics / policy / mask / transport / queue", "saliency in objects"]
 
 
 def _pct(r: dict) -> str:
@@ -169,7 +170,7 @@ def table_rows(data: dict) -> list[list[str]]:
         out.append([r["task"], r["shift"], r["policy"], r["method"], _label(r["x"]), r["setting"], _pct(r["any_step"]),
                     _pct(r["final_step"]), gain, p, str(r["pairs"]), f"{100 * r['mask_failure_rate']:.1f}%",
                     "-" if r["pcd_fallback"] is None else f"{100 * r['pcd_fallback']:.1f}%",
-                    f"{r['policy_ms']:.1f}", f"{r['step_ms']:.1f}",
+                    f"{r['policy_ms']:.1f}", f"{r['step_ms']:.1f}", format_budget(r["budget_ms"]),
                     "-" if r["saliency_in_objects"] is None else
                     f"{100 * r['saliency_in_objects']:.1f}% (n={r['saliency_episodes']})"])
     return out
@@ -222,13 +223,15 @@ def csv_text(data: dict) -> str:
     w = csv.writer(buf)
     w.writerow([*CELL_FIELDS, "x", "setting", "series", "any_k", "any_n", "any_rate", "any_low", "any_high", "final_k",
                 "final_rate", "final_low", "final_high", "gain_any", "p_any", "gain_final", "p_final", "pairs",
-                "mask_failure_rate", "pcd_fallback", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects"])
+                "mask_failure_rate", "pcd_fallback", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects",
+                *(f"{k}_ms" for k in BUDGET)])
     for r in data["rows"]:
         a, f = r["any_step"], r["final_step"]
         w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
                     a["low"], a["high"], f["k"], f["rate"], f["low"], f["high"], r["gain_any"], r["p_any"],
                     r["gain_final"], r["p_final"], r["pairs"], r["mask_failure_rate"], r["pcd_fallback"],
-                    r["policy_ms"], r["step_ms"], r["policy_rss_mb"], r["saliency_in_objects"]])
+                    r["policy_ms"], r["step_ms"], r["policy_rss_mb"], r["saliency_in_objects"],
+                    *((r["budget_ms"] or {}).get(k) for k in BUDGET)])
     return buf.getvalue()
 
 

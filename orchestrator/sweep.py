@@ -26,9 +26,28 @@ def dry_run(cfg: SweepConfig, sample: int = 5) -> str:
     return "\n".join(lines)
 
 
+def policy_in_replica(cfg: SweepConfig, checkpoint: str) -> bool:
+    """See ``resources.policy_placement``: a remote (ws://) policy is already a server, so it never needs a
+    replica; "auto" keeps local checkpoints in the simulator workers on a local run."""
+    from orchestrator.config import is_remote
+
+    placement = cfg.resources.policy_placement
+    if placement == "auto":
+        return bool(os.environ.get("RAY_ADDRESS")) and not is_remote(checkpoint)
+    return placement == "replica"
+
+
+def needs_masker_actor(cfg: SweepConfig) -> bool:
+    from orchestrator.actors import needs_masker_actor as needs
+
+    return needs(cfg.resources.masker_placement, expand(cfg))
+
+
 def cpus_needed(cfg: SweepConfig) -> float:
     r = cfg.resources
-    return r.simulators * r.simulator_cpus + len(cfg.policies) * r.policy_cpus + r.masker_cpus
+    replicas = sum(policy_in_replica(cfg, ckpt) for ckpt in cfg.policies.values())
+    return r.simulators * r.simulator_cpus + replicas * r.policy_cpus + \
+        (r.masker_cpus if needs_masker_actor(cfg) else 0.0)
 
 
 def init_ray(cfg: SweepConfig) -> None:
@@ -64,16 +83,19 @@ def start_services(cfg: SweepConfig):
     policies = {name: PolicyReplica.options(num_cpus=r.policy_cpus, resources={"policy": 1},
                                             max_restarts=-1, max_task_retries=-1).remote(
                                                 cfg.family(name), ckpt, r.policy_threads, batching)
+                if policy_in_replica(cfg, ckpt) else (cfg.family(name), ckpt)
                 for name, ckpt in cfg.policies.items()}
-    # The masker restarts too, but its per-episode sessions are lost: those trials are re-run.
+    # The masker actor (only where a trial needs it, see masker_placement) restarts too, but its
+    # per-episode sessions are lost: those trials are re-run.
     masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1},
-                                   max_restarts=-1, max_task_retries=0).remote(1)
+                                   max_restarts=-1, max_task_retries=0).remote(1) if needs_masker_actor(cfg) else None
 
     def make_worker(name: str):
         return SimulatorWorker.options(num_cpus=r.simulator_cpus, resources={"simulator": 1},
                                        max_restarts=0, max_task_retries=0).remote(
             policies, masker, artifacts=str(cfg.artifacts_dir), masker_options=cfg.masker_options,
-            frames=cfg.save_frames, traces=cfg.save_traces, step_timeout_s=r.step_timeout_s)
+            frames=cfg.save_frames, traces=cfg.save_traces, step_timeout_s=r.step_timeout_s,
+            masker_placement=r.masker_placement)
 
     return policies, masker, make_worker
 

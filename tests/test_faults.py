@@ -24,15 +24,18 @@ pytestmark = [pytest.mark.sim, pytest.mark.ray]
 KEYS = ("success_any", "success_final", "first_success_step", "steps", "mask_failures")
 
 
-def config(store):
+def config(store, **placement):
     return SweepConfig.model_validate(dict(
         name="faults", store=str(store), tasks=["pick_cube"], policies={"ar": str(CHECKPOINT)},
         grid={"method": ["base", "pcd"], "alpha": [1.0]}, episodes=2,
-        resources={"simulators": 1, "max_attempts": 3}))
+        resources={"simulators": 1, "max_attempts": 3, **placement}))
 
 
-def run(store_path, chaos=None):
-    cfg = config(store_path)
+def run(store_path, chaos=None, **placement):
+    """Locally the policy and the GT + Telea masker run inside the simulator worker by default (their
+    crash is a worker death); ``masker_placement="actor"`` / ``policy_placement="replica"`` put them in
+    their own actors."""
+    cfg = config(store_path, **placement)
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(store_path)
     store.register(cfg.name, list(specs.values()))
@@ -46,7 +49,7 @@ def run(store_path, chaos=None):
             thread.start()
         sched.run(list(specs))
     finally:
-        for actor in [*policies.values(), masker]:
+        for actor in [a for a in [*policies.values(), masker] if a is not None and not isinstance(a, tuple)]:
             ray.kill(actor, no_restart=True)
     rows = store.db.execute("SELECT trial_id, status, result FROM trials").fetchall()
     assert len(rows) == len(specs) == 4 and all(r[1] == "ok" for r in rows), rows
@@ -80,12 +83,23 @@ def test_killing_a_simulator_worker_mid_episode(ray_local, baseline, tmp_path):
     assert "retry" in events and results == baseline
 
 
+def test_a_masker_dying_in_the_simulator_worker_is_a_worker_death(ray_local, baseline, tmp_path):
+    """With the masker in the worker's process (the default for GT + Telea) there is no masker actor: a
+    masker that dies takes the worker with it, and the trial re-runs on a new worker."""
+    def chaos(sched, policies, masker):
+        assert masker is None
+        ray.kill(when_second_trial_is_running(sched, method="pcd").actor, no_restart=True)
+
+    results, events = run(tmp_path / "s.sqlite", chaos)
+    assert "retry" in events and results == baseline
+
+
 def test_killing_the_policy_replica(ray_local, baseline, tmp_path):
     def chaos(sched, policies, masker):
         when_second_trial_is_running(sched)
         ray.kill(policies["ar"], no_restart=False)  # Ray restarts it; in-flight calls are retried
 
-    results, _ = run(tmp_path / "s.sqlite", chaos)
+    results, _ = run(tmp_path / "s.sqlite", chaos, policy_placement="replica")
     assert results == baseline
 
 
@@ -94,7 +108,7 @@ def test_killing_the_masker(ray_local, baseline, tmp_path):
         when_second_trial_is_running(sched, method="pcd")
         ray.kill(masker, no_restart=False)  # its per-episode session is lost: that trial re-runs
 
-    results, events = run(tmp_path / "s.sqlite", chaos)
+    results, events = run(tmp_path / "s.sqlite", chaos, masker_placement="actor")
     assert "retry" in events and results == baseline
 
 

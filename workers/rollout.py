@@ -85,6 +85,8 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             t1 = time.perf_counter()
             res = masker.mask(obs)
             timer.add("mask_ms", 1e3 * (time.perf_counter() - t1))
+            if "transport_ms" in res.timings:  # a masker in another process
+                timer.add("mask_transport_ms", res.timings["transport_ms"])
             failures += not res.ok
             masked = res.masked if res.ok and _pcd_acts(spec.window, obs) else None
         if frames is not None:
@@ -102,6 +104,10 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         obs, success, done = sim.step(np.asarray(action))
         env_ms = 1e3 * (time.perf_counter() - t2)
         timer.add("env_ms", env_ms)
+        for key, ms in getattr(sim, "last_timings", {}).items():  # physics_ms, render_ms where the sim splits them
+            timer.add(key, ms)
+        if "transport_ms" in info:  # behind a policy replica: the round trip less the replica's own time
+            timer.add("transport_ms", info["transport_ms"])
         if trace is not None:
             trace.append({"step": t, "action": np.asarray(action, dtype=np.float32).tolist(), "success": bool(success),
                           "mask_ok": None if res is None else bool(res.ok), "policy_ms": info.get("policy_ms", 0.0),

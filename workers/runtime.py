@@ -26,6 +26,9 @@ def render_env() -> dict[str, str]:
         "MESA_SHADER_CACHE_DIR": os.environ.get("MESA_SHADER_CACHE_DIR", str(cache / "mesa_shader")),
         "MS_SKIP_ASSET_DOWNLOAD_PROMPT": "1",
         "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0",
+        # lavapipe's rasteriser threads: one per simulator process, so that two workers on two cores do not
+        # fight (measured 2-10% faster per step than the default, BENCHMARKS.md "Throughput")
+        "LP_NUM_THREADS": os.environ.get("LP_NUM_THREADS", "1"),
     }
     root = cache / "vulkan" / "root"
     icds = sorted((root / "usr/share/vulkan/icd.d").glob("lvp_icd*.json"))

@@ -10,7 +10,7 @@ policies:
   flow_multitask: checkpoints/flow_multitask
 grid: {method: [base, pcd], alpha: [1.0]}
 episodes: 20
-resources: {simulators: 1}
+resources: {simulators: 1, policy_placement: replica}  # the replica reports its resident memory
 tracking: {wandb: auto}
 scales:
   smoke: {episodes: 1}

@@ -151,7 +151,7 @@ function studyTable(rows, xLabel, xRepeats) {
   // A study whose x is the scene, task, policy or method leaves its own column out: it would repeat one.
   const heads = ["task", "scene", "policy", "method", ...(xRepeats ? [] : [xLabel]), "setting", "success any-step [95% CI]",
     "success final-step [95% CI]", "gain any-step", "McNemar p (any)", "pairs", "mask fail", "PCD fallback", "policy ms",
-    "step ms", "policy MB", "saliency in objects"];
+    "step ms", "ms: render / physics / policy / mask / transport / queue", "policy MB", "saliency in objects"];
   return el("table", { id: "study-table" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
     ...rows.map((r) => el("tr", {},
       el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy), el("td", {}, r.method),
@@ -162,6 +162,8 @@ function studyTable(rows, xLabel, xRepeats) {
       el("td", { class: "num", title: "share of PCD steps where a default-preset safeguard decided" },
         r.pcd_fallback == null ? "-" : (100 * r.pcd_fallback).toFixed(1) + "%"),
       el("td", { class: "num" }, r.policy_ms.toFixed(1)), el("td", { class: "num" }, r.step_ms.toFixed(1)),
+      el("td", { class: "num", title: "ms per step, by stage" }, r.budget_ms == null ? "-" :
+        ["render", "physics", "policy", "mask", "transport", "queue"].map((k) => r.budget_ms[k].toFixed(1)).join(" / ")),
       el("td", { class: "num" }, r.policy_rss_mb ? r.policy_rss_mb.toFixed(0) : "-"),
       el("td", { class: "num" }, r.saliency_in_objects == null ? "-" :
         `${(100 * r.saliency_in_objects).toFixed(1)}% (n=${r.saliency_episodes})`))));

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from workers.simulators.base import Observation
@@ -47,6 +49,23 @@ class ManiSkillSimulator:
         self.unwrapped = self.env.unwrapped
         self._object_ids, self._robot_ids = self._segmentation_ids()
         self._t = 0
+        self.last_timings: dict[str, float] = {}  # the last step's physics_ms and render_ms
+        self._render_s = 0.0
+        self._time_observations()
+
+    def _time_observations(self) -> None:
+        """Time ManiSkill's ``get_obs`` (sensor capture, rendering and readback) apart from the rest of a
+        step (control and physics), by wrapping the env instance's method."""
+        original = self.unwrapped.get_obs
+
+        def timed_get_obs(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return original(*args, **kwargs)
+            finally:
+                self._render_s += time.perf_counter() - t0
+
+        self.unwrapped.get_obs = timed_get_obs
 
     def _segmentation_ids(self) -> tuple[dict[str, tuple[int, ...]], tuple[int, ...]]:
         from mani_skill.utils.structs import Link
@@ -87,11 +106,16 @@ class ManiSkillSimulator:
     def step(self, action: np.ndarray) -> tuple[Observation, bool, bool]:
         """``done`` is the time limit only; whether to stop at success is the caller's choice."""
         action = np.asarray(action, dtype=np.float32).reshape(1, -1)
+        t0, self._render_s = time.perf_counter(), 0.0
         raw, _, terminated, truncated, info = self.env.step(action)
         self._t += 1
         success = bool(_np(info["success"]).reshape(-1)[0])
         done = self._t >= self.max_steps or bool(_np(truncated).reshape(-1)[0])
-        return self._observation(raw), success, done
+        t1 = time.perf_counter()
+        obs = self._observation(raw)  # copies out of the sensor buffers: part of the readback
+        render = self._render_s + time.perf_counter() - t1
+        self.last_timings = {"physics_ms": 1e3 * (t1 - t0 - self._render_s), "render_ms": 1e3 * render}
+        return obs, success, done
 
     def expert(self):
         return self.task.expert(self)
