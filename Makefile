@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 ENV := source scripts/env.sh
 
-.PHONY: setup quickstart test lint
+.PHONY: setup quickstart test test-fast lint
 setup:
 	@bash scripts/setup.sh
 
@@ -11,6 +11,10 @@ quickstart: setup
 
 test: setup
 	@$(ENV) && python -m pytest -q tests
+
+# The fast tier: everything that needs neither rendering, nor a Ray cluster, nor the CLI end to end.
+test-fast: setup
+	@$(ENV) && python -m pytest -q -m "not sim and not e2e and not ray" tests
 
 lint: setup
 	@$(ENV) && ruff check .
