@@ -6,6 +6,7 @@ Exit codes: 0 ok, 1 some trials failed, 2 bad input (config, paths, names), 130 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -264,6 +265,9 @@ def main(argv: list[str] | None = None) -> int:
         ensure_render_env()  # may re-exec once so the software Vulkan libraries are found
     try:
         return args.func(args)
+    except BrokenPipeError:  # `pcd sweep --dry-run | head`: the reader left; no traceback for that
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except (ConfigError, FileNotFoundError, KeyError, StoreReplacedError) as err:
         print(f"pcd {args.command}: {err.args[0] if err.args else err}", file=sys.stderr)
         return 2

@@ -238,3 +238,13 @@ def test_sweeps_run_episode_major_so_a_stopped_sweep_leaves_balanced_cells():
     first = [specs[t] for t in order[:16]]  # two rounds of the 8 cells
     assert {s.episode for s in first} == {0, 1}
     assert len({s.cell for s in first}) == 8
+
+
+def test_a_dry_run_piped_into_head_ends_without_a_traceback():
+    import subprocess
+    import sys
+
+    # `head -n 0` exits before the CLI writes anything: every write then meets a closed pipe
+    cmd = f"{sys.executable} -m orchestrator.cli sweep configs/studies/decoder.yaml --dry-run | head -n 0"
+    run = subprocess.run(cmd, shell=True, cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert run.stderr == "", run.stderr
