@@ -117,11 +117,6 @@ def masker_in_worker(placement: str, options: dict) -> bool:
     return not any(options.get(stage) in units for stage, units in HEAVY_MASKER_UNITS.items())
 
 
-def needs_masker_actor(placement: str, specs) -> bool:
-    return placement == "actor" or (placement == "auto" and any(
-        s.uses_masker and not masker_in_worker("auto", s.masker_options()) for s in specs))
-
-
 class LocalMasker:
     """A masker in the simulator worker's own process (a crash in it is a worker death: the trial re-runs)."""
 

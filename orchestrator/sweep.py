@@ -38,9 +38,16 @@ def policy_in_replica(cfg: SweepConfig, checkpoint: str) -> bool:
 
 
 def needs_masker_actor(cfg: SweepConfig) -> bool:
-    from orchestrator.actors import needs_masker_actor as needs
+    """Whether any trial's masker runs in the masker actor (see resources.masker_placement); read off the
+    grids' masking axes, without expanding them."""
+    from orchestrator.actors import HEAVY_MASKER_UNITS
 
-    return needs(cfg.resources.masker_placement, expand(cfg))
+    placement = cfg.resources.masker_placement
+    masked = [g for g in cfg.grids if {"pcd", "cfg"} & set(g.method)]
+    if placement != "auto":
+        return placement == "actor" and bool(masked)
+    return any(unit in HEAVY_MASKER_UNITS[stage] for g in masked for stage in HEAVY_MASKER_UNITS
+               for unit in getattr(g, stage))
 
 
 def cpus_needed(cfg: SweepConfig) -> float:

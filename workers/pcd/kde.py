@@ -43,13 +43,10 @@ def kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray) -> np.ndar
     return np.exp(-0.5 * z**2).sum(axis=1) / (samples.shape[0] * h * np.sqrt(2 * np.pi))
 
 
-def log_kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray, self_grid: bool = False) -> np.ndarray:
-    """log of ``kde_on_grid``, computed stably. ``self_grid``: the grid is the samples themselves, so the
-    largest kernel term is exp(0) = 1 and no max needs subtracting."""
+def log_kde_on_grid(grid: np.ndarray, samples: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """log of ``kde_on_grid``, computed stably (the largest kernel term factored out)."""
     z = (grid[:, None] - samples[None, :]) / h
     e = -0.5 * z * z
-    if self_grid:
-        return np.log(np.exp(e).sum(axis=1)) - np.log(samples.shape[0] * h) - _LOG_SQRT_2PI
     top = e.max(axis=1)
     return top + np.log(np.exp(e - top[:, None]).sum(axis=1)) - np.log(samples.shape[0] * h) - _LOG_SQRT_2PI
 
@@ -91,10 +88,6 @@ def base_action(x: np.ndarray, cfg: KDEConfig) -> np.ndarray:
         return _pick(x, kde_on_grid(x, x, bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof)))
 
 
-def _all_finite(x: np.ndarray) -> bool:
-    return bool(np.isfinite(x).all())
-
-
 def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDecision:
     """x, x_masked: [N, T, D] samples for the original and the masked observation."""
     x = _prepare(x, cfg)
@@ -109,9 +102,9 @@ def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDec
     if not cfg.safe:
         return _reference(x, x_masked, cfg)
     if not np.isfinite(x.sum() + x_masked.sum()):  # a finite sum means every sample is finite
-        if not _all_finite(x):
+        if not np.isfinite(x).all():
             raise ValueError("policy samples are not finite")
-        if not _all_finite(x_masked):
+        if not np.isfinite(x_masked).all():
             base = base_action(x, cfg)  # a broken masked forward never steers the action
             return KDEDecision(base, base, True)
     return _safe(x, x_masked, cfg)
