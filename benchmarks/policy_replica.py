@@ -1,12 +1,17 @@
 """#4's replica benchmark, per policy family, in one run:
 
-1. per-decision latency, base vs +PCD (policy only: the masked image is given), interleaved rounds;
-2. peak memory, base vs +PCD: each (family, method) in a fresh subprocess, peak RSS after loading the
-   policy and after 30 decisions (ru_maxrss), and the growth above the loaded model;
+1. per-decision latency, base vs +PCD, interleaved rounds: the policy alone (the masked image given),
+   and PCD with the masker's cost added (GT annotation and tracking, Telea inpainting: the median
+   ``mask()`` on 40 rendered pick_cube frames);
+2. peak memory, base vs +PCD: each (family, method) in a fresh interpreter (``subprocess``, so fork +
+   exec), peak and current RSS from /proc/self/status (VmHWM, VmRSS: the exec'd image's own; getrusage's
+   ru_maxrss keeps the parent's high-water mark across exec, which made every child read >= 600 MB),
+   after loading the policy and after 30 decisions, and a control child that loads nothing;
 3. throughput with dynamic batching on (max_batch = K, 2 ms window) vs off (max_batch 1) under K = 2
-   and 4 concurrent simulators. Simulators are emulated by coroutines that "step" for --env-ms (the
-   measured ManiSkill step, rendering included, runs in other processes on a real cluster) and then
-   ask the replica's DynamicBatcher for a PCD decision; decisions/s over all K is the figure.
+   and 4 concurrent simulators, --repeats times each (median and range of on/off). Simulators are
+   emulated by coroutines that "step" for --env-ms (the measured ManiSkill step, rendering included,
+   runs in other processes on a real cluster) and then ask the replica's DynamicBatcher for a PCD
+   decision; decisions/s over all K is the figure.
 
 Observations are random 128 px images (latency does not depend on pixel content). Checkpoints: the
 shipped multi-task ones when present, else the pick-cube ones, else random weights of the default
@@ -18,7 +23,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import resource
 import statistics
 import subprocess
 import sys
@@ -68,6 +72,30 @@ def agent_and_decoders(family: str, ckpt: str):
     return PCDSampleAgent(policy), SampleDecoding(kde=KDEConfig(alpha=0.0)), SampleDecoding(kde=KDEConfig(alpha=1.0))
 
 
+def masking_ms(frames: int = 40) -> float:
+    """Median per-step cost of the quickstart's masker (GT annotation and tracking, Telea) on rendered
+    pick_cube frames (random actions from seed 0)."""
+    from workers.maskers import Track2Mask, Track2MaskConfig
+    from workers.runtime import ensure_render_env
+    from workers.simulators.maniskill import ManiSkillSimulator
+
+    ensure_render_env(reexec=False)
+    sim = ManiSkillSimulator("pick_cube")
+    rng = np.random.default_rng(0)
+    observations = [sim.reset(seed=0)]
+    for _ in range(frames):
+        observations.append(sim.step(rng.uniform(-1, 1, 7))[0])
+    sim.close()
+    masker = Track2Mask(Track2MaskConfig())
+    masker.reset(observations[0], INSTR, sim.task_objects)
+    times = []
+    for o in observations[1:]:
+        t0 = time.perf_counter()
+        masker.mask(o)
+        times.append(1e3 * (time.perf_counter() - t0))
+    return statistics.median(times)
+
+
 def latency(family: str, ckpt: str, rounds: int) -> dict:
     agent, base, pcd = agent_and_decoders(family, ckpt)
     times = {"base": [], "pcd": []}
@@ -82,18 +110,28 @@ def latency(family: str, ckpt: str, rounds: int) -> dict:
     return {k: statistics.median(v) for k, v in times.items()}
 
 
+def proc_status_mb(field: str) -> float:
+    """VmHWM (peak) or VmRSS (now) of this process image, in MB."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1]) / 1024
+    raise KeyError(field)
+
+
 def memory_child(family: str, ckpt: str, method: str) -> None:
+    if family == "control":  # loads nothing: what a child's own figures are with no policy
+        print(json.dumps({"loaded_mb": proc_status_mb("VmRSS"), "peak_mb": proc_status_mb("VmHWM")}))
+        return
     from workers.runtime import set_threads
 
     set_threads(1)
     agent, base, pcd = agent_and_decoders(family, ckpt)
-    loaded = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    loaded = proc_status_mb("VmRSS")
     o, m = obs(0), obs(1)
     for step in range(30):
         o = obs(step, step)
         agent.act(o, m if method == "pcd" else None, INSTR, pcd if method == "pcd" else base)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"loaded_mb": loaded, "peak_mb": peak}))
+    print(json.dumps({"loaded_mb": loaded, "peak_mb": proc_status_mb("VmHWM")}))
 
 
 def allocated_mb(family: str, ckpt: str, method: str) -> float:
@@ -149,6 +187,7 @@ def main() -> None:
     ap.add_argument("--families", default="ar,diffusion,flow")
     ap.add_argument("--memory-child", nargs=3, metavar=("FAMILY", "CKPT", "METHOD"))
     ap.add_argument("--memory-only", action="store_true", help="skip latency and throughput")
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each batching cell (median and range)")
     args = ap.parse_args()
     if args.memory_child:
         memory_child(*args.memory_child)
@@ -167,19 +206,27 @@ def main() -> None:
             if args.memory_only:
                 rows.append((family, label, None, mem, None))
                 continue
-            thr = {(k, b): throughput(family, ckpt, k, b, args.steps, args.env_ms)
-                   for k in (2, 4) for b in (False, True)}
+            thr = {(k, b): [] for k in (2, 4) for b in (False, True)}
+            for _ in range(args.repeats):  # off and on alternate, so that noise hits both alike
+                for k, b in thr:
+                    thr[k, b].append(throughput(family, ckpt, k, b, args.steps, args.env_ms))
             rows.append((family, label, lat, mem, thr))
     if not args.memory_only:
-        print(f"\nper-decision latency (median of {args.rounds} interleaved rounds, 1 torch thread)")
-        print("| family | checkpoint | base ms | PCD ms | PCD / base |\n|---|---|---|---|---|")
+        mask = masking_ms()
+        print(f"\nper-decision latency (median of {args.rounds} interleaved rounds, 1 torch thread); masking: "
+              f"{mask:.2f} ms per step (GT + Telea, median over 40 rendered pick_cube frames)")
+        print("| family | checkpoint | base ms | PCD ms | PCD / base | PCD + mask ms | (PCD + mask) / base |")
+        print("|---|---|---|---|---|---|---|")
         for family, label, lat, _, _ in rows:
-            print(f"| {family} | {label} | {lat['base']:.2f} | {lat['pcd']:.2f} | {lat['pcd'] / lat['base']:.2f}x |")
+            print(f"| {family} | {label} | {lat['base']:.2f} | {lat['pcd']:.2f} | {lat['pcd'] / lat['base']:.2f}x | "
+                  f"{lat['pcd'] + mask:.2f} | {(lat['pcd'] + mask) / lat['base']:.2f}x |")
     print("\npeak RSS (fresh process per cell; 'growth' = peak minus RSS right after loading the policy)")
     print("and torch's allocations during one decision (profiler)")
     print("| family | base peak MB | PCD peak MB | peak ratio | base growth MB | PCD growth MB | base alloc MB "
           "| PCD alloc MB | alloc ratio |")
     print("|---|---|---|---|---|---|---|---|---|")
+    control = memory("control", "-", "-")
+    print(f"| control (loads nothing) | {control['peak_mb']:.0f} | - | - | - | - | - | - | - |")
     for family, _, _, mem, _ in rows:
         b, p = mem["base"], mem["pcd"]
         print(f"| {family} | {b['peak_mb']:.0f} | {p['peak_mb']:.0f} | {p['peak_mb'] / b['peak_mb']:.2f}x | "
@@ -188,13 +235,17 @@ def main() -> None:
     if args.memory_only:
         return
     print(f"\nPCD decisions/s, dynamic batching off vs on ({args.steps} steps per emulated simulator, "
-          f"{args.env_ms:.0f} ms env step)")
-    print("| family | simulators | off dec/s | on dec/s | on / off | mean batch (on) |\n|---|---|---|---|---|---|")
+          f"{args.env_ms:.0f} ms env step; median of {args.repeats} runs, on/off per run paired in order)")
+    print("| family | simulators | off dec/s | on dec/s | on / off (median) | on / off (range) | mean batch (on) |")
+    print("|---|---|---|---|---|---|---|")
     for family, _, _, _, thr in rows:
         for k in (2, 4):
-            off, on = thr[k, False], thr[k, True]
-            print(f"| {family} | {k} | {off['decisions_per_s']:.1f} | {on['decisions_per_s']:.1f} | "
-                  f"{on['decisions_per_s'] / off['decisions_per_s']:.2f}x | {on['mean_batch']:.2f} |")
+            off = [r["decisions_per_s"] for r in thr[k, False]]
+            on = [r["decisions_per_s"] for r in thr[k, True]]
+            ratios = [a / b for a, b in zip(on, off, strict=True)]
+            print(f"| {family} | {k} | {statistics.median(off):.1f} | {statistics.median(on):.1f} | "
+                  f"{statistics.median(ratios):.2f}x | {min(ratios):.2f}-{max(ratios):.2f}x | "
+                  f"{statistics.median(r['mean_batch'] for r in thr[k, True]):.2f} |")
 
 
 if __name__ == "__main__":

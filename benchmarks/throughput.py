@@ -1,15 +1,16 @@
 """Throughput: the orchestrator against a plain sequential loop, on the same trials, side by side.
 
 Each round runs the quickstart's trials (a copy of configs/quickstart.yaml, or --config) three ways, in
-alternating order so that machine noise hits them alike:
+alternating order so that machine noise hits them alike, each in a fresh process launched the same way:
 - ``loop``: one process, one env, the policy and the masker in-process (``workers/`` used directly);
 - ``orch-1`` and ``orch-2``: ``pcd sweep`` in a subprocess (CLI, ``ray.init``, actors) with 1 and 2
   simulator workers, into a fresh store.
-Printed per side: end-to-end wall time (start-up included), start-up to the first running episode,
-and steady-state episodes/s (from the first finished episode per worker to the last, so env builds
-and start-up are out on every side). Ratios are to the loop in the same round; the 1-worker
-overhead is the share of the orchestrator's steady-state step time that the loop does not spend.
-Outcomes (success per seed) must match on every side.
+Every side's clock starts before its process is launched and stops when it has exited, so both pay
+interpreter start-up, imports, env builds and policy loads. Printed per side: end-to-end wall time,
+start-up (launch to the first episode running: env built, policy loaded), and steady-state episodes/s
+(from the first finished episode per worker to the last). Ratios are to the loop in the same round; the
+1-worker overhead is the share of the orchestrator's steady-state step time that the loop does not
+spend. Outcomes (success per seed) must match on every side.
 
     python benchmarks/throughput.py [--rounds 2] [--config configs/quickstart.yaml]
 """
@@ -47,7 +48,6 @@ def run_loop(cfg) -> dict:
     from workers.rollout import EpisodeSpec, rollout
     from workers.simulators.maniskill import ManiSkillSimulator
 
-    t0 = time.time()
     specs = {s.trial_id: s for s in expand(cfg)}
     sims, agents, finishes, outcomes, steps, first = {}, {}, [], {}, 0, None
     for tid in run_order(specs):
@@ -57,15 +57,26 @@ def run_loop(cfg) -> dict:
         if s.policy not in agents:
             agents[s.policy] = agent_for(load_policy(s.family, cfg.policies[s.policy]))
         masker = Track2Mask(Track2MaskConfig(**s.masker_options(cfg.masker_options))) if s.uses_masker else None
-        first = first or time.time()
+        first = first or time.time()  # the first episode starts running
         res = rollout(sims[s.task, s.shift], agents[s.policy], masker,
                       EpisodeSpec(seed=s.seed, decoder=s.decoder(), use_masker=masker is not None, window=s.window()))
         finishes.append(time.time())
         outcomes[tid], steps = res.success_any, steps + res.steps
     for sim in sims.values():
         sim.close()
-    return {"wall": time.time() - t0, "startup": first - t0, "finishes": finishes, "outcomes": outcomes,
-            "steps": steps, "workers": 1}
+    return {"first_ready": first, "finishes": finishes, "outcomes": outcomes, "steps": steps, "workers": 1}
+
+
+def run_loop_process(config: Path) -> dict:
+    """The loop in a fresh interpreter, timed from launch to exit like the orchestrated sides."""
+    t0 = time.time()
+    run = subprocess.run([sys.executable, __file__, "--loop-side", str(config)], cwd=PROJECT_ROOT,
+                         capture_output=True, text=True, timeout=1800)
+    wall = time.time() - t0
+    if run.returncode != 0:
+        raise RuntimeError(f"the loop failed: {run.stderr[-2000:]}")
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    return {**out, "wall": wall, "startup": out.pop("first_ready") - t0}
 
 
 def run_orchestrated(config: Path, workers: int, store: Path) -> dict:
@@ -80,8 +91,8 @@ def run_orchestrated(config: Path, workers: int, store: Path) -> dict:
     rows = db.execute("SELECT trial_id, result, finished_at FROM trials WHERE status='ok'").fetchall()
     db.close()
     results = {tid: json.loads(r) for tid, r, _ in rows}
-    started = [r["started_at"] for r in results.values() if "started_at" in r]
-    return {"wall": wall, "startup": (min(started) - t0) if started else float("nan"),
+    ready = [r["ready_at"] for r in results.values() if "ready_at" in r]
+    return {"wall": wall, "startup": (min(ready) - t0) if ready else float("nan"),
             "finishes": [f for _, _, f in rows], "outcomes": {t: r["success_any"] for t, r in results.items()},
             "steps": sum(r["steps"] for r in results.values()), "workers": workers}
 
@@ -90,11 +101,15 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default=str(PROJECT_ROOT / "configs" / "quickstart.yaml"))
     ap.add_argument("--rounds", type=int, default=2)
+    ap.add_argument("--loop-side", metavar="CONFIG", help=argparse.SUPPRESS)
     args = ap.parse_args()
     ensure_render_env()
     set_threads(1)
     from orchestrator.config import load_config
 
+    if args.loop_side:
+        print(json.dumps(run_loop(load_config(args.loop_side))))
+        return
     cfg = load_config(args.config)
     sides = ["loop", "orch-1", "orch-2"]
     table: dict[str, list[dict]] = {s: [] for s in sides}
@@ -107,7 +122,7 @@ def main() -> None:
             order = sides if r % 2 == 0 else sides[::-1]
             for side in order:
                 if side == "loop":
-                    out = run_loop(cfg)
+                    out = run_loop_process(config)
                 else:
                     out = run_orchestrated(config, int(side[-1]), Path(tmp) / f"{side}-{r}.sqlite")
                 table[side].append(out)

@@ -210,7 +210,9 @@ class SimulatorWorkerImpl:
             else:
                 masker = RemoteMasker(self.masker, spec.trial_id, "track2mask", options)
         try:
-            result = rollout(self._sim(spec.task, spec.shift), self._agent(spec.policy), masker,
+            sim, agent = self._sim(spec.task, spec.shift), self._agent(spec.policy)
+            ready_at = time.time()  # env built and policy loaded: the episode starts running
+            result = rollout(sim, agent, masker,
                              EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None,
                                          window=spec.window(),
                                          keep_frames=self.frames,
@@ -233,6 +235,7 @@ class SimulatorWorkerImpl:
         out = result.to_dict()
         out["worker_pid"] = os.getpid()
         out["started_at"] = started_at  # wall clock when the worker took the trial (start-up measurements)
+        out["ready_at"] = ready_at  # ... and when its episode started running
         out["masker_in"] = None if masker is None else ("worker" if isinstance(masker, LocalMasker) else "actor")
         return out
 

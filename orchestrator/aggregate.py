@@ -5,8 +5,6 @@ from __future__ import annotations
 from collections import defaultdict
 from dataclasses import dataclass
 
-from scipy.stats import binomtest
-
 from orchestrator.spec import TrialSpec
 
 
@@ -28,6 +26,8 @@ class Rate:
 def wilson(k: int, n: int, confidence: float = 0.95) -> Rate:
     if n == 0:
         return Rate(0, 0, float("nan"), float("nan"))
+    from scipy.stats import binomtest  # 0.7 s to import: `pcd sweep` loads it while Ray starts (sweep.py)
+
     ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
     return Rate(k, n, float(ci.low), float(ci.high))
 

@@ -247,6 +247,10 @@ class Resources(BaseModel):
     # "replica" otherwise. Measured in BENCHMARKS.md, "Throughput".
     policy_placement: Literal["auto", "worker", "replica"] = "auto"
     batching: Batching = Field(default_factory=Batching)
+    # A local sweep starts Ray without its dashboard and without the API-server process Ray starts even
+    # then (1-1.8 s of ray.init here, and a Python process beside the workers); true starts Ray's own
+    # dashboard (port 8265; the project's is `pcd dashboard`). Clusters keep whatever they run.
+    ray_dashboard: bool = False
 
 
 

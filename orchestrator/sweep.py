@@ -74,9 +74,31 @@ def init_ray(cfg: SweepConfig) -> None:
     # several policy replicas on a 2-core machine then share the cores instead of leaving a simulator
     # worker unplaceable for ever.
     num_cpus = max(os.cpu_count() or 2, math.ceil(cpus_needed(cfg)))
-    ray.init(address="local", num_cpus=num_cpus, include_dashboard=False, log_to_driver=False,
+    _api_server(start=r.ray_dashboard)
+    ray.init(address="local", num_cpus=num_cpus, include_dashboard=r.ray_dashboard, log_to_driver=False,
              resources={"simulator": r.simulators, "policy": len(cfg.policies), "masker": 1},
              _node_ip_address="127.0.0.1")
+
+
+def _api_server(start: bool) -> None:
+    """Ray (2.x) starts its dashboard's API-server process even with ``include_dashboard=False``, and
+    ``ray.init`` waits for it (1-1.8 s measured here). A local sweep never talks to it, so unless
+    ``resources.ray_dashboard`` asks for Ray's dashboard this driver's ``ray.init`` leaves it out. Ray's
+    internals are not an API: where they differ, nothing is changed."""
+    from ray._private import node
+
+    current = getattr(node.Node, "start_api_server", None)
+    if current is None:
+        return
+    original = getattr(current, "_pcd_original", current)
+    if start:
+        node.Node.start_api_server = original
+    elif current is original:
+        def skipped(self, **kwargs) -> None:
+            return None
+
+        skipped._pcd_original = original
+        node.Node.start_api_server = skipped
 
 
 def start_services(cfg: SweepConfig):
@@ -119,6 +141,13 @@ def _stop_on_signals() -> None:
     signal.signal(signal.SIGTERM, interrupt)
 
 
+def _import_in_background(module: str) -> None:
+    import importlib
+    import threading
+
+    threading.Thread(target=importlib.import_module, args=(module,), daemon=True, name=f"import {module}").start()
+
+
 def run_order(specs: dict[str, TrialSpec]) -> list[str]:
     """Episode-major: every cell grows together, so a sweep stopped at any point leaves balanced, paired
     cells (episode k of every method done before episode k+1 of any) rather than some cells full and
@@ -157,6 +186,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = N
 
         started = time.time()
         _stop_on_signals()
+        _import_in_background("scipy.stats")  # the table's intervals; overlaps ray.init's waits
         init_ray(cfg)
         progress = Progress(len(todo), out)
         tracker = Tracker(cfg.tracking.wandb, cfg.tracking.project, cfg.name, cfg.model_dump(),

@@ -27,7 +27,10 @@ class ManiSkillSimulator:
         import gymnasium as gym
         import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
 
+        from workers.simulators import brdf_lut
         from workers.simulators.tasks.simpler import check_assets
+
+        brdf_lut.install()  # before the first picture: skips SAPIEN's 9.5 s BRDF table where it has no effect
 
         self.task: TaskInfo = load_tasks().get(task)
         check_assets(self.task)  # fails at once, naming the missing assets; never a download prompt
