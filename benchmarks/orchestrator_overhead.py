@@ -1,12 +1,11 @@
-"""Orchestrator cost. Two measurements, printed side by side:
+"""The orchestrator's own cost per trial, with no simulation: a 10,000-trial grid of stub episodes
+(they return at once) expanded, registered, scheduled on Ray core (2 stub workers), stored one SQLite
+transaction each and aggregated; wall time per phase.
 
-1. ``--stub``: a 10,000-trial grid with a stub episode (returns at once): expand + register +
-   schedule on Ray core + store + aggregate, wall time per phase on this machine.
-2. ``--real N``: N real episodes (pick_cube, base and PCD alternating) through the orchestrator
-   (local Ray, actors) vs a plain sequential loop over the same trials in one process; ratio and
-   orchestration overhead as a share of episode time.
+Real episodes against a plain loop (same phases timed on both sides, env builds included on both, 1
+and 2 workers) are benchmarks/throughput.py.
 
-Usage: python benchmarks/orchestrator_overhead.py [--stub 10000] [--real 8]
+Usage: python benchmarks/orchestrator_overhead.py [--stub 10000]
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ from orchestrator.config import SweepConfig
 from orchestrator.grid import expand
 from orchestrator.scheduler import Scheduler
 from orchestrator.store import ResultStore
-from workers.runtime import PROJECT_ROOT, ensure_render_env, set_threads
+from workers.runtime import PROJECT_ROOT
 
 CKPT = str(PROJECT_ROOT / "checkpoints" / "ar_pick_cube")
 STUB_RESULT = {"success_any": True, "success_final": True, "first_success_step": 20, "steps": 50,
@@ -67,57 +66,12 @@ def bench_stub(n: int, tmp: Path) -> None:
     print(f"  per trial (schedule + store): {1e3 * (t4 - t3) / len(specs):.2f} ms")
 
 
-def bench_real(n: int, tmp: Path) -> None:
-    from orchestrator.sweep import init_ray, start_services
-    from workers.maskers import Track2Mask
-    from workers.pcd.plugin import PCDTokenAgent
-    from workers.policies import load_policy
-    from workers.rollout import EpisodeSpec, rollout
-    from workers.simulators.maniskill import ManiSkillSimulator
-
-    cfg = sweep_config(n // 2, str(tmp / "real.sqlite"))
-    specs = {s.trial_id: s for s in expand(cfg)}
-
-    set_threads(1)
-    t0 = time.perf_counter()
-    sim, agent = ManiSkillSimulator("pick_cube"), PCDTokenAgent(load_policy("ar", CKPT))
-    t1 = time.perf_counter()
-    for s in specs.values():
-        rollout(sim, agent, Track2Mask() if s.method == "pcd" else None,
-                EpisodeSpec(seed=s.seed, decoder=s.decoder(), use_masker=s.method == "pcd"))
-    t2 = time.perf_counter()
-    sim.close()
-
-    store = ResultStore(cfg.store)
-    store.register(cfg.name, list(specs.values()))
-    t3 = time.perf_counter()
-    init_ray(cfg)
-    _, _, make_worker = start_services(cfg)
-    t4 = time.perf_counter()
-    Scheduler(store, specs, make_worker, num_workers=1, max_attempts=1, recycle_after=10**9,
-              trial_timeout_s=600).run(list(specs))
-    t5 = time.perf_counter()
-    ray.shutdown()
-    steps = sum(r["steps"] for _, r in store.results())
-    plain, orch = t2 - t1, t5 - t4
-    print(f"real episodes: {len(specs)} trials ({steps} steps), 1 simulator worker")
-    print(f"  plain loop in one process  {plain:7.2f} s  (+ {t1 - t0:.1f} s env + policy start)")
-    print(f"  orchestrator (Ray actors)  {orch:7.2f} s  (+ {t4 - t3:.1f} s ray.init + actor start; env start inside)")
-    print(f"  ratio orchestrator / plain {orch / plain:7.2f}x; overhead share of episode time "
-          f"{100 * (orch - plain) / orch:.0f}% (includes the worker's env start)")
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--stub", type=int, default=10_000)
-    ap.add_argument("--real", type=int, default=8)
     args = ap.parse_args()
-    ensure_render_env()
     with tempfile.TemporaryDirectory() as tmp:
-        if args.stub:
-            bench_stub(args.stub, Path(tmp))
-        if args.real:
-            bench_real(args.real, Path(tmp))
+        bench_stub(args.stub, Path(tmp))
 
 
 if __name__ == "__main__":

@@ -12,7 +12,10 @@ start-up (launch to the first episode running: env built, policy loaded), and st
 1-worker overhead is the share of the orchestrator's steady-state step time that the loop does not
 spend. Outcomes (success per seed) must match on every side.
 
-    python benchmarks/throughput.py [--rounds 2] [--config configs/quickstart.yaml]
+``--several``: two sweep configs (the config's trials at half the episodes, under two names) run as
+two ``pcd sweep`` calls against one call naming both (one Ray session, workers handed over).
+
+    python benchmarks/throughput.py [--rounds 2] [--config configs/quickstart.yaml] [--several]
 """
 
 from __future__ import annotations
@@ -97,11 +100,42 @@ def run_orchestrated(config: Path, workers: int, store: Path) -> dict:
             "steps": sum(r["steps"] for r in results.values()), "workers": workers}
 
 
+def sweep_call(configs: list[Path], workers: int) -> float:
+    """Wall time of one `pcd sweep` call over ``configs`` (each names its own store)."""
+    t0 = time.time()
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", *map(str, configs),
+                          "--simulators", str(workers), "--no-wandb"], cwd=PROJECT_ROOT, capture_output=True,
+                         text=True, timeout=1800)
+    if run.returncode != 0:
+        raise RuntimeError(f"pcd sweep failed: {run.stderr[-2000:]}")
+    return time.time() - t0
+
+
+def several(config: Path, rounds: int, tmp: Path) -> None:
+    body = yaml.safe_load(config.read_text())
+    half = max(1, body.get("episodes", 1) // 2)
+    for r in range(rounds):
+        walls = {}
+        for side in (("apart", "together") if r % 2 == 0 else ("together", "apart")):
+            paths = []
+            for name in ("a", "b"):
+                paths.append(tmp / f"{side}-{r}-{name}.yaml")
+                paths[-1].write_text(yaml.safe_dump({**body, "name": f"bench-{name}", "episodes": half,
+                                                     "store": str(tmp / f"{side}-{r}-{name}.sqlite")}))
+            if side == "together":
+                walls[side] = sweep_call(paths, 2)
+            else:
+                walls[side] = sum(sweep_call([p], 2) for p in paths)
+        print(f"round {r + 1}: two configs of {half} episodes each, 2 workers: two calls {walls['apart']:.1f} s, "
+              f"one call {walls['together']:.1f} s: {walls['apart'] / walls['together']:.2f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--config", default=str(PROJECT_ROOT / "configs" / "quickstart.yaml"))
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--loop-side", metavar="CONFIG", help=argparse.SUPPRESS)
+    ap.add_argument("--several", action="store_true", help="two configs: two calls vs one call naming both")
     args = ap.parse_args()
     ensure_render_env()
     set_threads(1)
@@ -109,6 +143,13 @@ def main() -> None:
 
     if args.loop_side:
         print(json.dumps(run_loop(load_config(args.loop_side))))
+        return
+    if args.several:
+        with tempfile.TemporaryDirectory() as tmp:
+            body = yaml.safe_load(Path(args.config).read_text())
+            body.update(tracking={"wandb": "off"})
+            (Path(tmp) / "bench.yaml").write_text(yaml.safe_dump(body))
+            several(Path(tmp) / "bench.yaml", args.rounds, Path(tmp))
         return
     cfg = load_config(args.config)
     sides = ["loop", "orch-1", "orch-2"]

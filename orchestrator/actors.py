@@ -155,25 +155,31 @@ class RemoteMasker:
 
 
 class SimulatorWorkerImpl:
-    def __init__(self, policies: dict, masker, image_size: int = 128, artifacts: str | None = None,
-                 masker_options: dict | None = None, frames: bool = False, traces: bool = False,
-                 step_timeout_s: float = 120.0, masker_placement: str = "auto"):
-        from workers.runtime import ensure_render_env, set_threads
+    """Runs whole trials. Its envs and the policies it loaded stay with it across the sweeps of one
+    ``pcd sweep`` call (``configure`` gives it the next sweep's services and options)."""
+
+    def __init__(self, policies: dict, masker, image_size: int = 128, **options):
+        from workers.runtime import StepWatchdog, ensure_render_env, set_threads
 
         ensure_render_env(reexec=False)
         set_threads(1)
+        self.image_size = image_size
+        self.local_agents: dict[tuple[str, str], object] = {}  # (family, checkpoint) -> agent
+        self.sims: dict[str, object] = {}
+        self.trials_run = 0
+        self.watchdog = StepWatchdog(120.0)  # a step that hangs kills this worker: the trial re-runs
+        self.configure(policies, masker, **options)
+
+    def configure(self, policies: dict, masker, artifacts: str | None = None, masker_options: dict | None = None,
+                  frames: bool = False, traces: bool = False, step_timeout_s: float = 120.0,
+                  masker_placement: str = "auto") -> None:
         # name -> a PolicyReplica handle, or (family, checkpoint) for a policy this worker loads itself
-        self.policies, self.masker, self.image_size = policies, masker, image_size
-        self.local_agents: dict[str, object] = {}
+        self.policies, self.masker = policies, masker
         self.masker_placement = masker_placement  # auto | worker | actor (see masker_in_worker)
         self.artifacts = artifacts  # frames go to <artifacts>/<trial id>.npz, traces to traces/<trial id>.parquet
         self.masker_options = masker_options or {}
         self.frames, self.traces = frames and artifacts is not None, traces and artifacts is not None
-        from workers.runtime import StepWatchdog
-
-        self.watchdog = StepWatchdog(step_timeout_s)  # a step that hangs kills this worker: the trial re-runs
-        self.sims: dict[str, object] = {}
-        self.trials_run = 0
+        self.watchdog.timeout_s = step_timeout_s
 
     def _sim(self, task: str, shift: str):
         if (task, shift) not in self.sims:
@@ -187,12 +193,12 @@ class SimulatorWorkerImpl:
         where = self.policies[name]
         if not isinstance(where, tuple):
             return RemoteAgent(where)
-        if name not in self.local_agents:
+        if where not in self.local_agents:
             from workers.pcd.plugin import agent_for
             from workers.policies import load_policy
 
-            self.local_agents[name] = agent_for(load_policy(*where))
-        return self.local_agents[name]
+            self.local_agents[where] = agent_for(load_policy(*where))
+        return self.local_agents[where]
 
     def run_trial(self, spec_json: str) -> dict:
         from orchestrator.spec import TrialSpec

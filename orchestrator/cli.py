@@ -12,20 +12,37 @@ from pathlib import Path
 
 
 def _cmd_sweep(args) -> int:
+    """Every config is loaded and checked before any trial runs; several run one after another in one Ray
+    session (workers, envs and loaded policies carry over), and the exit status is the worst of them."""
     from orchestrator.config import load_config
-    from orchestrator.sweep import dry_run, run_sweep
+    from orchestrator.sweep import RaySession, dry_run, run_sweep
 
-    cfg = load_config(args.config, scale=args.scale)
+    cfgs = [_overridden(load_config(path, scale=args.scale), args) for path in args.config]
+    if args.dry_run:
+        print("\n\n".join(dry_run(cfg) for cfg in cfgs))
+        return 0
+    declared = [load_config(path) if args.scale else None for path in args.config]
+    if len(cfgs) == 1:
+        return run_sweep(cfgs[0], declared=declared[0])
+    session, status = RaySession(cfgs), 0
+    try:
+        for cfg, full in zip(cfgs, declared, strict=True):
+            status = max(status, run_sweep(cfg, declared=full, session=session))
+            if status == 130:
+                break
+    finally:
+        session.close()
+    return status
+
+
+def _overridden(cfg, args):
     if args.store:
         cfg = cfg.model_copy(update={"store": str(Path(args.store).resolve())})
     if args.no_wandb:
         cfg = cfg.model_copy(update={"tracking": cfg.tracking.model_copy(update={"wandb": "off"})})
     if args.simulators:
         cfg = cfg.model_copy(update={"resources": cfg.resources.model_copy(update={"simulators": args.simulators})})
-    if args.dry_run:
-        print(dry_run(cfg))
-        return 0
-    return run_sweep(cfg, declared=load_config(args.config) if args.scale else None)
+    return cfg
 
 
 def _cmd_status(args) -> int:
@@ -197,8 +214,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pcd", description="Evaluate robot policies with Policy Contrastive Decoding.")
     sub = p.add_subparsers(dest="command", required=True)
 
-    s = sub.add_parser("sweep", help="run (or resume) a sweep config")
-    s.add_argument("config")
+    s = sub.add_parser("sweep", help="run (or resume) sweep configs")
+    s.add_argument("config", nargs="+", help="one or more sweep configs, run in order in one Ray session")
     s.add_argument("--dry-run", action="store_true", help="print the grid and a sample of trials; run nothing")
     s.add_argument("--store", help="override the config's SQLite store path")
     s.add_argument("--no-wandb", action="store_true", help="log nothing to Weights & Biases")

@@ -37,25 +37,36 @@ class TrialState:
 
 class Scheduler:
     def __init__(self, store: ResultStore, specs: dict[str, TrialSpec], make_worker, *, num_workers: int,
-                 max_attempts: int, recycle_after: int, trial_timeout_s: float, on_event=None):
+                 max_attempts: int, recycle_after: int, trial_timeout_s: float, on_event=None,
+                 workers: list[WorkerSlot] | None = None):
+        """``workers``: live slots handed over by an earlier sweep of the same call (see ``run``)."""
         self.store, self.specs, self.make_worker = store, specs, make_worker
         self.num_workers, self.max_attempts = num_workers, max_attempts
         self.recycle_after, self.trial_timeout_s = recycle_after, trial_timeout_s
         self.on_event = on_event or (lambda kind, trial_id, info: None)
-        self.idle: list[WorkerSlot] = []
+        self.idle: list[WorkerSlot] = list(workers or [])
         self.state = TrialState()
-        self._spawned = 0
+        self._spawned = max((int(w.name.rsplit("-", 1)[-1]) for w in self.idle), default=0)
 
     # -- lifecycle -------------------------------------------------------------------------
-    def run(self, trial_ids: list[str]) -> TrialState:
+    def run(self, trial_ids: list[str], keep_workers: bool = False) -> TrialState:
+        """Run ``trial_ids`` to the end. With ``keep_workers`` the live idle workers of a sweep that
+        ended normally stay in ``self.idle`` for the caller to hand to the next one; otherwise (and
+        always after an error or Ctrl-C) every worker is killed."""
         self.state.pending.extend(trial_ids)
-        for _ in range(min(self.num_workers, len(trial_ids))):
+        wanted = min(self.num_workers, len(trial_ids))
+        while len(self.idle) > wanted:
+            ray.kill(self.idle.pop().actor, no_restart=True)
+        while len(self.idle) < wanted:
             self.idle.append(self._spawn())
+        finished = False
         try:
             while self.state.pending or self.state.in_flight:
                 self.step()
+            finished = True
         finally:
-            self.shutdown()
+            if not (finished and keep_workers):
+                self.shutdown()
         return self.state
 
     def shutdown(self) -> None:

@@ -57,27 +57,54 @@ def cpus_needed(cfg: SweepConfig) -> float:
         (r.masker_cpus if needs_masker_actor(cfg) else 0.0)
 
 
-def init_ray(cfg: SweepConfig) -> None:
+def init_ray(*cfgs: SweepConfig) -> None:
+    """Start Ray (or join a cluster) for the sweeps ``cfgs`` of one call, sized for the largest."""
     import math
 
     import ray
 
+    needed = max(cpus_needed(c) for c in cfgs)
     if os.environ.get("RAY_ADDRESS"):  # inside `ray job submit` or pointed at a cluster
         ray.init(address=os.environ["RAY_ADDRESS"], log_to_driver=False)
         total = ray.cluster_resources().get("CPU", 0)
-        if total < cpus_needed(cfg):
-            print(f"warning: the sweep's actors ask for {cpus_needed(cfg):g} CPUs, the cluster has {total:g} now; "
+        if total < needed:
+            print(f"warning: the sweep's actors ask for {needed:g} CPUs, the cluster has {total:g} now; "
                   f"simulator workers wait until an autoscaler adds nodes", file=sys.stderr)
         return
-    r = cfg.resources
     # Ray's CPUs are logical. Locally, give it at least what the actors ask for (each runs one thread):
     # several policy replicas on a 2-core machine then share the cores instead of leaving a simulator
-    # worker unplaceable for ever.
-    num_cpus = max(os.cpu_count() or 2, math.ceil(cpus_needed(cfg)))
-    _api_server(start=r.ray_dashboard)
-    ray.init(address="local", num_cpus=num_cpus, include_dashboard=r.ray_dashboard, log_to_driver=False,
-             resources={"simulator": r.simulators, "policy": len(cfg.policies), "masker": 1},
+    # worker unplaceable for ever. Replicas of one sweep may still be going while the next one's start:
+    # the policy slots add up over the sweeps.
+    num_cpus = max(os.cpu_count() or 2, math.ceil(needed))
+    dashboard = any(c.resources.ray_dashboard for c in cfgs)
+    _api_server(start=dashboard)
+    ray.init(address="local", num_cpus=num_cpus, include_dashboard=dashboard, log_to_driver=False,
+             resources={"simulator": max(c.resources.simulators for c in cfgs),
+                        "policy": sum(len(c.policies) for c in cfgs), "masker": len(cfgs)},
              _node_ip_address="127.0.0.1")
+
+
+class RaySession:
+    """Ray for the sweeps of one ``pcd sweep`` call: started at the first sweep with trials to run, sized
+    for all of them, shut down once at the end. Simulator workers pass from one sweep to the next with
+    their envs and loaded policies (``SimulatorWorker.configure`` gives them the next sweep's services),
+    so each later sweep skips ray.init, worker start-up and the env builds it shares."""
+
+    def __init__(self, cfgs: list[SweepConfig]):
+        self.cfgs, self.started, self.workers = cfgs, False, []
+
+    def start(self) -> None:
+        if not self.started:
+            init_ray(*self.cfgs)
+            self.started = True
+
+    def close(self) -> None:
+        import ray
+
+        self.workers = []
+        if self.started:
+            ray.shutdown()
+            self.started = False
 
 
 def _api_server(start: bool) -> None:
@@ -119,14 +146,17 @@ def start_services(cfg: SweepConfig):
     masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1},
                                    max_restarts=-1, max_task_retries=0).remote(1) if needs_masker_actor(cfg) else None
 
+    options = dict(artifacts=str(cfg.artifacts_dir), masker_options=cfg.masker_options, frames=cfg.save_frames,
+                   traces=cfg.save_traces, step_timeout_s=r.step_timeout_s, masker_placement=r.masker_placement)
+
     def make_worker(name: str):
         return SimulatorWorker.options(num_cpus=r.simulator_cpus, resources={"simulator": 1},
-                                       max_restarts=0, max_task_retries=0).remote(
-            policies, masker, artifacts=str(cfg.artifacts_dir), masker_options=cfg.masker_options,
-            frames=cfg.save_frames, traces=cfg.save_traces, step_timeout_s=r.step_timeout_s,
-            masker_placement=r.masker_placement)
+                                       max_restarts=0, max_task_retries=0).remote(policies, masker, **options)
 
-    return policies, masker, make_worker
+    def configure(actor) -> None:  # a worker handed over from the call's previous sweep
+        actor.configure.remote(policies, masker, **options)  # runs before any trial sent after it
+
+    return policies, masker, make_worker, configure
 
 
 def _stop_on_signals() -> None:
@@ -166,8 +196,10 @@ def members(run_ids: list[str], declared: SweepConfig | None) -> list[str]:
     return ids
 
 
-def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = None) -> int:
-    """Run every unfinished trial of ``cfg``; ``declared`` is the config before ``--scale`` (see members)."""
+def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = None,
+              session: RaySession | None = None) -> int:
+    """Run every unfinished trial of ``cfg``; ``declared`` is the config before ``--scale`` (see members).
+    ``session``: the call's Ray session when it runs several sweeps (else one of its own)."""
     from orchestrator.progress import Progress
     from orchestrator.scheduler import Scheduler
     from orchestrator.tracking import Tracker
@@ -181,13 +213,13 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = N
     print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "
           f"{len(todo)} to run) -> {cfg.store}", file=out, flush=True)
     status = 0
+    own = session is None
+    session = session or RaySession([cfg])
     if todo:
-        import ray
-
         started = time.time()
         _stop_on_signals()
         _import_in_background("scipy.stats")  # the table's intervals; overlaps ray.init's waits
-        init_ray(cfg)
+        session.start()
         progress = Progress(len(todo), out)
         tracker = Tracker(cfg.tracking.wandb, cfg.tracking.project, cfg.name, cfg.model_dump(),
                           Path(cfg.store).parent)
@@ -197,20 +229,25 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = N
             if kind == "ok":
                 tracker.trial(specs[trial_id], info)
 
+        handed, session.workers = session.workers, []  # a worker lost below is never handed on
         try:
-            _, _, make_worker = start_services(cfg)
+            _, _, make_worker, configure = start_services(cfg)
+            for slot in handed:
+                configure(slot.actor)
             sched = Scheduler(store, specs, make_worker, num_workers=cfg.resources.simulators,
                               max_attempts=cfg.resources.max_attempts,
                               recycle_after=cfg.resources.recycle_after,
-                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=on_event)
-            state = sched.run(todo)
+                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=on_event, workers=handed)
+            state = sched.run(todo, keep_workers=not own)
+            session.workers = [] if own else sched.idle
             status = 1 if state.failed else 0
         except KeyboardInterrupt:
             print("\ninterrupted: finished trials are stored; run the same command to resume", file=out)
             status = 130
         finally:
             progress.close()
-            ray.shutdown()
+            if own or status == 130:
+                session.close()
         print(f"ran {len(todo)} trials in {time.time() - started:.0f}s", file=out)
     results = [(s, r) for s, r in store.results() if s.trial_id in specs]
     cells = summarise(results)

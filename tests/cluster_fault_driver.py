@@ -31,7 +31,7 @@ def main(store_path: str) -> None:
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(store_path)
     store.register(cfg.name, list(specs.values()))
-    _, _, make_worker = start_services(cfg)
+    _, _, make_worker, _ = start_services(cfg)
     events = []
     sched = Scheduler(store, specs, make_worker, num_workers=2, max_attempts=3, recycle_after=100,
                       trial_timeout_s=300, on_event=lambda kind, tid, info: events.append(kind))

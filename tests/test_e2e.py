@@ -79,6 +79,39 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     assert status.returncode == 0 and "4 trials: ok 4" in status.stdout
 
 
+def test_several_configs_run_in_one_ray_session_on_the_same_workers(tmp_path):
+    """`pcd sweep A B`: both sweeps run, each in its own store, and B's trials run on the worker process
+    that ran A's (handed over with its env and loaded policy: no second Ray start or env build). A bad
+    config anywhere in the list stops the call before any trial runs."""
+    stores = {n: tmp_path / f"{n}.sqlite" for n in ("a", "b")}
+    paths = []
+    for name, method in (("a", "base"), ("b", "pcd")):
+        paths.append(tmp_path / f"{name}.yaml")
+        paths[-1].write_text(textwrap.dedent(f"""
+            name: {name}
+            store: {stores[name]}
+            tasks: [pick_cube]
+            policies: {{ar_pick_cube: {CHECKPOINT}}}
+            grid: {{method: [{method}], alpha: [1.0]}}
+            episodes: 1
+        """))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(paths[0].read_text().replace("episodes: 1", "episodes: 0").replace("name: a", "name: bad"))
+    refused = pcd("sweep", str(paths[0]), str(bad))
+    assert refused.returncode == 2 and "episodes" in refused.stderr, refused.stderr[-2000:]
+    assert not stores["a"].exists(), "nothing ran before the bad config was found"
+
+    res = pcd("sweep", *map(str, paths))
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert res.stdout.count("ran 1 trials") == 2
+    pids = {}
+    for name, store in stores.items():
+        rows = sqlite3.connect(store).execute("SELECT status, result FROM trials").fetchall()
+        assert [r[0] for r in rows] == ["ok"], rows
+        pids[name] = json.loads(rows[0][1])["worker_pid"]
+    assert pids["a"] == pids["b"]
+
+
 def test_malformed_config_exits_2_naming_the_field_and_starts_nothing(tmp_path):
     cfg = tmp_path / "bad.yaml"
     store = tmp_path / "bad.sqlite"

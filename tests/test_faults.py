@@ -39,7 +39,7 @@ def run(store_path, chaos=None, **placement):
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(store_path)
     store.register(cfg.name, list(specs.values()))
-    policies, masker, make_worker = start_services(cfg)
+    policies, masker, make_worker, _ = start_services(cfg)
     events = []
     sched = Scheduler(store, specs, make_worker, num_workers=1, max_attempts=3, recycle_after=100,
                       trial_timeout_s=300, on_event=lambda kind, tid, info: events.append(kind))

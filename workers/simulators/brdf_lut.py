@@ -80,7 +80,7 @@ def install() -> None:
             if substituted is None:
                 substituted = [prepare(c) for c in self._render_cameras]
                 setattr(self, _FLAG, substituted)
-            elif any(s and _has_environment_map(c) for s, c in zip(substituted, self._render_cameras)):
+            elif any(s and _has_environment_map(c) for s, c in zip(substituted, self._render_cameras, strict=True)):
                 raise RuntimeError(f"camera {self.name}: an environment map was set after its first picture, which "
                                    "skipped SAPIEN's BRDF table; set it before, or run with PCD_BRDF_LUT=sapien")
         original(self)
