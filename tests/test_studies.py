@@ -30,11 +30,11 @@ def test_every_study_kind_has_a_config_that_validates_at_both_scales():
 @pytest.mark.sim
 def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
     store = tmp_path / "studies.sqlite"
-    for path in CONFIGS:
-        run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(path), "--scale", "smoke",
-                              "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True, text=True,
-                             timeout=900)
-        assert run.returncode == 0, (path.name, run.stdout[-2000:], run.stderr[-3000:])
+    # one call for all of them: one Ray session, the simulator workers handed from study to study
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", *map(str, CONFIGS), "--scale", "smoke",
+                          "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
+    assert run.stdout.count("sweep 'study_") == len(CONFIGS)
     out = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(store), "--out", str(tmp_path / "r")],
                          cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr
