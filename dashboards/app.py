@@ -133,9 +133,9 @@ class Dashboard:
         try:
             out = []
             for spec, res in store.results():
-                out.append({"trial_id": spec.trial_id, "task": spec.task, "shift": spec.shift, "policy": spec.policy,
-                            "method": spec.method, "alpha": spec.alpha, "annotator": spec.annotator,
-                            "seed": spec.seed, "success_any": res["success_any"],
+                out.append({"trial_id": spec.trial_id, "task": spec.task, "shift": spec.shift,
+                            "policy": spec.policy_label, "method": spec.method, "alpha": spec.alpha,
+                            "annotator": spec.annotator, "seed": spec.seed, "success_any": res["success_any"],
                             "success_final": res["success_final"], "steps": res["steps"],
                             "frames": (self.artifacts / f"{spec.trial_id}.npz").is_file()})
             return out

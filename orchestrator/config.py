@@ -420,9 +420,9 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
         if family not in POLICY_FAMILIES:
             raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json "
                               f"(choices: {', '.join(POLICY_FAMILIES.names())})")
-        if family == "ar" and any("cfg" in g.method for g in cfg.grids):
+        if family not in ("diffusion", "flow") and any("cfg" in g.method for g in cfg.grids):
             raise ConfigError(f"{path}: field 'grid.method': 'cfg' needs a diffusion or flow policy, but "
-                              f"'{name}' is an autoregressive token policy (family 'ar'); use base or pcd")
+                              f"'{name}' is a {family!r} policy (no denoiser to guide); use base or pcd")
 
 
 def _check_assets(cfg: SweepConfig, path: Path) -> None:
@@ -484,7 +484,9 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT, scale: str | None =
     for name, ckpt in cfg.policies.items():
         if is_remote(ckpt):
             continue  # reached (and its family read) by _check_methods
-        if not ((Path(ckpt) / "config.json").is_file() and (Path(ckpt) / "model.safetensors").is_file()):
+        has_config = (Path(ckpt) / "config.json").is_file()
+        weightless = has_config and _checkpoint_family(ckpt).startswith("control_")  # the synthetic control
+        if not (has_config and (weightless or (Path(ckpt) / "model.safetensors").is_file())):
             raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "
                               f"(expected config.json + model.safetensors from `pcd train`)")
     _check_methods(cfg, path)

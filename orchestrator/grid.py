@@ -15,6 +15,7 @@ from pathlib import Path
 
 from orchestrator.config import Grid, SweepConfig
 from orchestrator.spec import DECODER_AXES, PRESET_VERSION, TrialSpec
+from workers.policies import TOKEN_FAMILIES
 
 MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")
 NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strategy=None)
@@ -22,16 +23,29 @@ NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strate
 
 @cache
 def weights_sha(checkpoint: str) -> str:
-    """The checkpoint's weights hash (a remote policy: its address and metadata), part of every trial id."""
+    """The checkpoint's weights hash (a remote policy: its address and metadata; a checkpoint with no
+    weights, the synthetic control: its config.json), part of every trial id."""
     from orchestrator.config import is_remote, remote_metadata
-    from workers.policies.base import WEIGHTS_FILE
+    from workers.policies.base import CONFIG_FILE, WEIGHTS_FILE
 
     if is_remote(checkpoint):
         import json
 
         meta = json.dumps(remote_metadata(checkpoint), sort_keys=True, default=str)
         return hashlib.sha256(f"{checkpoint}|{meta}".encode()).hexdigest()[:16]
-    return hashlib.sha256((Path(checkpoint) / WEIGHTS_FILE).read_bytes()).hexdigest()[:16]
+    weights = Path(checkpoint) / WEIGHTS_FILE
+    if not weights.exists() and json_family(Path(checkpoint) / CONFIG_FILE).startswith("control_"):
+        weights = Path(checkpoint) / CONFIG_FILE
+    return hashlib.sha256(weights.read_bytes()).hexdigest()[:16]
+
+
+def json_family(config: Path) -> str:
+    import json
+
+    try:
+        return str(json.loads(config.read_text()).get("family", ""))
+    except (OSError, ValueError):
+        return ""
 
 
 def expand(cfg: SweepConfig) -> list[TrialSpec]:
@@ -74,7 +88,7 @@ def _expand_grid(cfg: SweepConfig, g: Grid):
     for task, shift, (policy, ckpt), method, preset in itertools.product(
             cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset):
         family = cfg.family(policy)
-        sampled = family != "ar"
+        sampled = family not in TOKEN_FAMILIES
         preset = preset if method == "pcd" else "default"
         variants = itertools.product(_method_variants(g, method, sampled), _decoder_variants(g, method, sampled))
         for (knobs, decoder), episode in itertools.product(variants, range(cfg.episodes)):

@@ -56,9 +56,14 @@ class TrialSpec:
     @property
     def cell(self) -> tuple:
         """What a table row groups by: everything but the episode and its seed."""
-        return (self.task, self.shift, self.policy, self.method, self.alpha, self.cfg_weight, self.cfg_start,
+        return (self.task, self.shift, self.policy_label, self.method, self.alpha, self.cfg_weight, self.cfg_start,
                 self.annotator, self.tracker, self.inpainter, self.beta, self.strategy, self.decoder_preset,
                 *(getattr(self, a) for a in OPTIONAL))
+
+    @property
+    def policy_label(self) -> str:
+        """The policy as tables show it: the synthetic control (#26) says what it is."""
+        return f"{self.policy} (synthetic control)" if self.family.startswith("control_") else self.policy
 
     def to_json(self) -> str:
         out = {k: v for k, v in asdict(self).items() if not (k in OPTIONAL and v is None)}
@@ -94,11 +99,12 @@ class TrialSpec:
         from workers.pcd import KDEConfig, TokenContrastConfig
         from workers.pcd.config import contrast_dims_of
         from workers.pcd.sample_agent import SampleDecoding
+        from workers.policies import TOKEN_FAMILIES
 
         alpha = self.alpha if self.method == "pcd" else 0.0
         reference = self.decoder_preset == "reference"
         dims = {} if self.contrast_dims is None else {"contrast_dims": contrast_dims_of(self.contrast_dims)}
-        if self.family == "ar":
+        if self.family in TOKEN_FAMILIES:
             cfg = TokenContrastConfig.reference(alpha=alpha) if reference else TokenContrastConfig(alpha=alpha)
             knobs = {"plausibility": self.plausibility} if self.plausibility is not None else {}
             return replace(cfg, **dims, **knobs)

@@ -82,3 +82,19 @@ def _decoder_arm(spec) -> str:
 _register("decoder", Study("The decoder's knobs, each varied alone (with the reference preset and the placebo)",
                            _decoder_arm, "decoder", series=("task", "policy")))
 _register("overhead", Study("Computational overhead per decision", "method", "method", plot="overhead"))
+
+
+def _control_arm(spec) -> str:
+    """The positive control's arms (#26): base, or PCD's alpha, masking strategy and decoder knob."""
+    if spec.method != "pcd":
+        return spec.method
+    from orchestrator.aggregate import decoder_knobs
+
+    knobs = decoder_knobs(spec)
+    label = f"PCD α={spec.alpha:g} {spec.strategy}" + ("" if knobs == "-" else f" {knobs}")
+    return label if spec.annotator != "placebo" else f"{label} placebo"
+
+
+_register("positive_control", Study("The positive control: a policy whose reliance on object and cue is known "
+                                    "(prediction: docs/positive_control_prediction.md)", _control_arm, "arm",
+                                    series=("task", "policy")))

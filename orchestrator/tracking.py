@@ -78,7 +78,7 @@ class Tracker:
             spec.trial_id,
             spec.task,
             spec.shift,
-            spec.policy,
+            spec.policy_label,
             spec.method,
             spec.alpha,
             spec.annotator,

@@ -28,6 +28,23 @@ def _load_flow(checkpoint: str):
     return FlowPolicy.from_checkpoint(checkpoint)
 
 
+@POLICY_FAMILIES.register("control_token")
+def _load_control_token(checkpoint: str):
+    from workers.policies.control import ControlTokenPolicy
+
+    return ControlTokenPolicy.from_checkpoint(checkpoint)
+
+
+@POLICY_FAMILIES.register("control_sample")
+def _load_control_sample(checkpoint: str):
+    from workers.policies.control import ControlSamplePolicy
+
+    return ControlSamplePolicy.from_checkpoint(checkpoint)
+
+
+TOKEN_FAMILIES = ("ar", "control_token")  # the token contract (PCDTokenAgent); the rest sample actions
+
+
 def checkpoint_family(checkpoint: str) -> str:
     """The family a checkpoint directory was written for (its config.json says)."""
     import json

@@ -36,12 +36,8 @@ if ENV_ID not in REGISTERED_ENVS:
 
 
 def waypoint_expert(sim):
-    """Time-indexed pick-and-place per stage (50 steps each) on the TCP, with the true object poses.
-
-    hover (0-7), descend (8-14), close (15-19), lift (20-26), carry (27-36), lower (37-41),
-    open (42-45), retreat (46-49). ``near`` places 7 cm from the target, toward the robot (8.5 cm with
-    the wrist camera, whose mount would otherwise knock the target over).
-    """
+    """Time-indexed pick-and-place per stage (50 steps each) on the TCP, with the true object poses
+    (``expert_action`` gives the action; the synthetic control policy calls it with detected ones)."""
     env = sim.unwrapped
 
     def act(obs, t: int) -> np.ndarray:
@@ -50,32 +46,42 @@ def waypoint_expert(sim):
         obj = env.actors[stage.pick].pose.p[0].cpu().numpy()
         tgt = env.actors[stage.place].pose.p[0].cpu().numpy()
         tcp = env.agent.tcp.pose.p[0].cpu().numpy()
-        place = place_point(env, stage, tgt)
-        grip = 1.0
-        if k >= len(env.stages):  # all stages done: stay clear
-            goal = np.array([tcp[0], tcp[1], 0.2])
-        elif tau < 8:
-            goal = obj + [0, 0, 0.08]
-        elif tau < 15:
-            goal = obj - [0, 0, 0.003]
-        elif tau < 20:
-            goal, grip = obj - [0, 0, 0.003], -1.0
-        elif tau < 27:
-            goal, grip = np.array([tcp[0], tcp[1], 0.16]), -1.0
-        elif tau < 37:
-            goal, grip = np.array([place[0], place[1], 0.16]), -1.0
-        elif tau < 42:
-            goal, grip = place, -1.0
-        elif tau < 46:
-            goal = place
-        else:
-            goal = np.array([tcp[0], tcp[1], 0.16])
-        action = np.zeros(7, dtype=np.float32)
-        action[:3] = np.clip((goal - tcp) / 0.1 * 1.5, -1.0, 1.0)
-        action[6] = grip
-        return action
+        return expert_action(tau, tcp, obj, place_point(env, stage, tgt), done=k >= len(env.stages))
 
     return act
+
+
+def expert_action(tau: int, tcp: np.ndarray, obj: np.ndarray | None, place: np.ndarray,
+                  done: bool = False) -> np.ndarray:
+    """The expert's action at step ``tau`` of a stage: move the TCP toward the phase's goal (gain 1.5 per
+    10 cm, clipped to the action box) with the phase's gripper command. Phases: hover (0-7), descend
+    (8-14), close (15-19), lift (20-26), carry (27-36), lower (37-41), open (42-45), retreat (46-49);
+    ``done``: every stage is over, stay clear. ``obj`` (the picked object's xyz) is read before step 20
+    only. ``near`` places 7 cm from the target, toward the robot (8.5 cm with the wrist camera, whose
+    mount would otherwise knock the target over): see ``place_point``."""
+    grip = 1.0
+    if done:
+        goal = np.array([tcp[0], tcp[1], 0.2])
+    elif tau < 8:
+        goal = obj + [0, 0, 0.08]
+    elif tau < 15:
+        goal = obj - [0, 0, 0.003]
+    elif tau < 20:
+        goal, grip = obj - [0, 0, 0.003], -1.0
+    elif tau < 27:
+        goal, grip = np.array([tcp[0], tcp[1], 0.16]), -1.0
+    elif tau < 37:
+        goal, grip = np.array([place[0], place[1], 0.16]), -1.0
+    elif tau < 42:
+        goal, grip = place, -1.0
+    elif tau < 46:
+        goal = place
+    else:
+        goal = np.array([tcp[0], tcp[1], 0.16])
+    action = np.zeros(7, dtype=np.float32)
+    action[:3] = np.clip((goal - tcp) / 0.1 * 1.5, -1.0, 1.0)
+    action[6] = grip
+    return action
 
 
 def place_point(env, stage: Stage, tgt: np.ndarray) -> np.ndarray:
