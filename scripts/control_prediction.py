@@ -77,8 +77,8 @@ def beliefs_at(policy: ControlTokenPolicy, g: dict, task: str, tau: int, masked:
     cube = np.array([*g["cube"], half])
     tcp = cube + [0, 0, 0.14] if tau >= 20 else np.array([0.0, 0.0, 0.2])
 
-    def act(xy, seen: bool):  # as ControlPolicy.beliefs: the pick phase reads the cube, the rest the goal
-        if ("cube" in masked) if tau < 20 else not seen:
+    def act(xy, seen: bool):  # as ControlPolicy.beliefs: the hover reads the cube, the carry the place
+        if ("cube" in masked) if tau < 8 else (not seen and 27 <= tau < 37):
             return None
         return expert_action(tau, tcp, cube, policy.place_point(np.array([*xy, z_place]), pick, place, relation))
 

@@ -57,10 +57,12 @@ class ControlConfig:
     cue_offset: tuple[float, float] = (0.0, 0.09)  # the training scenes' marker - target
     marker_height: float = 0.025  # the marker's centre above the table
     near_offset: float = 0.07  # "near": the expert releases this far from the target, toward the robot
-    # noun -> (colour word, centre height above the table, half height): what the detector looks for
+    # noun -> (colour word, centre height above the table, half height, fewest pixels of a blob, least share
+    # of its bounding box it fills): what the detector looks for. The plate's floors keep the white parts of
+    # the robot's hand (thin, irregular) from passing for a plate, above all once the real one is masked out.
     objects: dict = field(default_factory=lambda: {
-        "red cube": ["red", 0.02, 0.02], "green cube": ["green", 0.025, 0.025], "blue cube": ["blue", 0.02, 0.02],
-        "white plate": ["white", 0.005, 0.005]})
+        "red cube": ["red", 0.02, 0.02, 1, 0.0], "green cube": ["green", 0.025, 0.025, 1, 0.0],
+        "blue cube": ["blue", 0.02, 0.02, 1, 0.0], "white plate": ["white", 0.005, 0.005, 150, 0.65]})
 
     def __post_init__(self) -> None:
         if not 0 <= self.pi_cue <= 1:
@@ -125,12 +127,14 @@ class ControlPolicy:
 
         from workers.maskers.annotators import color_mask
 
-        color, z = self.cfg.objects[noun][:2] if noun in self.cfg.objects else ("yellow", self.cfg.marker_height)
+        color, z, _, least, fill = self.cfg.objects.get(noun, ("yellow", self.cfg.marker_height, 0.0, 1, 0.0))
         m = cv2.morphologyEx(color_mask(image, color).astype(np.uint8), cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
         n, _, stats, centroids = cv2.connectedComponentsWithStats(m)
-        if n < 2:
+        area = stats[1:, cv2.CC_STAT_AREA]
+        fits = (area >= least) & (area >= fill * stats[1:, cv2.CC_STAT_WIDTH] * stats[1:, cv2.CC_STAT_HEIGHT])
+        if not fits.any():
             return None
-        i = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        i = 1 + int(np.argmax(np.where(fits, area, -1)))
         camera = Camera(self.cfg.eye, self.cfg.look_at, self.cfg.fovy, image.shape[0])
         return camera.to_plane(centroids[i][0] + 0.5, centroids[i][1] + 0.5, z)
 
@@ -158,11 +162,17 @@ class ControlPolicy:
         cue = None if marker is None else np.array([*(marker[:2] - np.asarray(self.cfg.cue_offset)), 0.0])
 
         def act(goal):
-            # the pick phase (tau < 20) reads only the cube, the later ones only the goal
-            if (cube is None) if tau < 20 else (goal is None):
+            # Only the hover (tau < 8) reads the cube and only the carry (27 <= tau < 37) the place: the
+            # phases in between and after hold the TCP's xy, as the gripper and the held cube then hide
+            # what is under them (a half-hidden object's centroid moves, a hidden one is not seen).
+            carry = 27 <= tau < 37
+            if (tau < 8 and cube is None) or (carry and goal is None):
                 return None
-            place_at = tcp if goal is None else self.place_point(goal, pick, place, relation)
-            return expert_action(tau, tcp, cube, place_at, done=t >= self.cfg.stage_steps)
+            obj = cube if tau < 8 else np.array([tcp[0], tcp[1], self.cfg.objects[pick][1]])
+            place_at = self.place_point(goal if carry else np.array([tcp[0], tcp[1], 0.0]), pick, place, relation)
+            if not carry:
+                place_at[:2] = tcp[:2]
+            return expert_action(tau, tcp, obj, place_at, done=t >= self.cfg.stage_steps)
 
         return [(1.0 - self.cfg.pi_cue, act(target)), (self.cfg.pi_cue, act(cue))]
 
