@@ -481,11 +481,13 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT, scale: str | None =
             raise ConfigError(f"{path}: {err}") from err
         raise ConfigError(_format(err, path)) from err
     _check_masker_needs(cfg, path)
+    from workers.policies import CONTROL_FAMILIES
+
     for name, ckpt in cfg.policies.items():
         if is_remote(ckpt):
             continue  # reached (and its family read) by _check_methods
         has_config = (Path(ckpt) / "config.json").is_file()
-        weightless = has_config and _checkpoint_family(ckpt).startswith("control_")  # the synthetic control
+        weightless = has_config and _checkpoint_family(ckpt) in CONTROL_FAMILIES  # the synthetic control
         if not (has_config and (weightless or (Path(ckpt) / "model.safetensors").is_file())):
             raise ConfigError(f"{path}: field 'policies.{name}': no checkpoint at {ckpt} "
                               f"(expected config.json + model.safetensors from `pcd train`)")

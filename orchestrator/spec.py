@@ -63,7 +63,9 @@ class TrialSpec:
     @property
     def policy_label(self) -> str:
         """The policy as tables show it: the synthetic control (#26) says what it is."""
-        return f"{self.policy} (synthetic control)" if self.family.startswith("control_") else self.policy
+        from workers.policies import CONTROL_FAMILIES
+
+        return f"{self.policy} (synthetic control)" if self.family in CONTROL_FAMILIES else self.policy
 
     def to_json(self) -> str:
         out = {k: v for k, v in asdict(self).items() if not (k in OPTIONAL and v is None)}

@@ -43,6 +43,7 @@ def _load_control_sample(checkpoint: str):
 
 
 TOKEN_FAMILIES = ("ar", "control_token")  # the token contract (PCDTokenAgent); the rest sample actions
+CONTROL_FAMILIES = ("control_token", "control_sample")  # the synthetic control: a config.json, no weights
 
 
 def checkpoint_family(checkpoint: str) -> str:

@@ -35,10 +35,10 @@ from pathlib import Path
 
 import numpy as np
 
+from workers.policies import CONTROL_FAMILIES as FAMILIES
 from workers.policies.base import CONFIG_FILE, CheckpointError, config_from_dict
 from workers.simulators.base import Observation
 
-FAMILIES = ("control_token", "control_sample")
 NUM_DIMS, NUM_BINS = 7, 256
 
 
@@ -106,6 +106,7 @@ class ControlPolicy:
 
     def __init__(self, cfg: ControlConfig):
         self.cfg = cfg
+        self._cameras: dict[int, Camera] = {}  # image size -> the camera's geometry (built once)
 
     @classmethod
     def from_checkpoint(cls, directory: str | Path):
@@ -135,8 +136,10 @@ class ControlPolicy:
         if not fits.any():
             return None
         i = 1 + int(np.argmax(np.where(fits, area, -1)))
-        camera = Camera(self.cfg.eye, self.cfg.look_at, self.cfg.fovy, image.shape[0])
-        return camera.to_plane(centroids[i][0] + 0.5, centroids[i][1] + 0.5, z)
+        size = image.shape[0]
+        if size not in self._cameras:
+            self._cameras[size] = Camera(self.cfg.eye, self.cfg.look_at, self.cfg.fovy, size)
+        return self._cameras[size].to_plane(centroids[i][0] + 0.5, centroids[i][1] + 0.5, z)
 
     def place_point(self, target: np.ndarray, pick: str, place: str, relation: str) -> np.ndarray:
         half = self.cfg.objects[pick][2]
