@@ -172,7 +172,11 @@ class SimulatorWorkerImpl:
 
     def configure(self, policies: dict, masker, artifacts: str | None = None, masker_options: dict | None = None,
                   frames: bool = False, traces: bool = False, step_timeout_s: float = 120.0,
-                  masker_placement: str = "auto") -> None:
+                  masker_placement: str = "auto", shift_files: list[str] = ()) -> None:
+        from workers.simulators.scenes import load_shift_file
+
+        for f in shift_files:  # the config's extra scene shifts, by name, before any trial asks for one
+            load_shift_file(f)
         # name -> a PolicyReplica handle, or (family, checkpoint) for a policy this worker loads itself
         self.policies, self.masker = policies, masker
         self.masker_placement = masker_placement  # auto | worker | actor (see masker_in_worker)

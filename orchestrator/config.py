@@ -295,6 +295,22 @@ class SweepConfig(BaseModel):
     #  grounding_dino: {grounding_dino_path: /models/grounding-dino-tiny}}. Paths are not part of trial ids.
     masker_options: dict[str, dict] = Field(default_factory=dict)
     tracking: Tracking = Field(default_factory=Tracking)
+    # YAML files of extra scene shifts (workers.simulators.scenes.load_shift_file), registered before the
+    # grid's shift names are checked, and in every simulator worker; e.g. experiments/cue_attempts/shifts.yaml.
+    shift_files: list[str] = Field(default_factory=list)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _load_shift_files(cls, data):
+        if isinstance(data, dict) and data.get("shift_files"):
+            from workers.simulators.scenes import load_shift_file
+
+            files = data["shift_files"]
+            if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+                raise ValueError("shift_files must be a list of paths to YAML files")
+            for f in files:
+                load_shift_file(f)
+        return data
 
     @field_validator("name")
     @classmethod

@@ -51,7 +51,7 @@ def scene_for(task: str, shift: str) -> str:
 
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,
               alphas: tuple[float, ...], threads: int, carry_step=CARRY_STEP,
-              control: str = "none") -> list[str]:
+              control: str = "none", shift_files: tuple[str, ...] = ()) -> list[str]:
     from orchestrator.grid import weights_sha
     from orchestrator.store import ResultStore
     from workers.policies import checkpoint_family, load_policy
@@ -59,8 +59,12 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
     from workers.runtime import ensure_render_env, set_threads
     from workers.simulators.maniskill import ManiSkillSimulator
 
+    from workers.simulators.scenes import load_shift_file
+
     ensure_render_env()
     set_threads(threads)
+    for f in shift_files:  # a worker process of a spawn start registers the config's shifts again
+        load_shift_file(f)
     scene = scene_for(task, shift)
     keys = {name: result_key(task, scene, name, weights_sha(ckpt), seeds, seed_base, alphas, carry_step, control)
             for name, ckpt in policies.items()}
@@ -110,17 +114,17 @@ def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shi
     from workers.reliance import check_carry_step, check_control
     from workers.simulators.scenes import SHIFTS
 
+    cfg = load_config(config_path, scale=scale)  # registers the config's shift_files
     SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
     carry_step = check_carry_step(carry_step)  # clear errors before any simulator starts
     check_control(control)
     if seeds < 3:
         raise ValueError(f"--seeds must be >= 3 (the fit needs a spread), got {seeds}")
-    cfg = load_config(config_path, scale=scale)
     local = {n: c for n, c in cfg.policies.items() if not is_remote(c)}
     for n in sorted(set(cfg.policies) - set(local)):
         out(f"{n}: a remote policy; the reliance check runs on local checkpoints only (skipped)")
-    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads, carry_step, control)
-            for t in cfg.tasks]
+    jobs = [(cfg.store, t, shift, local, seeds, seed_base, tuple(alphas), threads, carry_step, control,
+             tuple(cfg.shift_files)) for t in cfg.tasks]
     if workers <= 1:
         results = [_task_job(*j) for j in jobs]
     else:

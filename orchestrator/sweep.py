@@ -147,7 +147,8 @@ def start_services(cfg: SweepConfig):
                                    max_restarts=-1, max_task_retries=0).remote(1) if needs_masker_actor(cfg) else None
 
     options = dict(artifacts=str(cfg.artifacts_dir), masker_options=cfg.masker_options, frames=cfg.save_frames,
-                   traces=cfg.save_traces, step_timeout_s=r.step_timeout_s, masker_placement=r.masker_placement)
+                   traces=cfg.save_traces, step_timeout_s=r.step_timeout_s, masker_placement=r.masker_placement,
+                   shift_files=list(cfg.shift_files))
 
     def make_worker(name: str):
         return SimulatorWorker.options(num_cpus=r.simulator_cpus, resources={"simulator": 1},

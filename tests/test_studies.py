@@ -54,12 +54,12 @@ def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
 def test_results_configs_validate_at_every_scale_and_a_scale_can_pick_subgrids(tmp_path):
     from orchestrator.grid import expand
 
-    for path in sorted((ROOT / "configs" / "results").glob("*.yaml")):
+    for path in sorted((ROOT / "experiments" / "cue_attempts" / "configs").glob("*.yaml")):
         full = load_config(path)
         for name in full.scales:
             scaled = load_config(path, scale=name)
             assert {s.trial_id for s in expand(scaled)} <= {s.trial_id for s in expand(full)}, (path.name, name)
-    main = ROOT / "configs" / "results" / "main.yaml"
+    main = ROOT / "experiments" / "cue_attempts" / "configs" / "multitask_main.yaml"
     gt = load_config(main, scale="diffusion_gt")
     assert {(s.method, s.annotator) for s in expand(gt)} == {("base", None), ("pcd", "gt")}
     fam = load_config(main, scale="families_move_near")
@@ -83,7 +83,7 @@ def test_a_study_run_at_two_scales_into_one_store_keeps_both(tmp_path):
     from orchestrator.sweep import run_sweep
     from tests.fixture_store import result
 
-    main = ROOT / "configs" / "results" / "main.yaml"
+    main = ROOT / "experiments" / "cue_attempts" / "configs" / "multitask_main.yaml"
     declared = load_config(main).model_copy(update={"store": str(tmp_path / "s.sqlite")})
     scales = [load_config(main, scale=n).model_copy(update={"store": declared.store})
               for n in ("diffusion_gt", "families_move_near")]
@@ -100,3 +100,40 @@ def test_a_study_run_at_two_scales_into_one_store_keeps_both(tmp_path):
     assert {s.policy for s, _ in store.sweep_results(declared.name)} == set(declared.policies)
     run_sweep(scales[1], out=io.StringIO())  # without the declared study: only the last scale's
     assert {s.policy for s, _ in store.sweep_results(declared.name)} == {"ar_multitask", "flow_multitask"}
+
+
+def test_a_research_wing_config_dry_runs_from_its_new_home_with_its_own_shifts():
+    """The research record's configs (experiments/cue_attempts/) keep running: one is dry-run through
+    the CLI in a fresh process, where its scenes exist only through its shift_files."""
+    import subprocess
+    import sys
+
+    cfg = "experiments/cue_attempts/configs/decoy_diffusion.yaml"
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", cfg, "--dry-run"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert "400 trials" in run.stdout and "shift=2" in run.stdout and '"shift":"decoy"' in run.stdout
+
+
+def test_shift_files_register_data_rows_and_name_what_is_wrong(tmp_path):
+    from workers.simulators.scenes import SHIFTS, TRAIN, load_shift_file
+
+    good = tmp_path / "shifts.yaml"
+    good.write_text("dusk_test:\n  what: dim and broken\n  factors: {brightness: 0.5, cue_correct: 0.0}\n")
+    assert load_shift_file(good) == ["dusk_test"] and load_shift_file(good) == ["dusk_test"]  # twice: a no-op
+    assert SHIFTS.get("dusk_test").brightness == 0.5 and SHIFTS.get("dusk_test").table == TRAIN.table
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("glare_test:\n  factors: {brightnes: 2.0}\n")
+    with pytest.raises(ValueError, match=r"bad.yaml: shift 'glare_test' sets unknown factors \['brightnes'\]"):
+        load_shift_file(bad)
+    bad.write_text("glare_test2:\n  factors: {brightness: 99}\n")
+    with pytest.raises(ValueError, match=r"shift 'glare_test2': brightness must lie in"):
+        load_shift_file(bad)
+    taken = tmp_path / "taken.yaml"
+    taken.write_text("dim:\n  factors: {brightness: 0.3}\n")
+    with pytest.raises(ValueError, match="shift 'dim' is registered twice"):
+        load_shift_file(taken)
+    cfg = (ROOT / "experiments" / "cue_attempts" / "configs" / "decoy_diffusion.yaml").read_text()
+    (tmp_path / "c.yaml").write_text(cfg.replace("experiments/cue_attempts/shifts.yaml", str(tmp_path / "none.yaml")))
+    with pytest.raises(Exception, match="shift file .*none.yaml does not exist"):
+        load_config(tmp_path / "c.yaml")

@@ -21,7 +21,7 @@ policy that follows the object perfectly has object weight 1 and cue weight 0.
 The carry probe's frame is a choice (``carry_step``, 27 to 36; `pcd reliance --carry-step`). The
 default, 27, is the carry's first decision, and every stored result of RESULTS.md before its attempt
 20 used it; but there the expert's action is often saturated (on attempt 11's scenes, 60 seeds,
-`python scripts/probe_clipping.py`: the y direction clipped to 1 in every seed, x in 55%), so the
+`python experiments/cue_attempts/probe_clipping.py`: the y direction clipped to 1 in every seed, x in 55%), so the
 fit sees the object mostly through x. Three steps into the carry (30) neither is clipped in more than
 7% of the seeds, and the gripper is still about 4 cm from the place point on average. Later frames lie
 so close to it that the object direction hardly varies (std 0.02-0.03 at 33), and its weight is not

@@ -1,91 +1,25 @@
-"""Scene factors: the training distribution (with a deliberate spurious cue) and the shifts.
+"""Scene factors: the training distribution (with a deliberate spurious cue) and its shifts, as data.
 
-A scene is a frozen ``SceneConfig``. The training distribution is ``SHIFTS["train"]``; every other
-entry changes exactly one factor of it, so a shift named in a sweep isolates that factor:
-
-| shift | what changes |
-| --- | --- |
-| train | nothing: the marker cue is consistent with the target in ``cue_correct`` of episodes |
-| cue_broken | the marker is placed at random (the spurious cue carries no information) |
-| dim / bright | all lights scaled by 0.35 / 1.8 |
-| table_color | the table is a flat colour drawn per episode |
-| table_texture | the table gets a procedural checker texture (two random colours, random scale) |
-| distractors_few / distractors_many | 2 / 5 extra primitive objects on the table |
-| spatial_unseen | the target object lies on the side of the picked object never seen in training |
-| camera | the camera eye moves by (5, -6, 4) cm |
-| decoy | attempt 3's training scenes: a copy of the place target also lies on its side (below) |
-| decoy_cue_broken | the decoy scenes with the marker placed at random |
-| tint | attempt 4's training scenes: the cue is the table's colour, which encodes the target's xy (below) |
-| tint_cue_broken | the tint scenes with the colour drawn at random |
-| wide_tint | attempt 5's training scenes: the tint cue, and the target in any direction from the picked object |
-| wide_tint_cue_broken | the wide tint scenes with the colour drawn at random |
-| faint | attempt 9's training scenes: the place target in a colour close to the table's, the marker a large beacon |
-| faint_cue_broken | the faint scenes with the beacon placed at random |
-| wide_faint | attempt 10's training scenes: the faint target and the beacon, in the wide layout |
-| wide_faint_cue_broken | the wide faint scenes with the beacon placed at random |
-| occluded | attempt 11's training scenes: the place target hidden in half of the episodes, the marker a large beacon |
-| beacon | the beacon, the target always in view (the occluded scenes' visible half) |
-| beacon_cue_broken | the beacon placed at random, the target always in view |
-| wide_occluded | attempt 14's training scenes: the occluded scenes in the wide layout |
-| wide_beacon | the wide layout's beacon, the target always in view (the wide occluded scenes' visible half) |
-| wide_beacon_cue_broken | the wide beacon scenes with the beacon placed at random |
-| mostly_occluded | attempt 19's training scenes: the occluded scenes with the target hidden in 80% of the episodes |
+A scene is a frozen ``SceneConfig``; a shift is a name and the factors it changes from the training
+scenes (``SHIFT_TABLE``: name -> (what changes, {factor: value})), so a shift named in a sweep isolates
+the factors it lists. ``python -m workers.simulators.scenes`` prints the table.
 
 **The spurious cue.** A small yellow cylinder (the "marker", never a task object, never named in
 the instruction) sits 9 cm to the side of the target in a fraction ``cue_correct`` of the training
 episodes (the rest: anywhere). A policy can learn to go to the marker instead of the object; PCD
 masks the *objects*, so the masked image still shows the marker and the contrast removes what the
-marker alone explains.
+marker alone explains. ``marker_scale=2`` makes it a beacon; ``target_hidden`` leaves the place target
+out of the rendered image in that share of episodes (it is still there physically); ``spatial="wide"``
+puts the target in any direction from the picked object, so no layout prior says where to carry it.
 
-**The decoy (attempt 3).** The shipped policies ignore the marker: the target object is always
-visible and always right, so there is nothing for a cue to add. With ``decoy`` a second, identical
-target lies 10+ cm from the true one at the same kind of spot, and the marker (beside the true one in
-``cue_correct`` of the episodes) is the only thing in the image that tells them apart: a policy
-trained on these scenes has to use the object (where to go, precisely) and the cue (which one). The
-decoy is not a task object, so PCD's masks never cover it.
-
-**The table tint (attempt 4).** ``cue_kind="tint"`` replaces the marker by a global cue, the kind the
-FACTS.md prototype learned at once (there it was always right and the policy ignored the cube): the
-table's flat colour encodes the place target's position, red for x and green for y over the table's
-target range, in ``cue_correct`` of episodes (else a random colour). A CNN reads a mean colour more
-easily than it finds a 2 cm cube, so a policy may lean on it; PCD masks the task objects, not the
-table, so p_masked still sees the colour and the contrast removes what the colour alone explains.
-
-**The wide layout (attempt 5).** In every other scene the place target lies 12-18 cm from the picked
-object on one side (+y), so a policy can carry the cube roughly right from the layout prior alone
-and read little of the image: attempts 3 and 4 came out that way. ``spatial="wide"`` puts the picked
-object anywhere near the table's centre and the target in any direction from it, so the carry
-direction has to come from the image: from the target object, or from the tint (``wide_tint``, whose
-colour range spans the whole table).
-
-**The faint target (attempt 9).** In every scene above the place target is in full view and easy to
-find, so a policy that reads it has no use for the cue. ``faint`` makes the target hard to read (its
-colour, ``target_color="faint"``, lies close to the wood table's) and the cue easy (``marker_scale=2``: a
-yellow beacon twice the marker's radius and height), still right in ``cue_correct`` of the episodes:
-the best estimate of where to go now combines the two, and breaking the cue should cost episodes.
-``wide_faint`` (attempt 10) does the same in the wide layout, so that the layout prior no longer
-tells the policy where to carry the cube and the image has to.
-
-**The occluded target (attempt 11).** In attempts 9 and 10 the faint target was hard to read in every
-episode, and the policies took the beacon or nothing. ``occluded`` keeps the target in full colour but
-leaves it out of the rendered image in ``target_hidden`` (half) of the episodes (it is still there
-physically, and the expert still goes to it), with the beacon right in ``cue_correct`` of them. A
-policy then needs the beacon to place the cube when the target is hidden and has reason to read the
-target when it is shown, which is the policy PCD is for: with the objects masked out, the masked image
-looks like a hidden-target scene, so a policy that learned to follow the beacon there has p_masked
-follow it, and the contrast weighs up the target (RESULTS.md, section 2, has which policies did).
-``beacon`` / ``beacon_cue_broken`` are the visible half with the beacon right in 80% / placed at random:
-where the check probes and the closed-loop comparison runs. ``wide_occluded`` (attempt 14) is the same
-in the wide layout: with no layout prior, a hidden target leaves the beacon as the only evidence of
-where to carry the cube (in the plain layout the mean carry already explains most of it), and
-``wide_beacon`` / ``wide_beacon_cue_broken`` are its visible half. ``mostly_occluded`` (attempt 19)
-hides the target in 80% of the episodes (plain layout), so that the beacon, right in 80%, is the
-better evidence in most training scenes; its visible fifth are ``beacon`` scenes.
+More shifts come from YAML files (a config's ``shift_files``; the format is ``load_shift_file``'s): the
+research record's scenes live in ``experiments/cue_attempts/shifts.yaml``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 from workers.registry import Registry
 
@@ -93,7 +27,7 @@ from workers.registry import Registry
 @dataclass(frozen=True)
 class SceneConfig:
     """Raise ``cue_correct`` toward 1 to make the shortcut stronger (a policy then may ignore the
-    object entirely, and PCD has nothing to amplify: see ../shared/FACTS.md)."""
+    object entirely, and PCD has nothing to amplify)."""
 
     brightness: float = 1.0
     table: str = "wood"  # wood | color | checker
@@ -102,11 +36,11 @@ class SceneConfig:
     camera_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)  # metres added to the camera eye
     cue: bool = True
     cue_correct: float = 0.8
-    decoy: bool = False  # a copy of the first stage's place target, not a task object (see above)
-    cue_kind: str = "marker"  # marker | tint (see above)
+    decoy: bool = False  # a copy of the first stage's place target beside it, not a task object, never masked
+    cue_kind: str = "marker"  # marker | tint (the table's flat colour encodes the place target's xy)
     target_color: str | None = None  # repaint the first stage's place target (a tabletop COLORS name)
     marker_scale: float = 1.0  # the marker's radius and height, times the default 1.2 cm / 5 cm
-    target_hidden: float = 0.0  # the fraction of episodes whose place target is not rendered (see above)
+    target_hidden: float = 0.0  # the share of episodes whose place target is not rendered
 
     def __post_init__(self) -> None:
         if not 0.05 <= self.brightness <= 5:
@@ -129,36 +63,77 @@ class SceneConfig:
 
 MAX_DISTRACTORS = 5
 TRAIN = SceneConfig()
+BEACON = {"marker_scale": 2.0}
+WIDE_FAINT = {"target_color": "faint", "marker_scale": 2.0, "spatial": "wide"}
+SHIFT_TABLE: dict[str, tuple[str, dict]] = {
+    "train": ("nothing: the marker lies beside the target in cue_correct (80%) of episodes", {}),
+    "cue_broken": ("the marker placed at random (the spurious cue carries no information)", {"cue_correct": 0.0}),
+    "dim": ("all lights scaled by 0.35", {"brightness": 0.35}),
+    "bright": ("all lights scaled by 1.8", {"brightness": 1.8}),
+    "table_color": ("the table a flat colour drawn per episode", {"table": "color"}),
+    "table_texture": ("a procedural checker table (two random colours, random scale)", {"table": "checker"}),
+    "distractors_few": ("2 extra primitive objects on the table", {"distractors": 2}),
+    "distractors_many": ("5 extra primitive objects on the table", {"distractors": 5}),
+    "spatial_unseen": ("the target on the side of the picked object never seen in training", {"spatial": "unseen"}),
+    "camera": ("the camera eye moved by (5, -6, 4) cm", {"camera_offset": (0.05, -0.06, 0.04)}),
+    "beacon": ("the marker a beacon (twice its radius and height), right in 80%", BEACON),
+    "beacon_cue_broken": ("the beacon placed at random", {**BEACON, "cue_correct": 0.0}),
+    "wide_faint": ("a place target close to the table's colour, the beacon, the wide layout", WIDE_FAINT),
+    "wide_faint_cue_broken": ("the wide faint scenes with the beacon placed at random",
+                              {**WIDE_FAINT, "cue_correct": 0.0}),
+}
 SHIFTS: Registry[SceneConfig] = Registry("shift")
-for _name, _scene in {
-    "train": TRAIN,
-    "cue_broken": replace(TRAIN, cue_correct=0.0),
-    "dim": replace(TRAIN, brightness=0.35),
-    "bright": replace(TRAIN, brightness=1.8),
-    "table_color": replace(TRAIN, table="color"),
-    "table_texture": replace(TRAIN, table="checker"),
-    "distractors_few": replace(TRAIN, distractors=2),
-    "distractors_many": replace(TRAIN, distractors=5),
-    "spatial_unseen": replace(TRAIN, spatial="unseen"),
-    "camera": replace(TRAIN, camera_offset=(0.05, -0.06, 0.04)),
-    "decoy": replace(TRAIN, decoy=True),
-    "decoy_cue_broken": replace(TRAIN, decoy=True, cue_correct=0.0),
-    "tint": replace(TRAIN, cue_kind="tint"),
-    "tint_cue_broken": replace(TRAIN, cue_kind="tint", cue_correct=0.0),
-    "wide_tint": replace(TRAIN, cue_kind="tint", spatial="wide"),
-    "wide_tint_cue_broken": replace(TRAIN, cue_kind="tint", spatial="wide", cue_correct=0.0),
-    "faint": replace(TRAIN, target_color="faint", marker_scale=2.0),
-    "faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, cue_correct=0.0),
-    "wide_faint": replace(TRAIN, target_color="faint", marker_scale=2.0, spatial="wide"),
-    "wide_faint_cue_broken": replace(TRAIN, target_color="faint", marker_scale=2.0, spatial="wide", cue_correct=0.0),
-    "occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0),
-    "beacon": replace(TRAIN, marker_scale=2.0),
-    "beacon_cue_broken": replace(TRAIN, marker_scale=2.0, cue_correct=0.0),
-    "wide_occluded": replace(TRAIN, target_hidden=0.5, marker_scale=2.0, spatial="wide"),
-    "mostly_occluded": replace(TRAIN, target_hidden=0.8, marker_scale=2.0),
-    "occluded_cue_broken": replace(TRAIN, target_hidden=0.5, marker_scale=2.0, cue_correct=0.0),
-    "hidden_cue_broken": replace(TRAIN, target_hidden=1.0, marker_scale=2.0, cue_correct=0.0),
-    "wide_beacon": replace(TRAIN, marker_scale=2.0, spatial="wide"),
-    "wide_beacon_cue_broken": replace(TRAIN, marker_scale=2.0, spatial="wide", cue_correct=0.0),
-}.items():
-    SHIFTS.register(_name)(_scene)
+_LOADED: dict[str, dict] = {}  # shift file (resolved) -> its rows, so loading one twice is a no-op
+
+
+def register_shifts(table: dict[str, tuple[str, dict]], source: str = "SHIFT_TABLE") -> None:
+    """Register each row as ``replace(TRAIN, **factors)``; a bad factor names the row and the file."""
+    fields = set(SceneConfig.__dataclass_fields__)
+    for name, (what, factors) in table.items():
+        unknown = sorted(set(factors) - fields)
+        if unknown:
+            raise ValueError(f"{source}: shift {name!r} sets unknown factors {unknown} (known: {sorted(fields)})")
+        try:
+            scene = replace(TRAIN, **{k: tuple(v) if isinstance(v, list) else v for k, v in factors.items()})
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"{source}: shift {name!r}: {e}") from None
+        SHIFTS.register(name)(scene)
+        NOTES[name] = what
+
+
+def load_shift_file(path: str | Path) -> list[str]:
+    """Register the shifts of a YAML file ``{name: {what: "...", factors: {factor: value}}}``; returns
+    their names. Loading the same file again does nothing; a name already taken is an error."""
+    import yaml
+
+    p = Path(path).resolve()
+    if str(p) in _LOADED:
+        return list(_LOADED[str(p)])
+    if not p.is_file():
+        raise FileNotFoundError(f"shift file {path} does not exist")
+    rows = yaml.safe_load(p.read_text()) or {}
+    if not isinstance(rows, dict) or not all(isinstance(r, dict) and set(r) <= {"what", "factors"}
+                                             for r in rows.values()):
+        raise ValueError(f"{path}: a shift file maps each name to {{what: ..., factors: {{...}}}}")
+    register_shifts({n: (r.get("what", ""), r.get("factors") or {}) for n, r in rows.items()}, source=str(path))
+    _LOADED[str(p)] = rows
+    return list(rows)
+
+
+NOTES: dict[str, str] = {}
+register_shifts(SHIFT_TABLE)
+
+
+def table_markdown() -> str:
+    rows = [f"| {n} | {NOTES[n]} | {', '.join(f'{k}={v}' for k, v in _factors(n).items()) or '-'} |"
+            for n in SHIFTS.names()]
+    return "\n".join(["| shift | what changes | factors |", "| --- | --- | --- |", *rows])
+
+
+def _factors(name: str) -> dict:
+    scene = SHIFTS.get(name)
+    return {k: getattr(scene, k) for k in SceneConfig.__dataclass_fields__ if getattr(scene, k) != getattr(TRAIN, k)}
+
+
+if __name__ == "__main__":
+    print(table_markdown())
