@@ -82,7 +82,7 @@ class Dashboard:
     def summary(self) -> dict:
         """Progress only (polled every 2 s): counts per sweep, no aggregation."""
         from orchestrator.report import report_data
-        from orchestrator.studies import study_kind
+        from orchestrator.studies import sweep_title
 
         store = self._store()
         try:
@@ -93,7 +93,7 @@ class Dashboard:
                 for sw in sweeps:
                     c = dict(store.sweep_counts(sw["name"]))
                     kind = sw["study"] or "main"
-                    studies.append({"name": sw["name"], "study": kind, "title": study_kind(kind).title,
+                    studies.append({"name": sw["name"], "study": kind, "title": sweep_title(sw),
                                     "counts": c, "total": sum(c.values())})
             else:  # a store from before sweeps were recorded
                 keys = ("name", "study", "title", "counts", "total")

@@ -48,6 +48,15 @@ class PairedDiff:
         return f"{100 * self.diff:+.1f} pts [{100 * self.low:+.1f}, {100 * self.high:+.1f}]"
 
 
+def mcnemar_p(pairs: list[tuple[bool, bool]]) -> float:
+    """Exact McNemar p-value for paired (base, method) outcomes (a binomial test on the discordant pairs)."""
+    from scipy.stats import binomtest
+
+    b = sum(1 for x, y in pairs if x and not y)
+    c = sum(1 for x, y in pairs if y and not x)
+    return 1.0 if b + c == 0 else float(binomtest(min(b, c), b + c, 0.5).pvalue)
+
+
 def paired_difference(pairs: list[tuple[bool, bool]], confidence: float = 0.95) -> PairedDiff | None:
     """(base, method) outcomes on shared seeds -> the difference method - base with Newcombe's hybrid score
     interval for paired proportions (Newcombe 1998, Stat Med 17:2635, method 10): each rate's Wilson interval,
@@ -237,3 +246,31 @@ def format_table(cells: list[CellSummary]) -> str:
         "ms: render / physics / policy / mask / transport / queue",
     ]
     return tabulate(rows, headers=headers, tablefmt="github")
+
+
+def reading(results: list[tuple[TrialSpec, dict]]) -> str:
+    """One line under a sweep's table: each PCD / CFG cell against the base on the seeds they share
+    (any-step success, episodes won and lost, exact McNemar p), and what that many pairs can tell."""
+    base = {(s.task, s.shift, s.policy, s.seed): r["success_any"] for s, r in results if s.method == "base"}
+    cells: dict[tuple, list[tuple[bool, bool]]] = defaultdict(list)
+    for s, r in results:
+        key = (s.task, s.shift, s.policy, s.seed)
+        if s.method != "base" and key in base:
+            cells[s.cell].append((bool(base[key]), bool(r["success_any"])))
+    if not cells:
+        return "Reading: no cell has base trials on the same seeds to compare with."
+    parts, significant = [], 0
+    for cell, pairs in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        spec = next(s for s, _ in results if s.cell == cell)
+        d, p = paired_difference(pairs), mcnemar_p(pairs)
+        significant += p < 0.05
+        what = " ".join(x for x in (
+            f"{spec.method} alpha {spec.alpha:g}" if spec.method == "pcd" else spec.method,
+            spec.annotator if spec.annotator not in (None, "gt") else "",
+            spec.strategy if spec.strategy not in (None, "all") else "",
+            "" if decoder_knobs(spec) == "-" else decoder_knobs(spec)) if x)
+        parts.append(f"{what} {100 * d.diff:+.0f} pts (won {d.c}, lost {d.b} of {d.n} pairs, p {p:.2g})")
+    verdict = (f"{significant} of {len(cells)} significant at p < 0.05 before any correction"
+               if significant else f"none significant at p < 0.05 with {min(len(p) for p in cells.values())} pairs")
+    return (f"Reading (vs base, same seeds): {'; '.join(parts)}; {verdict}. "
+            "What PCD does to policies like these, measured on hundreds of seeds, and why: RESULTS.md.")

@@ -107,6 +107,11 @@ def _cmd_saliency(args) -> int:
 
 def _cmd_reliance(args) -> int:
     from orchestrator.reliance import run
+    from workers.reliance import CARRY_STEP
+
+    if args.carry_step != (CARRY_STEP,) or args.control != "none":
+        print("note: --carry-step / --control are retired settings of the research record (experiments/"
+              "cue_attempts): their cue weights do not predict closed-loop cue cost (docs/reliance.md)", file=sys.stderr)
 
     alphas = tuple(float(a) for a in args.alphas.split(",") if a.strip())
     n = run(args.config, args.scale, args.seeds, args.shift, alphas, args.seed_base, args.workers, args.threads,
@@ -218,12 +223,11 @@ def _add_reliance(sub) -> None:
         except ValueError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
 
-    s.add_argument("--carry-step", type=carry_steps, default=(CARRY_STEP,),
-                   help="tabletop tasks: the carry frame probed, 27-36 (default 27, the carry's first; "
-                        "30: three steps in, where the expert's action is rarely clipped), or a range "
-                        "pooled in one fit (27-30; workers/reliance.py)")
-    s.add_argument("--control", choices=CONTROLS, default="none",
-                   help="tcp: hold the gripper's xy fixed in the fit (both directions are written from it)")
+    # Retired settings (#27): added after the record's first results, and their cue weights do not predict
+    # the closed-loop cue cost (scripts/reliance_validity.py). Kept, unlisted, to reproduce
+    # experiments/cue_attempts; _cmd_reliance says so when they are used.
+    s.add_argument("--carry-step", type=carry_steps, default=(CARRY_STEP,), help=argparse.SUPPRESS)
+    s.add_argument("--control", choices=CONTROLS, default="none", help=argparse.SUPPRESS)
     s.set_defaults(func=_cmd_reliance)
 
 

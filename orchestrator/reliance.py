@@ -175,7 +175,15 @@ HEADERS = ["task", "scene", "policy", "seeds", "probe frame", "image / decoding"
            "cue weight [95% CI]", "R²", "W1(p, p_masked) [95% CI]", "verdict"]
 
 
-SETTING_HEADERS = ["probe frame", "family", "checked", "use the object", "use object and cue"]
+SETTING_HEADERS = ["probe frame", "family", "checked", "use the object", "use object and cue", "setting"]
+RETIRED = ("retired: added after results; its cue weight does not predict the closed-loop cue cost "
+           "(scripts/reliance_validity.py)")
+
+
+def retired(label: str) -> bool:
+    """The check's own settings are the first carry frame (27) and pick_cube's reach, without a control;
+    every other frame and the gripper control came after the record's first results (#27)."""
+    return label not in (f"carry@{CARRY_STEP}", "reach@0")
 
 
 def setting_rows(results: list[dict]) -> list[list[str]]:
@@ -187,7 +195,8 @@ def setting_rows(results: list[dict]) -> list[list[str]]:
     rows = []
     for (label, family), rs in sorted(groups.items()):
         both = sorted(f"{r['task']}/{r['shift']}/{r['policy']}" for r in rs if r["uses_object"] and r["uses_cue"])
-        rows.append([label, family, str(len(rs)), str(sum(r["uses_object"] for r in rs)), ", ".join(both) or "none"])
+        rows.append([label, family, str(len(rs)), str(sum(r["uses_object"] for r in rs)), ", ".join(both) or "none",
+                     RETIRED if retired(label) else "the check's"])
     return rows
 
 

@@ -23,7 +23,6 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-from scipy.stats import binomtest
 
 from orchestrator.aggregate import (
     BUDGET,
@@ -31,23 +30,17 @@ from orchestrator.aggregate import (
     fallback_rate,
     format_budget,
     holm,
+    mcnemar_p,
     paired_difference,
     step_budget,
     wilson,
 )
 from orchestrator.spec import OPTIONAL
 from orchestrator.store import ResultStore
-from orchestrator.studies import STUDIES, Study, setting, study_kind
+from orchestrator.studies import STUDIES, Study, setting, study_kind, sweep_title
 
 CELL_FIELDS = ("task", "shift", "policy", "family", "method", "alpha", "annotator", "tracker", "inpainter", "beta",
                "strategy", "cfg_weight", "cfg_start", "decoder_preset", *OPTIONAL)
-
-
-def mcnemar_p(pairs: list[tuple[bool, bool]]) -> float:
-    """Exact McNemar p-value for paired (base, method) outcomes."""
-    b = sum(1 for x, y in pairs if x and not y)
-    c = sum(1 for x, y in pairs if y and not x)
-    return 1.0 if b + c == 0 else float(binomtest(min(b, c), b + c, 0.5).pvalue)
 
 
 def _rate(k: int, n: int) -> dict:
@@ -152,6 +145,44 @@ def pooled_by_alpha(results) -> list[dict]:
     return out
 
 
+def broken_scene(shift: str) -> str:
+    """The scene with the spurious cue placed at random that goes with a training scene: train ->
+    cue_broken, beacon -> beacon_cue_broken, wide_faint -> wide_faint_cue_broken."""
+    return "cue_broken" if shift == "train" else f"{shift}_cue_broken"
+
+
+def cue_cost(results) -> list[dict]:
+    """What breaking the cue costs the base policy: its episodes on a training scene paired by seed with
+    the same seeds on that scene's cue-broken twin (broken - training, Newcombe's paired 95% interval,
+    exact McNemar p; b: pairs won on the training scene only, c: on the broken scene only)."""
+    base = {(s.task, s.policy, s.shift, s.seed): r for s, r in results if s.method == "base"}
+    scenes = sorted({(task, policy, shift) for task, policy, shift, _ in base})
+    out = []
+    for task, policy, shift in scenes:
+        broken = broken_scene(shift)
+        pairs = [(bool(r["success_any"]), bool(base[task, policy, broken, seed]["success_any"]))
+                 for (t, p, s, seed), r in base.items()
+                 if (t, p, s) == (task, policy, shift) and (task, policy, broken, seed) in base]
+        if not pairs:
+            continue
+        d = paired_difference(pairs)
+        out.append({"task": task, "policy": policy, "scene": shift, "broken": broken, "pairs": d.n,
+                    "train_rate": sum(a for a, _ in pairs) / d.n, "broken_rate": sum(b for _, b in pairs) / d.n,
+                    "diff": d.diff, "low": d.low, "high": d.high, "b": d.b, "c": d.c, "p": mcnemar_p(pairs)})
+    return out
+
+
+CUE_COST_HEADERS = ["task", "policy", "training scene", "cue broken", "pairs", "success: training -> broken",
+                    "paired diff, points [95% CI]", "won training / broken only", "McNemar p"]
+
+
+def cue_cost_rows(rows: list[dict]) -> list[list[str]]:
+    return [[r["task"], r["policy"], r["scene"], r["broken"], str(r["pairs"]),
+             f"{100 * r['train_rate']:.1f}% -> {100 * r['broken_rate']:.1f}%",
+             f"{100 * r['diff']:+.1f} [{100 * r['low']:+.1f}, {100 * r['high']:+.1f}]", f"{r['b']} / {r['c']}",
+             f"{r['p']:.2g}"] for r in rows]
+
+
 POOLED_HEADERS = ["alpha", "cells", "pairs", "paired diff, points [95% CI]", "lost / won", "McNemar p"]
 
 
@@ -189,11 +220,11 @@ def study_data(store: ResultStore, sweep: dict) -> dict:
     study = study_kind(sweep.get("study"))
     counts = store.sweep_counts(sweep["name"])
     results = store.sweep_results(sweep["name"])
-    return {"name": sweep["name"], "study": sweep.get("study") or "main", "title": study.title,
+    return {"name": sweep["name"], "study": sweep.get("study") or "main", "title": sweep_title(sweep),
             "x_label": study.x_label, "x_repeats": repeats_column(study.x), "plot": study.plot,
             "counts": dict(counts), "total": sum(counts.values()), "episodes": len(results),
             "episode_hours": sum(episode_seconds(r) for _, r in results) / 3600,
-            "predicted": study.predict is not None,
+            "predicted": study.predict is not None, "cue_cost": cue_cost(results),
             "rows": study_rows(results, study, _saliency(store), sweep.get("config"))}
 
 
@@ -290,7 +321,10 @@ def markdown(data: dict) -> str:
             + (" Predicted: the committed prediction (docs/positive_control_prediction.md)."
                if data.get("predicted") else "")
             + (f" {data['episodes']} episodes, {data['episode_hours']:.2f} h of simulator + policy time in the "
-               "workers." if data.get("episodes") else "") + "\n")
+               "workers." if data.get("episodes") else "") + "\n"
+            + ("\n**What breaking the cue costs the base policy** (the same seeds on the training scene and on its "
+               "cue-broken twin):\n\n" + tabulate(cue_cost_rows(data["cue_cost"]), CUE_COST_HEADERS,
+                                                     tablefmt="github") + "\n" if data.get("cue_cost") else ""))
 
 
 def latex(data: dict) -> str:

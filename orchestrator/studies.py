@@ -56,6 +56,25 @@ def study_kind(name: str | None) -> Study:
                  main.x_label, series=main.series)
 
 
+def sweep_title(sweep: dict) -> str:
+    """A sweep's page title: its study's, or for a sweep with no study kind (the quickstart, a user's own
+    grid) the grid it ran, from its recorded config: "quickstart: pick_cube; ar_pick_cube; base, pcd; ..."."""
+    if sweep.get("study"):
+        return study_kind(sweep["study"]).title
+    cfg = sweep.get("config") or {}
+    grids = cfg.get("subgrids") or [cfg.get("grid") or {}]
+
+    def values(axis: str) -> str:
+        seen = [v for g in grids for v in g.get(axis, [])]
+        return ", ".join(dict.fromkeys(f"{v:g}" if isinstance(v, float) else str(v) for v in seen))
+
+    parts = [", ".join(cfg.get("tasks", [])), ", ".join(cfg.get("policies", {}))]
+    parts += [f"{label} {values(axis)}" for axis, label in (("method", "method"), ("alpha", "alpha"),
+                                                          ("annotator", "annotator"), ("shift", "scenes"))
+              if values(axis)]
+    return f"{sweep['name']}: " + "; ".join(p for p in parts if p)
+
+
 def setting(spec) -> str:
     """The knobs of a cell in a few characters: alpha or guidance, masker stages, beta, strategy."""
     if spec.method == "base":

@@ -11,7 +11,7 @@ import sys
 import time
 from pathlib import Path
 
-from orchestrator.aggregate import format_table, summarise
+from orchestrator.aggregate import format_table, reading, summarise
 from orchestrator.config import SweepConfig
 from orchestrator.grid import axis_sizes, expand
 from orchestrator.spec import TrialSpec
@@ -261,6 +261,7 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
     if todo:
         tracker.finish(cells)
     print(format_table(cells), file=out)
+    print(reading(results), file=out)
     for trial_id, attempts, error in store.failures(cfg.name):
         if trial_id in specs:
             print(f"  trial {trial_id} (attempts {attempts}): {error.splitlines()[-1] if error else ''}", file=out)

@@ -181,14 +181,15 @@ def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
 
 
 def test_report_tables_the_fixture_checks_and_keeps_html_as_text(tmp_path):
-    from orchestrator.reliance import markdown, setting_rows, table_rows
+    from orchestrator.reliance import RETIRED, markdown, setting_rows, table_rows
 
     checks = reliance_checks()
     rows = table_rows(checks)
     assert len(rows) == 6 and rows[3][10] == FLAG and rows[3][2] == EVIL_POLICY
     assert rows[0][10] == "uses object and cue" and rows[0][4] == "carry@27"
     assert "| move_near" in markdown(checks)
-    assert setting_rows(checks) == [["carry@27", "diffusion", "2", "1", "move_near/cue_broken/follows_both"]]
+    assert setting_rows(checks) == [["carry@27", "diffusion", "2", "1", "move_near/cue_broken/follows_both",
+                                     "the check's"]]
     later = [{**checks[0], "probe": "carry@30", "control": "tcp", "uses_cue": False}, checks[1]]
-    assert setting_rows(later) == [["carry@27", "diffusion", "1", "0", "none"],
-                                   ["carry@30 +tcp", "diffusion", "1", "1", "none"]]
+    assert setting_rows(later) == [["carry@27", "diffusion", "1", "0", "none", "the check's"],
+                                   ["carry@30 +tcp", "diffusion", "1", "1", "none", RETIRED]]

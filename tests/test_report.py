@@ -184,3 +184,44 @@ def test_line_studies_draw_one_series_and_one_base_per_task_scene_and_policy():
     assert set(cs["base"]) == set(cs["series"]) and all(len(s["x"]) == 2 for s in cs["series"].values())
     one = {r["shift"]: r for r in rows if r["alpha"] == 1.0}
     assert one["train"]["p_any"] == pytest.approx(binomtest(2, 6, 0.5).pvalue) and one["cue_broken"]["pairs"] == 10
+
+
+def test_the_sweep_prints_a_one_line_reading_of_its_paired_cells():
+    """base wins seeds 0-5 of 10; alpha 0.5 wins 0-7 (won 2, lost 0), alpha 1 wins 2-9 (won 4, lost 2)."""
+    from orchestrator.aggregate import reading
+    from tests.fixture_store import SUCCESS, result, spec
+
+    results = [(spec(m, a, s), result(s in wins)) for (m, a), wins in SUCCESS.items() for s in range(10)]
+    line = reading(results)
+    assert line.startswith("Reading (vs base, same seeds): pcd alpha 0.5 +20 pts (won 2, lost 0 of 10 pairs, p 0.5)")
+    assert "pcd alpha 1 +20 pts (won 4, lost 2 of 10 pairs, p 0.69)" in line
+    assert "none significant at p < 0.05 with 10 pairs" in line and line.endswith("and why: RESULTS.md.")
+    assert reading([(spec("base", 0.0, 0), result(True))]).startswith("Reading: no cell has base trials")
+
+
+def test_a_sweep_without_a_study_is_titled_by_its_own_grid():
+    from orchestrator.studies import STUDIES, sweep_title
+
+    cfg = {"tasks": ["pick_cube"], "policies": {"ar_pick_cube": "checkpoints/ar_pick_cube"},
+           "grid": {"method": ["base", "pcd"], "alpha": [0.5, 1.0], "annotator": ["gt"]}}
+    assert sweep_title({"name": "quickstart", "study": None, "config": cfg}) == (
+        "quickstart: pick_cube; ar_pick_cube; method base, pcd; alpha 0.5, 1; annotator gt")
+    assert sweep_title({"name": "a", "study": "alpha", "config": cfg}) == STUDIES.get("alpha").title
+
+
+def test_cue_cost_pairs_a_training_scene_with_its_cue_broken_twin_by_seed():
+    """The base policy wins seeds 0-7 on the training scene and 0-3 + 8 on the broken one: it loses 4
+    pairs there and wins 1 (diff -3 of 10), paired by seed; a scene with no twin gives no row."""
+    from dataclasses import replace
+
+    from orchestrator.report import broken_scene, cue_cost
+    from tests.fixture_store import result, spec
+
+    assert (broken_scene("train"), broken_scene("beacon")) == ("cue_broken", "beacon_cue_broken")
+    train = [(replace(spec("base", 0.0, s), shift="beacon"), result(s < 8)) for s in range(10)]
+    broken = [(replace(spec("base", 0.0, s), shift="beacon_cue_broken"), result(s < 4 or s == 8)) for s in range(10)]
+    lone = [(replace(spec("base", 0.0, s), shift="dim"), result(True)) for s in range(10)]
+    [row] = cue_cost(train + broken + lone + [(spec("pcd", 1.0, 0), result(True))])
+    assert (row["scene"], row["broken"], row["pairs"], row["b"], row["c"]) == ("beacon", "beacon_cue_broken", 10, 4, 1)
+    assert row["diff"] == pytest.approx(-0.3) and row["low"] < -0.3 < 0 < row["high"] < 0.2  # 4 vs 1: no claim
+    assert row["p"] == pytest.approx(0.375)

@@ -231,7 +231,7 @@ def test_a_task_whose_assets_are_missing_is_a_config_error(tmp_path):
 def test_sweeps_run_episode_major_so_a_stopped_sweep_leaves_balanced_cells():
     from orchestrator.sweep import run_order
 
-    cfg = load_config(ROOT / "configs" / "results" / "main.yaml", scale="diffusion_gt")
+    cfg = load_config(ROOT / "experiments" / "cue_attempts" / "configs" / "multitask_main.yaml", scale="diffusion_gt")
     specs = {s.trial_id: s for s in expand(cfg)}
     order = run_order(specs)
     assert sorted(order) == sorted(specs)

@@ -137,3 +137,16 @@ def test_shift_files_register_data_rows_and_name_what_is_wrong(tmp_path):
     (tmp_path / "c.yaml").write_text(cfg.replace("experiments/cue_attempts/shifts.yaml", str(tmp_path / "none.yaml")))
     with pytest.raises(Exception, match="shift file .*none.yaml does not exist"):
         load_config(tmp_path / "c.yaml")
+
+
+def test_the_shift_table_in_docs_is_the_registered_product_table():
+    """docs/configs.md carries `python -m workers.simulators.scenes`'s table of the product's shifts."""
+    import subprocess
+    import sys
+
+    run = subprocess.run([sys.executable, "-m", "workers.simulators.scenes"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=60, check=True)
+    doc = (ROOT / "docs" / "configs.md").read_text()
+    table = doc.split("<!-- shift table -->\n", 1)[1].split("\n<!-- /shift table -->", 1)[0]
+    assert table == run.stdout.strip()
+    assert "| beacon_cue_broken |" in table and "| decoy |" not in table  # the record's scenes live elsewhere

@@ -210,8 +210,23 @@ async function study(name) {
     el("p", { class: "muted" }, "Success: share of episodes, Wilson 95% intervals; gain: relative to the base cell " +
       "(same task, scene, policy); paired diff: method - base in points on the seeds they share, Newcombe's paired " +
       "95% interval, (b-/c+) the pairs lost / won; p: exact McNemar test on those seeds, and Holm-adjusted over " +
-      "the study's cells."));
+      "the study's cells."), ...cueCost(data.cue_cost || []));
   render();
+}
+
+function cueCost(rows) {
+  // The base policy on a training scene and on its cue-broken twin, paired by seed (report.cue_cost).
+  if (!rows.length) return [];
+  const heads = ["task", "policy", "training scene", "cue broken", "pairs", "success: training → broken",
+    "paired diff, points [95% CI]", "won training / broken only", "McNemar p"];
+  const pts = (x) => `${x >= 0 ? "+" : ""}${(100 * x).toFixed(1)}`;
+  return [el("h3", {}, "What breaking the cue costs the base policy"),
+    el("table", { id: "cue-cost" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
+      ...rows.map((r) => el("tr", {}, el("td", {}, r.task), el("td", {}, r.policy), el("td", {}, r.scene),
+        el("td", {}, r.broken), el("td", { class: "num" }, r.pairs),
+        el("td", { class: "num" }, `${(100 * r.train_rate).toFixed(1)}% → ${(100 * r.broken_rate).toFixed(1)}%`),
+        el("td", { class: "num" }, `${pts(r.diff)} [${pts(r.low)}, ${pts(r.high)}]`),
+        el("td", { class: "num" }, `${r.b} / ${r.c}`), el("td", { class: "num" }, r.p.toPrecision(2)))))];
 }
 
 // -- episodes ------------------------------------------------------------------------------------

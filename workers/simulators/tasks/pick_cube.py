@@ -10,7 +10,7 @@ records any-step success (the episode ends at the first success) and final-step 
 
 **Camera:** one 128x128 RGB + segmentation camera placed close to the workspace
 (eye [0.3, 0, 0.55], looking at [-0.03, 0, 0], fov 0.9) so the 4 cm cube spans ~50 px rather than
-~14 px with PickCube-v1's default camera (../shared/FACTS.md measured far better policies so).
+~14 px with PickCube-v1's default camera (small CNN policies learn far better from the close view).
 """
 
 from __future__ import annotations
