@@ -107,7 +107,7 @@ def _cmd_saliency(args) -> int:
 
 def _cmd_reliance(args) -> int:
     from orchestrator.reliance import run
-    from workers.reliance import CARRY_STEP
+    from workers.diagnostics.reliance import CARRY_STEP
 
     if args.carry_step != (CARRY_STEP,) or args.control != "none":
         print("note: --carry-step / --control are retired settings of the research record (experiments/"
@@ -204,7 +204,7 @@ def _cmd_render_shifts(args) -> int:
 
 
 def _add_reliance(sub) -> None:
-    from workers.reliance import CARRY_STEP, CONTROLS, parse_carry_step
+    from workers.diagnostics.reliance import CARRY_STEP, CONTROLS, parse_carry_step
 
     s = sub.add_parser("reliance", help="pre-study check: does each policy use the object, the cue, both? (resumable)")
     s.add_argument("config")

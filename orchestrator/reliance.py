@@ -1,4 +1,4 @@
-"""`pcd reliance CONFIG`: the object-reliance pre-study check (``workers/reliance.py``) for every
+"""`pcd reliance CONFIG`: the object-reliance pre-study check (``workers/diagnostics/reliance.py``) for every
 task x policy of a sweep config, written into the config's results store, where `pcd report` and the
 dashboard show it beside the studies.
 
@@ -13,7 +13,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from workers.reliance import CARRY_STEP
+from workers.diagnostics.reliance import CARRY_STEP
 
 KIND = "object_reliance"
 
@@ -24,7 +24,7 @@ def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_ba
     were choices keep theirs; tasks probed at step 0 (pick_cube: reach) never add the frame. Several
     frames (pooled): ``|carry27-30``."""
     from orchestrator.config import KNOWN_TASKS
-    from workers.reliance import carry_label
+    from workers.diagnostics.reliance import carry_label
 
     label = carry_label(carry_step)
     frame = f"|carry{label}" if KNOWN_TASKS[task] and label != str(CARRY_STEP) else ""
@@ -55,7 +55,7 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
     from orchestrator.grid import weights_sha
     from orchestrator.store import ResultStore
     from workers.policies import checkpoint_family, load_policy
-    from workers.reliance import carry_label, collect_probes, diagnose, probe_for
+    from workers.diagnostics.reliance import carry_label, collect_probes, diagnose, probe_for
     from workers.runtime import ensure_render_env, set_threads
     from workers.simulators.maniskill import ManiSkillSimulator
 
@@ -111,7 +111,7 @@ def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shi
     """Diagnose every task x local policy of the config; returns how many results the store now holds."""
     from orchestrator.config import is_remote, load_config
     from orchestrator.store import ResultStore
-    from workers.reliance import check_carry_step, check_control
+    from workers.diagnostics.reliance import check_carry_step, check_control
     from workers.simulators.scenes import SHIFTS
 
     cfg = load_config(config_path, scale=scale)  # registers the config's shift_files

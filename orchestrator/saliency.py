@@ -31,7 +31,7 @@ def _policy_paths(store: ResultStore) -> dict[str, str]:
 
 def compute(store_path: str | Path, limit: int | None = None, camera: str = "base_camera", out=print) -> int:
     from workers.policies import checkpoint_family, load_policy
-    from workers.saliency import episode_saliency
+    from workers.diagnostics.saliency import episode_saliency
 
     store_path = Path(store_path)
     artifacts = store_path.with_suffix(".artifacts")

@@ -35,7 +35,7 @@ def result(success: bool, steps: int = 10) -> dict:
 def reliance_checks() -> list[dict]:
     """Two object-reliance results from known synthetic actions: one policy follows the object (0.8)
     and the cue (0.3), and PCD raises the object weight; the other follows the cue only (flagged)."""
-    from workers.reliance import summarize
+    from workers.diagnostics.reliance import summarize
 
     rng = np.random.default_rng(1)
     obj, cue = rng.uniform(-1, 1, (40, 2)), rng.uniform(-1, 1, (40, 2))

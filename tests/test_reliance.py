@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from tests.fixture_store import EVIL_POLICY, reliance_checks
-from workers.reliance import FLAG, ProbeFrame, diagnose, fit_reliance
+from workers.diagnostics.reliance import FLAG, ProbeFrame, diagnose, fit_reliance
 from workers.simulators.base import Observation
 
 
@@ -123,7 +123,7 @@ def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key(
     """`--carry-step`: frames outside the expert's carry are refused by name; the default frame keeps
     the keys of results stored before the frame was a choice; pick_cube (reach at step 0) never varies."""
     from orchestrator.reliance import probe_label, result_key
-    from workers.reliance import carry_label, check_carry_step, check_control, parse_carry_step
+    from workers.diagnostics.reliance import carry_label, check_carry_step, check_control, parse_carry_step
 
     for bad in (26, 37, (30, 40)):
         with pytest.raises(ValueError, match="carry phase, 27-36; got"):

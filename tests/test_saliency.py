@@ -7,7 +7,7 @@ import torch
 
 from tests.test_batching import _checkpoint, _obs
 from workers.policies import load_policy
-from workers.saliency import mass_inside, saliency
+from workers.diagnostics.saliency import mass_inside, saliency
 
 
 class QuadrantToy:
@@ -40,7 +40,7 @@ def test_every_family_gives_a_normalised_map(tmp_path, family):
 
 
 def test_episode_saliency_feeds_every_saved_view_to_a_multi_view_policy(tmp_path):
-    from workers.saliency import episode_saliency
+    from workers.diagnostics.saliency import episode_saliency
 
     policy = load_policy("ar", _checkpoint("ar", tmp_path, cameras=("base_camera", "hand_camera")))
     rng = np.random.default_rng(0)

@@ -1,12 +1,12 @@
 """How often the carry probe's expert directions are saturated (clipped to +-1), per carry frame.
 
-The figures workers/reliance.py's docstring and RESULTS.md (section 2, "The check at another frame")
+The figures workers/diagnostics/reliance.py's docstring and RESULTS.md (section 2, "The check at another frame")
 quote: on attempt 11's visible scenes with the beacon at random, over 60 seeds,
 
     python experiments/cue_attempts/probe_clipping.py --shift beacon_cue_broken --seeds 60 --steps 27,30,33
 
 prints, per frame, the share of seeds whose object direction is clipped in x and in y, and the spread
-(std over seeds) of the object and cue directions. Probe frames come from workers/reliance.py, the
+(std over seeds) of the object and cue directions. Probe frames come from workers/diagnostics/reliance.py, the
 check's own code; no policy runs.
 """
 
@@ -25,7 +25,7 @@ def main() -> None:
     ap.add_argument("--steps", default="27,30,33")
     args = ap.parse_args()
 
-    from workers.reliance import collect_probes
+    from workers.diagnostics.reliance import collect_probes
     from workers.runtime import ensure_render_env, set_threads
     from workers.simulators.maniskill import ManiSkillSimulator
 
