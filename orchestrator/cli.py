@@ -111,7 +111,8 @@ def _cmd_reliance(args) -> int:
 
     if args.carry_step != (CARRY_STEP,) or args.control != "none":
         print("note: --carry-step / --control are retired settings of the research record (experiments/"
-              "cue_attempts): their cue weights do not predict closed-loop cue cost (docs/reliance.md)", file=sys.stderr)
+              "cue_attempts): their cue weights do not predict closed-loop cue cost (docs/reliance.md)",
+              file=sys.stderr)
 
     alphas = tuple(float(a) for a in args.alphas.split(",") if a.strip())
     n = run(args.config, args.scale, args.seeds, args.shift, alphas, args.seed_base, args.workers, args.threads,

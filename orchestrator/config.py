@@ -13,8 +13,6 @@ trials are unioned and shared trials (same content, same id) run once.
 
 from __future__ import annotations
 
-import difflib
-import functools
 import math
 import re
 from pathlib import Path
@@ -24,6 +22,8 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from orchestrator.spec import DECODER_PRESETS, METHODS
+from workers.registry import did_you_mean
+from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT
 
 # Task name -> whether it takes scene shifts. Kept in step with workers.simulators.tasks by a test, so
@@ -53,9 +53,8 @@ def _contrast_dims_name(x: str | list[int] | None) -> str | None:
     if x is None:
         return None
     if isinstance(x, str) and x not in CONTRAST_DIM_SETS and not x.replace(",", "").strip().isdigit():
-        close = difflib.get_close_matches(x, tuple(CONTRAST_DIM_SETS), n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ValueError(f"unknown contrast_dims '{x}'{hint} (choices: {', '.join(CONTRAST_DIM_SETS)}, "
+        raise ValueError(f"unknown contrast_dims '{x}'{did_you_mean(x, CONTRAST_DIM_SETS)} "
+                         f"(choices: {', '.join(CONTRAST_DIM_SETS)}, "
                          "or a list of action-dim indices 0-6)")
     dims = contrast_dims_of(x)
     name = next((k for k, v in CONTRAST_DIM_SETS.items() if v == dims), None)
@@ -64,9 +63,7 @@ def _contrast_dims_name(x: str | list[int] | None) -> str | None:
 
 def _choice(value: str, choices: tuple[str, ...], what: str) -> str:
     if value not in choices:
-        close = difflib.get_close_matches(value, choices, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        raise ValueError(f"unknown {what} '{value}'{hint} (choices: {', '.join(choices)})")
+        raise ValueError(f"unknown {what} '{value}'{did_you_mean(value, choices)} (choices: {', '.join(choices)})")
     return value
 
 
@@ -442,30 +439,27 @@ def _format(err: ValidationError, path: Path) -> str:
     return "\n".join(lines)
 
 
-def is_remote(checkpoint: str) -> bool:
-    """A policy given as ws://host:port is served remotely (openpi's protocol; `pcd serve`)."""
-    return checkpoint.startswith(("ws://", "wss://"))
 
 
-@functools.cache
 def remote_metadata(uri: str) -> dict:
-    from workers.remote.client import RemotePolicy, RemotePolicyError
+    """A served policy's metadata (asked once per process); an unreachable server is a ConfigError."""
+    from workers.remote.client import RemotePolicyError, remote_metadata
 
     try:
-        policy = RemotePolicy(uri, timeout_s=10, max_reconnects=1)
+        return remote_metadata(uri)
     except RemotePolicyError as err:
         raise ConfigError(str(err)) from err
-    policy.close()
-    return policy.metadata
 
 
-@functools.cache
 def _checkpoint_family(checkpoint: str) -> str:
+    """workers.policies.checkpoint_family, with an unreachable server reported as a config error."""
     from workers.policies import checkpoint_family
+    from workers.remote.client import RemotePolicyError
 
-    if is_remote(checkpoint):
-        return str(remote_metadata(checkpoint).get("family", "remote"))
-    return checkpoint_family(checkpoint)
+    try:
+        return checkpoint_family(checkpoint)
+    except RemotePolicyError as err:
+        raise ConfigError(str(err)) from err
 
 
 def _check_methods(cfg: SweepConfig, path: Path) -> None:

@@ -25,8 +25,8 @@ NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strate
 def weights_sha(checkpoint: str) -> str:
     """The checkpoint's weights hash (a remote policy: its address and metadata; a checkpoint with no
     weights, the synthetic control: its config.json), part of every trial id."""
-    from orchestrator.config import _checkpoint_family, is_remote, remote_metadata
-    from workers.policies import CONTROL_FAMILIES
+    from orchestrator.config import is_remote, remote_metadata
+    from workers.policies import CONTROL_FAMILIES, checkpoint_family
     from workers.policies.base import CONFIG_FILE, WEIGHTS_FILE
 
     if is_remote(checkpoint):
@@ -35,7 +35,7 @@ def weights_sha(checkpoint: str) -> str:
         meta = json.dumps(remote_metadata(checkpoint), sort_keys=True, default=str)
         return hashlib.sha256(f"{checkpoint}|{meta}".encode()).hexdigest()[:16]
     weights = Path(checkpoint) / WEIGHTS_FILE
-    if not weights.exists() and _checkpoint_family(checkpoint) in CONTROL_FAMILIES:
+    if not weights.exists() and checkpoint_family(checkpoint) in CONTROL_FAMILIES:
         weights = Path(checkpoint) / CONFIG_FILE
     return hashlib.sha256(weights.read_bytes()).hexdigest()[:16]
 

@@ -54,11 +54,10 @@ def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds
               control: str = "none", shift_files: tuple[str, ...] = ()) -> list[str]:
     from orchestrator.grid import weights_sha
     from orchestrator.store import ResultStore
-    from workers.policies import checkpoint_family, load_policy
     from workers.diagnostics.reliance import carry_label, collect_probes, diagnose, probe_for
+    from workers.policies import checkpoint_family, load_policy
     from workers.runtime import ensure_render_env, set_threads
     from workers.simulators.maniskill import ManiSkillSimulator
-
     from workers.simulators.scenes import load_shift_file
 
     ensure_render_env()

@@ -23,7 +23,6 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-
 from orchestrator.aggregate import (
     BUDGET,
     decoder_knobs,

@@ -30,8 +30,8 @@ def _policy_paths(store: ResultStore) -> dict[str, str]:
 
 
 def compute(store_path: str | Path, limit: int | None = None, camera: str = "base_camera", out=print) -> int:
-    from workers.policies import checkpoint_family, load_policy
     from workers.diagnostics.saliency import episode_saliency
+    from workers.policies import checkpoint_family, load_policy
 
     store_path = Path(store_path)
     artifacts = store_path.with_suffix(".artifacts")

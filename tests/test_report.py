@@ -130,14 +130,15 @@ def test_a_shift_study_table_names_the_scene_once():
 
 
 def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
-    """experiments/cue_attempts/results_tables.py (RESULTS.md's tables) formats report_data's cells, also as one line per
+    """experiments/cue_attempts/results_tables.py formats report_data's cells, also as one line per
     (task, scene, policy), and counts distinct PCD cells by their paired test (a cell two studies share
     counts once); an unknown sweep is named in the error."""
     import importlib.util
 
     from tests.conftest import ROOT
 
-    spec = importlib.util.spec_from_file_location("results_tables", ROOT / "experiments" / "cue_attempts" / "results_tables.py")
+    script = ROOT / "experiments" / "cue_attempts" / "results_tables.py"
+    spec = importlib.util.spec_from_file_location("results_tables", script)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     (data,) = report_data(store)

@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from tests.test_batching import _checkpoint, _obs
-from workers.policies import load_policy
 from workers.diagnostics.saliency import mass_inside, saliency
+from workers.policies import load_policy
 
 
 class QuadrantToy:

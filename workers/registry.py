@@ -18,6 +18,13 @@ from typing import Generic, TypeVar
 T = TypeVar("T")
 
 
+def did_you_mean(value: str, choices) -> str:
+    """"; did you mean 'x'?" for the closest choice (difflib), or "" when none is close: the one home of
+    the hint every unknown-name error carries."""
+    close = difflib.get_close_matches(value, list(choices), n=1)
+    return f"; did you mean '{close[0]}'?" if close else ""
+
+
 class Registry(Generic[T]):
     def __init__(self, kind: str):
         self.kind = kind
@@ -33,9 +40,8 @@ class Registry(Generic[T]):
         return add
 
     def unknown_message(self, name: str) -> str:
-        close = difflib.get_close_matches(name, self._items, n=1)
-        hint = f"; did you mean '{close[0]}'?" if close else ""
-        return f"unknown {self.kind} '{name}'{hint} (choices: {', '.join(sorted(self._items))})"
+        choices = ", ".join(sorted(self._items))
+        return f"unknown {self.kind} '{name}'{did_you_mean(name, self._items)} (choices: {choices})"
 
     def get(self, name: str) -> T:
         if name not in self._items:

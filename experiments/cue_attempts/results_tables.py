@@ -1,8 +1,10 @@
 """Print a study's cells from a results store as the compact tables of RESULTS.md.
 
     python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite results_visual_shifts
-    python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite results_main --policy ar_multitask --task move_near
-    python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite results_main results_main_pick_cube --matrix
+    python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite results_main \
+        --policy ar_multitask --task move_near
+    python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite results_main \
+        results_main_pick_cube --matrix
     python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite 'results_*' --count
 
 Every figure comes from `pcd report`'s own cell rows (orchestrator/report.py): Wilson 95% intervals,

@@ -3,7 +3,8 @@
 PCD contrasts the action distribution on the image with the one on the image whose task objects are
 masked out. It can only amplify evidence the policy already uses: a policy that ignores the object
 gives p == p_masked and the contrast has nothing to work on (a prototype that had learned a
-spurious table-colour cue showed exactly that: object weight about 0, and PCD recovered nothing). Run this check on a policy before spending a closed-loop study on it.
+spurious table-colour cue showed exactly that: object weight about 0, and PCD recovered nothing). Run this
+check on a policy before spending a closed-loop study on it.
 
 **Probe.** Over seeded scenes (``cue_broken`` by default: the marker lies anywhere, so the direction
 to the object and the direction the marker implies are independent), drive the scripted expert to a

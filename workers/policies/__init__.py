@@ -47,12 +47,19 @@ CONTROL_FAMILIES = ("control_token", "control_sample")  # the synthetic control:
 
 
 def checkpoint_family(checkpoint: str) -> str:
-    """The family a checkpoint directory was written for (its config.json says); CheckpointError naming the
-    directory where config.json is missing, is not JSON, or names no family."""
+    """The family a checkpoint was written for: a directory's config.json says (CheckpointError naming the
+    directory where config.json is missing, is not JSON, or names no family); a served policy
+    (``ws://``) says in its metadata ("remote" where it does not)."""
     import json
     from pathlib import Path
 
     from workers.policies.base import CONFIG_FILE, CheckpointError
+    from workers.remote import is_remote
+
+    if is_remote(checkpoint):
+        from workers.remote.client import remote_metadata
+
+        return str(remote_metadata(checkpoint).get("family", "remote"))
 
     path = Path(checkpoint) / CONFIG_FILE
     if not path.is_file():
@@ -98,7 +105,9 @@ def check_checkpoint(checkpoint: str) -> str:
 
 def load_policy(family: str, checkpoint: str):
     """A local checkpoint directory, or ``ws://host:port`` for a policy served with openpi's protocol."""
-    if checkpoint.startswith(("ws://", "wss://")):
+    from workers.remote import is_remote
+
+    if is_remote(checkpoint):
         from workers.remote.client import RemotePolicy
 
         policy = RemotePolicy(checkpoint)

@@ -18,12 +18,20 @@ as ``RemotePolicyError`` at once (the same request would fail again).
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
 
-from workers.remote import wire
-from workers.remote.server import DEFAULT_MAX_MESSAGE_BYTES
+from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, is_remote, wire
+
+
+@functools.cache
+def remote_metadata(uri: str) -> dict:
+    """The metadata a policy server sends first, asked once per process and address."""
+    policy = RemotePolicy(uri, timeout_s=10, max_reconnects=1)
+    policy.close()
+    return policy.metadata
 
 
 class RemotePolicyError(RuntimeError):
@@ -34,7 +42,7 @@ class RemotePolicy:
     def __init__(self, uri: str, timeout_s: float = 30.0, max_reconnects: int = 3,
                  max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str = "base_camera",
                  image_key: str = "observation/image", state_key: str = "observation/state"):
-        if not uri.startswith(("ws://", "wss://")):
+        if not is_remote(uri):
             raise ValueError(f"remote policy address {uri!r} must start with ws:// or wss://")
         self.uri, self.timeout_s, self.max_reconnects = uri, timeout_s, max_reconnects
         self.max_message_bytes, self.camera = max_message_bytes, camera

@@ -37,12 +37,11 @@ from http import HTTPStatus
 
 import numpy as np
 
-from workers.remote import wire
+from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, wire
 from workers.simulators.base import Observation
 
 log = logging.getLogger(__name__)
 PROTOCOL_VERSION = 1
-DEFAULT_MAX_MESSAGE_BYTES = 16 << 20
 DEFAULT_MAX_BATCH = 8  # images per request: benchmarks/policy_server_fairness.py (BENCHMARKS.md)
 
 
