@@ -47,7 +47,7 @@ def main() -> None:
 
     from workers.maskers import Track2Mask
     from workers.pcd import TokenContrastConfig
-    from workers.pcd.plugin import PCDTokenAgent
+    from workers.pcd.token_agent import PCDTokenAgent
     from workers.pcd.tokens import decode_autoregressive
     from workers.policies import load_policy
     from workers.simulators.maniskill import ManiSkillSimulator

@@ -17,11 +17,11 @@ from workers.runtime import ensure_render_env, set_threads
 
 def episode(sim, agent, seed: int, alpha: float) -> dict:
     from workers.maskers import Track2Mask
-    from workers.pcd.plugin import plain_decoding
+    from workers.pcd.build import policy_decoder
 
     env = sim.unwrapped
     stage = env.stages[0]
-    dec = plain_decoding(agent.policy, alpha, seed)
+    dec = policy_decoder(agent.policy, alpha, seed)
     obs = sim.reset(seed)
     masker = Track2Mask()
     masker.reset(obs, sim.instruction, sim.task_objects)
@@ -55,7 +55,7 @@ def main() -> None:
     args = ap.parse_args()
     ensure_render_env()
     set_threads(1)
-    from workers.pcd.plugin import agent_for
+    from workers.pcd.build import agent_for
     from workers.policies import checkpoint_family, load_policy
     from workers.simulators.maniskill import ManiSkillSimulator
 

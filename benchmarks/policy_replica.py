@@ -62,8 +62,8 @@ def obs(seed: int, step: int = 0):
 
 def agent_and_decoders(family: str, ckpt: str):
     from workers.pcd import KDEConfig, TokenContrastConfig
-    from workers.pcd.plugin import PCDTokenAgent
     from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+    from workers.pcd.token_agent import PCDTokenAgent
     from workers.policies import load_policy
 
     policy = load_policy(family, ckpt)

@@ -46,7 +46,7 @@ def run_loop(cfg) -> dict:
     from orchestrator.grid import expand
     from orchestrator.sweep import run_order
     from workers.maskers import Track2Mask, Track2MaskConfig
-    from workers.pcd.plugin import agent_for
+    from workers.pcd.build import agent_for, trial_decoder, trial_window
     from workers.policies import load_policy
     from workers.rollout import EpisodeSpec, rollout
     from workers.simulators.maniskill import ManiSkillSimulator
@@ -62,7 +62,8 @@ def run_loop(cfg) -> dict:
         masker = Track2Mask(Track2MaskConfig(**s.masker_options(cfg.masker_options))) if s.uses_masker else None
         first = first or time.time()  # the first episode starts running
         res = rollout(sims[s.task, s.shift], agents[s.policy], masker,
-                      EpisodeSpec(seed=s.seed, decoder=s.decoder(), use_masker=masker is not None, window=s.window()))
+                      EpisodeSpec(seed=s.seed, decoder=trial_decoder(s), use_masker=masker is not None,
+                                  window=trial_window(s)))
         finishes.append(time.time())
         outcomes[tid], steps = res.success_any, steps + res.steps
     for sim in sims.values():

@@ -30,7 +30,7 @@ class PolicyReplicaImpl:
 
     def __init__(self, family: str, checkpoint: str, threads: int = 1, batching: dict | None = None):
         from workers.batching import BatchingConfig, DynamicBatcher
-        from workers.pcd.plugin import agent_for
+        from workers.pcd.build import agent_for
         from workers.policies import load_policy
         from workers.runtime import set_threads
 
@@ -198,7 +198,7 @@ class SimulatorWorkerImpl:
         if not isinstance(where, tuple):
             return RemoteAgent(where)
         if where not in self.local_agents:
-            from workers.pcd.plugin import agent_for
+            from workers.pcd.build import agent_for
             from workers.policies import load_policy
 
             self.local_agents[where] = agent_for(load_policy(*where))
@@ -206,6 +206,7 @@ class SimulatorWorkerImpl:
 
     def run_trial(self, spec_json: str) -> dict:
         from orchestrator.spec import TrialSpec
+        from workers.pcd.build import trial_decoder, trial_window
         from workers.rollout import EpisodeSpec, rollout
 
         spec = TrialSpec.from_json(spec_json)
@@ -223,8 +224,8 @@ class SimulatorWorkerImpl:
             sim, agent = self._sim(spec.task, spec.shift), self._agent(spec.policy)
             ready_at = time.time()  # env built and policy loaded: the episode starts running
             result = rollout(sim, agent, masker,
-                             EpisodeSpec(seed=spec.seed, decoder=spec.decoder(), use_masker=masker is not None,
-                                         window=spec.window(),
+                             EpisodeSpec(seed=spec.seed, decoder=trial_decoder(spec), use_masker=masker is not None,
+                                         window=trial_window(spec),
                                          keep_frames=self.frames,
                                          keep_trace=self.traces), heartbeat=self.watchdog.beat)
         except (RayActorError, GetTimeoutError) as err:

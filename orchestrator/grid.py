@@ -15,6 +15,7 @@ from pathlib import Path
 
 from orchestrator.config import Grid, SweepConfig
 from orchestrator.spec import DECODER_AXES, PRESET_VERSION, TrialSpec
+from workers.pcd.build import contrast_alpha
 from workers.policies import TOKEN_FAMILIES
 
 MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")
@@ -55,12 +56,13 @@ def _product(**axes) -> list[dict]:
 def _method_variants(g: Grid, method: str, sampled: bool) -> list[dict]:
     masking = _product(**{a: getattr(g, a) for a in MASKING_AXES})
     samples = _product(num_samples=g.num_samples if sampled else [0])
-    if method == "base":
-        knobs = [dict(alpha=0.0, cfg_weight=0.0, cfg_start=0, **NO_MASKING)]
+    if method == "base":  # alpha: contrast_alpha's rule, only PCD contrasts (a base or CFG trial stores 0)
+        knobs = [dict(alpha=contrast_alpha(method, 0.0), cfg_weight=0.0, cfg_start=0, **NO_MASKING)]
     elif method == "pcd":
-        knobs = [dict(alpha=a, cfg_weight=0.0, cfg_start=0, **m) for a in g.alpha for m in masking]
+        knobs = [dict(alpha=contrast_alpha(method, a), cfg_weight=0.0, cfg_start=0, **m)
+                 for a in g.alpha for m in masking]
     else:  # cfg
-        knobs = [dict(alpha=0.0, cfg_weight=w, cfg_start=k, **m)
+        knobs = [dict(alpha=contrast_alpha(method, 0.0), cfg_weight=w, cfg_start=k, **m)
                  for w in g.cfg_weight for k in g.cfg_start for m in masking]
     return [{**k, **s} for k in knobs for s in samples]
 

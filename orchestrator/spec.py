@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, fields
 
 METHODS = ("base", "pcd", "cfg")
 DECODER_PRESETS = ("default", "reference")
@@ -94,34 +94,3 @@ class TrialSpec:
     @property
     def uses_masker(self) -> bool:
         return self.method in ("pcd", "cfg")
-
-    def decoder(self):
-        """The decoding config the policy replica applies: token contrast or sample decoding. The
-        ``reference`` preset is each family's own: tokens -> OpenVLA's, diffusion -> Octo's, flow -> π0's."""
-        from workers.pcd import KDEConfig, TokenContrastConfig
-        from workers.pcd.config import contrast_dims_of
-        from workers.pcd.sample_agent import SampleDecoding
-        from workers.policies import TOKEN_FAMILIES
-
-        alpha = self.alpha if self.method == "pcd" else 0.0
-        reference = self.decoder_preset == "reference"
-        dims = {} if self.contrast_dims is None else {"contrast_dims": contrast_dims_of(self.contrast_dims)}
-        if self.family in TOKEN_FAMILIES:
-            cfg = TokenContrastConfig.reference(alpha=alpha) if reference else TokenContrastConfig(alpha=alpha)
-            knobs = {"plausibility": self.plausibility} if self.plausibility is not None else {}
-            return replace(cfg, **dims, **knobs)
-        if reference:
-            kde = (KDEConfig.reference_pi0 if self.family == "flow" else KDEConfig.reference_octo)(alpha=alpha)
-        else:
-            kde = KDEConfig(alpha=alpha)
-        knobs = {k: getattr(self, k) for k in ("keep_threshold", "bandwidth_factor") if getattr(self, k) is not None}
-        return SampleDecoding(kde=replace(kde, **dims, **knobs), num_samples=self.num_samples, seed=self.seed,
-                              cfg_weight=self.cfg_weight if self.method == "cfg" else 0.0, cfg_start=self.cfg_start)
-
-    def window(self):
-        """When PCD acts in the episode (``pcd_steps``, ``gripper_phase``); None = at every step."""
-        from workers.pcd.config import PCDWindow
-
-        if self.pcd_steps is None and self.gripper_phase is None:
-            return None
-        return PCDWindow(steps=self.pcd_steps, gripper_phase=self.gripper_phase or "always")

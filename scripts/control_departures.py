@@ -66,7 +66,7 @@ def perception(task: str, policy_name: str, arm: str, seeds: range, store_path: 
     from orchestrator.store import ResultStore
     from orchestrator.studies import _control_arm
     from workers.maskers import MASKERS
-    from workers.pcd.plugin import agent_for
+    from workers.pcd.build import agent_for, trial_decoder, trial_window
     from workers.policies import load_policy
     from workers.rollout import EpisodeSpec, rollout
     from workers.simulators.base import Observation
@@ -85,8 +85,8 @@ def perception(task: str, policy_name: str, arm: str, seeds: range, store_path: 
         policy = load_policy(spec.family, checkpoint)
         masker = MASKERS.get("track2mask")(**spec.masker_options({})) if spec.uses_masker else None
         res = rollout(sim, agent_for(policy), masker,
-                      EpisodeSpec(seed=seed, decoder=spec.decoder(), use_masker=masker is not None,
-                                  window=spec.window(), keep_frames=True))
+                      EpisodeSpec(seed=seed, decoder=trial_decoder(spec), use_masker=masker is not None,
+                                  window=trial_window(spec), keep_frames=True))
         cam = policy.cfg.camera
         frames = res.frames[cam]
         no_cue = phantom = 0

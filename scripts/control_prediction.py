@@ -37,8 +37,8 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from workers.pcd import KDEConfig, TokenContrastConfig  # noqa: E402
-from workers.pcd.plugin import PCDTokenAgent  # noqa: E402
 from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding  # noqa: E402
+from workers.pcd.token_agent import PCDTokenAgent  # noqa: E402
 from workers.policies.control import ControlConfig, ControlSamplePolicy, ControlTokenPolicy  # noqa: E402
 from workers.simulators.base import Observation  # noqa: E402
 from workers.simulators.tasks.tabletop_tasks import expert_action  # noqa: E402

@@ -40,7 +40,7 @@ def authors_tokens(policy, obs, masked, instruction: str, alpha: float) -> np.nd
 def frames(policy, sim, masker, count: int, every: int = 5):
     """(obs, masked obs) pairs from the base policy's own rollouts, seed after seed."""
     from workers.pcd import TokenContrastConfig
-    from workers.pcd.plugin import PCDTokenAgent
+    from workers.pcd.token_agent import PCDTokenAgent
 
     agent, out, seed = PCDTokenAgent(policy), [], 0
     while len(out) < count:
@@ -69,7 +69,7 @@ def main() -> None:
     set_threads(1)
     from workers.maskers import Track2Mask, Track2MaskConfig
     from workers.pcd import TokenContrastConfig
-    from workers.pcd.plugin import PCDTokenAgent
+    from workers.pcd.token_agent import PCDTokenAgent
     from workers.policies import load_policy
     from workers.policies.ar.policy import action_to_tokens
     from workers.simulators.maniskill import ManiSkillSimulator

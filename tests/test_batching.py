@@ -10,8 +10,8 @@ import torch
 
 from workers.batching import BatchingConfig, DynamicBatcher
 from workers.pcd import KDEConfig, TokenContrastConfig
-from workers.pcd.plugin import PCDTokenAgent
 from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+from workers.pcd.token_agent import PCDTokenAgent
 from workers.policies import load_policy
 from workers.policies.base import write_checkpoint
 

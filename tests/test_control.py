@@ -18,8 +18,8 @@ import pytest
 from tests.conftest import ROOT
 from workers.maskers import Track2Mask, Track2MaskConfig
 from workers.pcd import KDEConfig, TokenContrastConfig
-from workers.pcd.plugin import PCDTokenAgent
 from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+from workers.pcd.token_agent import PCDTokenAgent
 from workers.policies import load_policy
 from workers.policies.base import CheckpointError
 from workers.policies.control import (

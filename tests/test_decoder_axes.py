@@ -15,6 +15,7 @@ from tests.test_masker import run, toy_obs
 from tests.test_store_and_grid import spec
 from workers.maskers import Track2MaskConfig
 from workers.pcd import KDEConfig, TokenContrastConfig
+from workers.pcd.build import trial_decoder, trial_window
 from workers.pcd.config import PCDWindow, contrast_dims_of
 
 POLICIES = {"ar": ROOT / "checkpoints" / "ar_pick_cube", "diff": ROOT / "checkpoints" / "diffusion_pick_cube"}
@@ -77,22 +78,32 @@ def test_bad_axis_values_name_the_field(tmp_path, grid, field, words):
 
 
 def test_each_family_gets_its_own_reference_preset():
-    ar = spec(decoder_preset="reference", family="ar", alpha=0.8).decoder()
+    ar = trial_decoder(spec(decoder_preset="reference", family="ar", alpha=0.8))
     assert ar == TokenContrastConfig.reference(0.8) and ar.prefix == "independent"
-    octo = spec(decoder_preset="reference", family="diffusion", alpha=1.0, num_samples=24).decoder().kde
+    octo = trial_decoder(spec(decoder_preset="reference", family="diffusion", alpha=1.0, num_samples=24)).kde
     assert octo == KDEConfig.reference_octo(1.0) and octo.std_ddof == 0 and octo.bandwidth_factor == 2.0
-    pi0 = spec(decoder_preset="reference", family="flow", alpha=0.2, num_samples=24).decoder().kde
+    pi0 = trial_decoder(spec(decoder_preset="reference", family="flow", alpha=0.2, num_samples=24)).kde
     assert pi0 == KDEConfig.reference_pi0(0.2) and pi0.std_ddof == 1 and pi0.bandwidth_factor == 1.0
 
 
 def test_knobs_override_the_preset():
-    tok = spec(plausibility=0.1, contrast_dims="translation").decoder()
+    tok = trial_decoder(spec(plausibility=0.1, contrast_dims="translation"))
     assert tok.plausibility == 0.1 and tok.contrast_dims == (0, 1, 2) and tok.safe
-    kde = spec(family="flow", num_samples=24, keep_threshold=0.3, bandwidth_factor=1.5, decoder_preset="reference",
-               contrast_dims="0,2").decoder().kde
+    kde = trial_decoder(spec(family="flow", num_samples=24, keep_threshold=0.3, bandwidth_factor=1.5,
+                             decoder_preset="reference", contrast_dims="0,2")).kde
     assert (kde.keep_threshold, kde.bandwidth_factor, kde.contrast_dims, kde.std_ddof) == (0.3, 1.5, (0, 2), 1)
-    assert spec().window() is None
-    assert spec(pcd_steps=(5, 9), gripper_phase="closed").window() == PCDWindow((5, 9), "closed")
+    assert trial_window(spec()) is None
+    assert trial_window(spec(pcd_steps=(5, 9), gripper_phase="closed")) == PCDWindow((5, 9), "closed")
+
+
+def test_only_pcd_contrasts_and_the_decoder_builder_owns_that_rule():
+    from workers.pcd.build import build_decoder, contrast_alpha
+
+    assert (contrast_alpha("pcd", 0.7), contrast_alpha("base", 0.7), contrast_alpha("cfg", 0.7)) == (0.7, 0.0, 0.0)
+    assert build_decoder("ar", "base", alpha=0.9).alpha == 0.0
+    cfg = build_decoder("diffusion", "cfg", alpha=0.9, cfg_weight=1.5, cfg_start=2)
+    assert cfg.kde.alpha == 0.0 and (cfg.cfg_weight, cfg.cfg_start) == (1.5, 2)
+    assert build_decoder("diffusion", "pcd", alpha=0.9).cfg_weight == 0.0
 
 
 def test_named_contrast_dim_sets():

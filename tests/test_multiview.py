@@ -84,8 +84,8 @@ def _obs(seed, views=("base_camera", "hand_camera")):
 @pytest.mark.parametrize("family", ["ar", "diffusion", "flow"])
 def test_two_view_policies_use_both_views(tmp_path, family):
     from workers.pcd import KDEConfig, TokenContrastConfig
-    from workers.pcd.plugin import PCDTokenAgent
     from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+    from workers.pcd.token_agent import PCDTokenAgent
 
     policy = load_policy(family, _two_view_checkpoint(family, tmp_path))
     assert policy.cfg.cameras == ("base_camera", "hand_camera")

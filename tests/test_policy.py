@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from workers.pcd import TokenContrastConfig
-from workers.pcd.plugin import PCDTokenAgent
+from workers.pcd.token_agent import PCDTokenAgent
 from workers.policies import load_policy
 from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet

@@ -15,7 +15,7 @@ import pytest
 
 from tests.test_batching import _checkpoint, _obs
 from workers.pcd import TokenContrastConfig
-from workers.pcd.plugin import PCDTokenAgent
+from workers.pcd.token_agent import PCDTokenAgent
 from workers.policies import load_policy
 from workers.remote import wire
 from workers.remote.client import RemotePolicy, RemotePolicyError

@@ -54,6 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workers.policies.base import is_token_policy
 from workers.registry import Registry
 from workers.simulators.base import Observation
 
@@ -174,14 +175,14 @@ def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step
 # -- decisions --------------------------------------------------------------------------------------
 def probe_actions(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0)) -> dict[str, np.ndarray]:
     """Condition -> [seeds, 2] xy actions: ``original``, ``masked`` and ``pcd_<alpha>``."""
-    from workers.pcd.plugin import agent_for, plain_decoding
+    from workers.pcd.build import agent_for, policy_decoder
 
     agent = agent_for(policy)
     out: dict[str, list] = {"original": [], "masked": [], **{f"pcd_{a:g}": [] for a in alphas}}
     for f in probes:
-        base = plain_decoding(policy, 0.0, f.seed)
+        base = policy_decoder(policy, 0.0, f.seed)
         requests = [(f.obs, None, f.instruction, base), (f.masked, None, f.instruction, base)]
-        requests += [(f.obs, f.masked, f.instruction, plain_decoding(policy, a, f.seed)) for a in alphas]
+        requests += [(f.obs, f.masked, f.instruction, policy_decoder(policy, a, f.seed)) for a in alphas]
         actions = [a[:2] for a, _ in agent.act_many(requests)]
         for key, a in zip(out, actions, strict=True):
             out[key].append(a)
@@ -194,7 +195,7 @@ def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.nd
 
     out = []
     for f in probes:
-        if hasattr(policy, "num_bins"):
+        if is_token_policy(policy):
             from workers.policies.ar.policy import tokens_to_values
 
             probs = policy.action_distribution([f.obs, f.masked], f.instruction)  # [2, D, bins]

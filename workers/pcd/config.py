@@ -16,7 +16,7 @@ near-ties that go to the base's pick. Each of those safeguards is counted whenev
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 # OpenVLA's action layout: [dx, dy, dz, rx, ry, rz, gripper]; the reference contrasts dims 0-5.
@@ -87,9 +87,6 @@ class TokenContrastConfig:
         """The authors' OpenVLA decoding: two independent greedy decodes, raw scores, no cutoff."""
         return cls(alpha=alpha, prefix="independent", plausibility=0.0, safe=False)
 
-    def with_alpha(self, alpha: float) -> TokenContrastConfig:
-        return replace(self, alpha=alpha)
-
 
 @dataclass(frozen=True)
 class KDEConfig:
@@ -136,9 +133,6 @@ class KDEConfig:
         ``sample_dtype="bfloat16"`` for parity with their bfloat16 model (off: our policies are float32)."""
         return cls(alpha=alpha, bandwidth_factor=1.0, keep_threshold=0.5, std_ddof=1, sample_dtype=sample_dtype,
                    safe=False)
-
-    def with_alpha(self, alpha: float) -> KDEConfig:
-        return replace(self, alpha=alpha)
 
 
 GRIPPER_PHASES = ("always", "open", "closed")

@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 
+from workers.policies.base import is_token_policy
 from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, is_remote, wire
 
 
@@ -137,7 +138,7 @@ class RemotePolicy:
 
     def session(self, obs_batch, instruction: str):
         """Token policies: next_logits(prefix [B, d]) -> logits [B, bins], one round trip per call."""
-        if not hasattr(self, "num_bins"):
+        if not is_token_policy(self):
             raise RemotePolicyError(f"{self.uri} serves a {self.family!r} policy, not a token policy")
 
         def next_logits(prefix: np.ndarray) -> np.ndarray:

@@ -37,6 +37,7 @@ from http import HTTPStatus
 
 import numpy as np
 
+from workers.policies.base import is_token_policy
 from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, wire
 from workers.simulators.base import Observation
 
@@ -65,7 +66,7 @@ class PolicyServer:
                 "camera": self.camera, "max_batch": self.max_batch,
                 "image_shape": None if self.image_shape is None else list(self.image_shape),
                 "state_dim": self.state_dim, "resize": "only on request ('pcd/resize': true)"}
-        if hasattr(p, "num_bins"):
+        if is_token_policy(p):
             meta.update(num_dims=int(p.num_dims), num_bins=int(p.num_bins))
         else:
             meta.update(horizon=int(p.cfg.horizon), action_dim=int(p.cfg.action_dim))
@@ -81,7 +82,7 @@ class PolicyServer:
         if not isinstance(instruction, str):
             raise ValueError("'prompt' must be a string")
         out: dict = {}
-        if hasattr(self.policy, "num_bins"):
+        if is_token_policy(self.policy):
             if "pcd/prefix" in request:
                 prefix = np.array(request["pcd/prefix"], dtype=np.int64).reshape(len(obs_batch), -1)
                 out["logits"] = self.policy.session(obs_batch, instruction)(prefix)

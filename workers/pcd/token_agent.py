@@ -1,4 +1,4 @@
-"""PCD as a plugin around any token policy that meets the black-box contract.
+"""The token agent: PCD around any token policy that meets the black-box contract (``TokenPolicy``).
 
 Use it in your own control loop (a real robot's, say):
 
@@ -49,22 +49,3 @@ class PCDTokenAgent:
 
 def _contrasts(masked_obs, cfg) -> bool:
     return masked_obs is not None and cfg.alpha > 0
-
-
-def agent_for(policy):
-    """The PCD agent that fits the policy's contract: token policies (``num_bins``) get PCDTokenAgent,
-    sample policies (diffusion, flow, remote) PCDSampleAgent."""
-    from workers.pcd.sample_agent import PCDSampleAgent
-
-    return PCDTokenAgent(policy) if hasattr(policy, "num_bins") else PCDSampleAgent(policy)
-
-
-def plain_decoding(policy, alpha: float, seed: int = 0):
-    """The decoding config for ``policy`` at ``alpha`` (0: the base policy) with the safe defaults, as a
-    sweep's ``default`` decoder preset builds it."""
-    from workers.pcd import KDEConfig
-    from workers.pcd.sample_agent import SampleDecoding
-
-    if hasattr(policy, "num_bins"):
-        return TokenContrastConfig(alpha=alpha)
-    return SampleDecoding(kde=KDEConfig(alpha=alpha), seed=seed)
