@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from orchestrator.report import report_data
+from orchestrator.report.data import report_data
 
 
 def main(store: str) -> None:

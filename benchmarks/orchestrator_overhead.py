@@ -17,9 +17,9 @@ from pathlib import Path
 
 import ray
 
-from orchestrator.aggregate import summarise
 from orchestrator.config import SweepConfig
 from orchestrator.grid import expand
+from orchestrator.report.cells import summarise
 from orchestrator.scheduler import Scheduler
 from orchestrator.store import ResultStore
 from workers.runtime import PROJECT_ROOT
@@ -58,7 +58,7 @@ def bench_stub(n: int, tmp: Path) -> None:
     cells = summarise(store.results())
     t5 = time.perf_counter()
     ray.shutdown()
-    assert sum(c.any_step.n for c in cells) == len(specs)
+    assert sum(c["any_step"]["n"] for c in cells) == len(specs)
     print(f"stub grid, {len(specs)} trials, 2 stub workers:")
     for name, dt in [("expand", t1 - t0), ("register in store", t2 - t1), ("ray.init", t3 - t2),
                      ("schedule + store", t4 - t3), ("aggregate", t5 - t4)]:

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sqlite3
 import statistics
 import subprocess
 import sys
@@ -91,10 +90,12 @@ def run_orchestrated(config: Path, workers: int, store: Path) -> dict:
     wall = time.time() - t0
     if run.returncode != 0:
         raise RuntimeError(f"pcd sweep failed: {run.stderr[-2000:]}")
-    db = sqlite3.connect(store)
-    rows = db.execute("SELECT trial_id, result, finished_at FROM trials WHERE status='ok'").fetchall()
+    from orchestrator.store import ResultStore
+
+    db = ResultStore(store, readonly=True)
+    rows = db.finish_times()
     db.close()
-    results = {tid: json.loads(r) for tid, r, _ in rows}
+    results = {tid: r for tid, r, _ in rows}
     ready = [r["ready_at"] for r in results.values() if "ready_at" in r]
     return {"wall": wall, "startup": (min(ready) - t0) if ready else float("nan"),
             "finishes": [f for _, _, f in rows], "outcomes": {t: r["success_any"] for t, r in results.items()},

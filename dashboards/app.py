@@ -81,7 +81,7 @@ class Dashboard:
 
     def summary(self) -> dict:
         """Progress only (polled every 2 s): counts per sweep, no aggregation."""
-        from orchestrator.report import report_data
+        from orchestrator.report.data import report_data
         from orchestrator.studies import sweep_title
 
         store = self._store()
@@ -91,7 +91,7 @@ class Dashboard:
             if sweeps:
                 studies = []
                 for sw in sweeps:
-                    c = dict(store.sweep_counts(sw["name"]))
+                    c = dict(store.counts(sw["name"]))
                     kind = sw["study"] or "main"
                     studies.append({"name": sw["name"], "study": kind, "title": sweep_title(sw),
                                     "counts": c, "total": sum(c.values())})
@@ -103,7 +103,8 @@ class Dashboard:
         return {"store": self.store_path.name, "counts": counts, "total": sum(counts.values()), "studies": studies}
 
     def study(self, name: str) -> dict:
-        from orchestrator.report import chart_series, report_data, study_data
+        from orchestrator.report.data import report_data, study_data
+        from orchestrator.report.figures import chart_series
 
         store = self._store()
         try:
@@ -120,14 +121,21 @@ class Dashboard:
 
     def pooled(self) -> dict:
         """Every paired PCD cell pooled by alpha (the report's pooled_by_alpha table)."""
-        from orchestrator.report import POOLED_HEADERS, pooled_data, pooled_table_rows
+        from orchestrator.report.data import pooled_data
+        from orchestrator.report.tables import POOLED_HEADERS, pooled_table_rows
 
         rows = pooled_data(self.store_path)
         return {"headers": POOLED_HEADERS, "rows": pooled_table_rows(rows), "data": rows}
 
     def reliance(self) -> dict:
         """The stored object-reliance checks (`pcd reliance`), as the report tables them."""
-        from orchestrator.reliance import HEADERS, SETTING_HEADERS, reliance_data, setting_rows, table_rows
+        from orchestrator.report.reliance_tables import (
+            HEADERS,
+            SETTING_HEADERS,
+            reliance_data,
+            setting_rows,
+            table_rows,
+        )
 
         checks = reliance_data(self.store_path)
         row_flags = [bool(r["flag"]) for r in checks for _ in r["fits"]]  # every row of a flagged policy
@@ -160,7 +168,7 @@ class Dashboard:
             raise NotFound(trial_id)
         store = self._store()
         try:
-            row = store.db.execute("SELECT spec, result, status FROM trials WHERE trial_id=?", (trial_id,)).fetchone()
+            row = store.trial(trial_id)
         finally:
             store.close()
         if row is None:
@@ -182,9 +190,9 @@ class Dashboard:
             side = self.artifacts / f"{trial_id}.saliency.json"
             if side.is_file():
                 saliency = json.loads(side.read_text())
-        return {"trial_id": trial_id, "status": row["status"], "spec": json.loads(row["spec"]),
-                "result": json.loads(row["result"]) if row["result"] else None, "cameras": cameras,
-                "saliency": saliency}
+        spec, result, status = row
+        return {"trial_id": trial_id, "status": status, "spec": json.loads(spec.to_json()), "result": result,
+                "cameras": cameras, "saliency": saliency}
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - one app per process; frames of the last few episodes
     def _frames(self, trial_id: str) -> dict:

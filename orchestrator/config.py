@@ -412,8 +412,7 @@ MAX_TRIALS = 1_000_000  # per sweep: expanding more takes minutes and gigabytes 
 def trial_bound(cfg: SweepConfig) -> int:
     """The sweep's trial count before trials shared by sub-grids are merged (an upper bound on it), cheap
     to compute: checked before the grid is expanded."""
-    from orchestrator.grid import MASKING_AXES  # the axes grid expansion multiplies (no module-level cycle)
-    from orchestrator.spec import DECODER_AXES
+    from orchestrator.spec import DECODER_AXES, MASKING_AXES
 
     def n(g, *axes):
         return math.prod(len(getattr(g, a)) for a in axes)

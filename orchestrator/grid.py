@@ -14,11 +14,10 @@ from functools import cache
 from pathlib import Path
 
 from orchestrator.config import Grid, SweepConfig
-from orchestrator.spec import DECODER_AXES, PRESET_VERSION, TrialSpec
+from orchestrator.spec import DECODER_AXES, MASKING_AXES, PRESET_VERSION, TrialSpec
 from workers.pcd.build import contrast_alpha
-from workers.policies import TOKEN_FAMILIES
+from workers.policies.families import TOKEN_FAMILIES
 
-MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")
 NO_MASKING = dict(annotator=None, tracker=None, inpainter=None, beta=0.0, strategy=None)
 
 

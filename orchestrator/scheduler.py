@@ -136,7 +136,7 @@ class Scheduler:
         self._release(slot, dead=False)
 
     def _give_up_or_retry(self, trial_id: str, error: str, retry: bool) -> None:
-        attempts = self.store.db.execute("SELECT attempts FROM trials WHERE trial_id=?", (trial_id,)).fetchone()[0]
+        attempts = self.store.attempts(trial_id)
         final = not retry or attempts >= self.max_attempts
         self.store.fail(trial_id, error, final=final)
         if final:

@@ -18,6 +18,7 @@ DECODER_AXES = ("plausibility", "keep_threshold", "bandwidth_factor", "contrast_
 # Bumped when a preset's arithmetic changes, so trials run under the old arithmetic are never merged with
 # new ones: 2 = the corrected reference (independent token decodes, Octo ddof 0, π0's own preset).
 PRESET_VERSION = {"reference": 2}
+MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")  # what a masked arm multiplies
 OPTIONAL = (*DECODER_AXES, "preset_version")
 
 
@@ -94,3 +95,17 @@ class TrialSpec:
     @property
     def uses_masker(self) -> bool:
         return self.method in ("pcd", "cfg")
+
+
+def decoder_knobs(c) -> str:
+    """A trial's (or a cell's) decoder preset and the knobs set on it, in a few characters ("-" for the plain
+    default)."""
+    parts = [] if c.decoder_preset == "default" else [
+        c.decoder_preset if c.preset_version else f"{c.decoder_preset}-v1 (old arithmetic)"]
+    for name, short in (("plausibility", "plaus"), ("keep_threshold", "keep"), ("bandwidth_factor", "bw"),
+                        ("contrast_dims", "dims"), ("pcd_steps", "steps"), ("gripper_phase", "grip")):
+        v = getattr(c, name)
+        if v is not None:
+            text = f"[{v[0]},{v[1]})" if name == "pcd_steps" else f"{v:g}" if isinstance(v, float) else str(v)
+            parts.append(f"{short}={text}")
+    return " ".join(parts) or "-"

@@ -34,7 +34,7 @@ from orchestrator.spec import TrialSpec
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS trials (
     trial_id    TEXT PRIMARY KEY,
-    sweep       TEXT NOT NULL,
+    sweep       TEXT NOT NULL,  -- the sweep that first registered it (provenance; membership: sweep_trials)
     spec        TEXT NOT NULL,
     status      TEXT NOT NULL CHECK (status IN ('pending', 'running', 'ok', 'failed')),
     attempts    INTEGER NOT NULL DEFAULT 0,
@@ -193,16 +193,18 @@ class ResultStore:
         self.db.close()
 
     def register(self, sweep: str, specs: list[TrialSpec]) -> int:
-        """Add unseen trials as pending; returns how many were new."""
+        """Add unseen trials as pending and make every one of them a member of ``sweep`` (a trial another
+        sweep registered first is shared, not copied); returns how many trials were new."""
         self._check_file()
         now = time.time()
         with self.db:
-            before = self.db.total_changes
-            self.db.executemany(
+            new = self.db.executemany(
                 "INSERT OR IGNORE INTO trials (trial_id, sweep, spec, status, created_at, updated_at) "
                 "VALUES (?, ?, ?, 'pending', ?, ?)",
-                [(s.trial_id, sweep, s.to_json(), now, now) for s in specs])
-            return self.db.total_changes - before
+                [(s.trial_id, sweep, s.to_json(), now, now) for s in specs]).rowcount
+            self.db.executemany("INSERT OR IGNORE INTO sweep_trials (sweep, trial_id) VALUES (?, ?)",
+                                [(sweep, s.trial_id) for s in specs])
+            return new
 
     def record_sweep(self, name: str, study: str | None, config_json: str, trial_ids: list[str]) -> None:
         """Which trials a sweep (a study) is made of: a trial shared by two studies (a base cell, say)
@@ -247,16 +249,44 @@ class ResultStore:
             return []
         return [{"name": r["name"], "study": r["study"], "config": json.loads(r["config"])} for r in rows]
 
-    def sweep_results(self, sweep: str) -> list[tuple[TrialSpec, dict]]:
-        """Finished trials that belong to ``sweep`` (through sweep_trials, wherever they were first run)."""
-        q = ("SELECT t.spec, t.result FROM trials t JOIN sweep_trials s ON s.trial_id = t.trial_id "
-             "WHERE s.sweep=? AND t.status='ok' ORDER BY t.trial_id")
-        return [(TrialSpec.from_json(a), json.loads(b)) for a, b in self.db.execute(q, (sweep,))]
+    def sweep_names(self) -> list[str]:
+        """Every sweep that registered trials, recorded or not (a store from before sweeps were recorded)."""
+        names = {r[0] for r in self.db.execute("SELECT DISTINCT sweep FROM trials")}
+        with contextlib.suppress(sqlite3.OperationalError):  # a store from before sweep_trials existed
+            names |= {r[0] for r in self.db.execute("SELECT DISTINCT sweep FROM sweep_trials")}
+        return sorted(names)
 
-    def sweep_counts(self, sweep: str) -> Counter:
-        q = ("SELECT t.status, COUNT(*) FROM trials t JOIN sweep_trials s ON s.trial_id = t.trial_id "
-             "WHERE s.sweep=? GROUP BY t.status")
-        return Counter(dict(self.db.execute(q, (sweep,)).fetchall()))
+    def _member(self, sweep: str | None) -> tuple[str, tuple]:
+        """The one membership rule: a sweep's trials are its sweep_trials rows (``register`` and
+        ``record_sweep`` write them), wherever a trial was first registered. Stores written before
+        sweep_trials existed fall back to the sweep that registered each trial."""
+        if sweep is None:
+            return "", ()
+        try:
+            recorded = self.db.execute("SELECT 1 FROM sweep_trials WHERE sweep=? LIMIT 1", (sweep,)).fetchone()
+        except sqlite3.OperationalError:
+            recorded = None
+        if recorded:
+            return " AND trial_id IN (SELECT trial_id FROM sweep_trials WHERE sweep=?)", (sweep,)
+        return " AND sweep=?", (sweep,)
+
+    def attempts(self, trial_id: str) -> int:
+        row = self.db.execute("SELECT attempts FROM trials WHERE trial_id=?", (trial_id,)).fetchone()
+        return 0 if row is None else row[0]
+
+    def trial(self, trial_id: str) -> tuple[TrialSpec, dict | None, str] | None:
+        """(spec, result or None, status) of one trial; None where the store has no such trial."""
+        row = self.db.execute("SELECT spec, result, status FROM trials WHERE trial_id=?", (trial_id,)).fetchone()
+        if row is None:
+            return None
+        return TrialSpec.from_json(row["spec"]), None if row["result"] is None else json.loads(row["result"]), \
+            row["status"]
+
+    def finish_times(self) -> list[tuple[str, dict, float]]:
+        """(trial id, result, finished at) of every finished trial, in the order they finished."""
+        rows = self.db.execute("SELECT trial_id, result, finished_at FROM trials WHERE status='ok' "
+                               "ORDER BY finished_at").fetchall()
+        return [(r["trial_id"], json.loads(r["result"]), r["finished_at"]) for r in rows]
 
     def todo(self, trial_ids: list[str], max_attempts: int) -> list[str]:
         """Trials of this sweep still to run: not ok, and not failed for good."""
@@ -270,7 +300,7 @@ class ResultStore:
         with self.db:
             self.db.execute("UPDATE trials SET status='running', attempts=attempts+1, worker=?, updated_at=? "
                             "WHERE trial_id=? AND status!='ok'", (worker, time.time(), trial_id))
-            return self.db.execute("SELECT attempts FROM trials WHERE trial_id=?", (trial_id,)).fetchone()[0]
+            return self.attempts(trial_id)
 
     def finish(self, trial_id: str, result: dict) -> bool:
         self._check_file()
@@ -302,14 +332,19 @@ class ResultStore:
         return {r["trial_id"]: r for r in rows if wanted is None or r["trial_id"] in wanted}
 
     def counts(self, sweep: str | None = None) -> Counter:
-        q = "SELECT status, COUNT(*) FROM trials" + (" WHERE sweep=?" if sweep else "") + " GROUP BY status"
-        return Counter(dict(self.db.execute(q, (sweep,) if sweep else ()).fetchall()))
+        """Trials by status: the store's, or one sweep's members'."""
+        where, args = self._member(sweep)
+        q = "SELECT status, COUNT(*) FROM trials WHERE 1=1" + where + " GROUP BY status"
+        return Counter(dict(self.db.execute(q, args).fetchall()))
 
     def results(self, sweep: str | None = None) -> list[tuple[TrialSpec, dict]]:
-        q = "SELECT spec, result FROM trials WHERE status='ok'" + (" AND sweep=?" if sweep else "")
-        return [(TrialSpec.from_json(s), json.loads(r)) for s, r in
-                self.db.execute(q + " ORDER BY trial_id", (sweep,) if sweep else ())]
+        """Finished trials: the store's, or one sweep's members' (wherever they were first run)."""
+        where, args = self._member(sweep)
+        q = "SELECT spec, result FROM trials WHERE status='ok'" + where + " ORDER BY trial_id"
+        return [(TrialSpec.from_json(s), json.loads(r)) for s, r in self.db.execute(q, args)]
 
     def failures(self, sweep: str | None = None) -> list[tuple[str, int, str]]:
-        q = "SELECT trial_id, attempts, error FROM trials WHERE error IS NOT NULL" + (" AND sweep=?" if sweep else "")
-        return [tuple(r) for r in self.db.execute(q, (sweep,) if sweep else ())]
+        """(trial id, attempts, last error) of trials that recorded an error: the store's, or a sweep's."""
+        where, args = self._member(sweep)
+        q = "SELECT trial_id, attempts, error FROM trials WHERE error IS NOT NULL" + where
+        return [tuple(r) for r in self.db.execute(q, args)]

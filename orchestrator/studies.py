@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from orchestrator.spec import decoder_knobs
 from workers.registry import Registry
 
 STUDIES: Registry = Registry("study")
@@ -80,8 +81,6 @@ def setting(spec) -> str:
     if spec.method == "base":
         return "-"
     knob = f"α={spec.alpha:g}" if spec.method == "pcd" else f"w={spec.cfg_weight:g} k={spec.cfg_start}"
-    from orchestrator.aggregate import decoder_knobs
-
     knobs = decoder_knobs(spec)
     extra = "".join([f" β={spec.beta:g}" if spec.beta else "", f" {spec.strategy}" if spec.strategy != "all" else "",
                      f" {knobs}" if knobs != "-" else ""])
@@ -106,8 +105,6 @@ def _pcd_arm(spec, alpha: bool = True, strategy: bool = False) -> str:
     the study asks, and "placebo" for the placebo mask."""
     if spec.method != "pcd":
         return spec.method
-    from orchestrator.aggregate import decoder_knobs
-
     knobs = decoder_knobs(spec)
     parts = ["PCD", f"α={spec.alpha:g}" if alpha else "", spec.strategy if strategy else "",
              "" if knobs == "-" else knobs, "placebo" if spec.annotator == "placebo" else ""]

@@ -11,9 +11,10 @@ import sys
 import time
 from pathlib import Path
 
-from orchestrator.aggregate import format_table, reading, summarise
 from orchestrator.config import SweepConfig
 from orchestrator.grid import axis_sizes, expand
+from orchestrator.report.cells import reading, summarise
+from orchestrator.report.tables import format_table
 from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore, store_lock
 

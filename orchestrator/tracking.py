@@ -11,8 +11,7 @@ import os
 import time
 from pathlib import Path
 
-from orchestrator.aggregate import CellSummary, decoder_knobs
-from orchestrator.spec import TrialSpec
+from orchestrator.spec import TrialSpec, decoder_knobs
 
 
 def resolve_mode(mode: str) -> str:
@@ -99,24 +98,24 @@ class Tracker:
         self.rows.append(row)
         self.run.log({"trials_done": len(self.rows), "success_any": float(result["success_any"])})
 
-    def finish(self, cells: list[CellSummary]) -> None:
+    def finish(self, cells: list[dict]) -> None:
+        """Per-cell summaries (``orchestrator.report.cells.summarise`` rows) into the run's summary."""
         if self.run is None:
             return
         import wandb
 
         self.run.log({"trials": wandb.Table(columns=self.COLUMNS, data=self.rows)})
         for c in cells:
-            key = f"{c.task}/{c.shift}/{c.policy}/{c.method}"
-            if c.method != "base":
-                key += f"/a{c.alpha:g}" if c.method == "pcd" else f"/w{c.cfg_weight:g}k{c.cfg_start}"
-                key += f"/{c.annotator}/{c.tracker}/{c.inpainter}/b{c.beta:g}/{c.strategy}"
-                knobs = decoder_knobs(c)
-                key += f"/{knobs.replace(' ', '/')}" if knobs != "-" else ""
-            self.run.summary[f"{key}/success_any"] = c.any_step.rate
-            self.run.summary[f"{key}/success_final"] = c.final_step.rate
-            self.run.summary[f"{key}/n"] = c.any_step.n
-            if c.pcd_fallback is not None:
-                self.run.summary[f"{key}/pcd_fallback"] = c.pcd_fallback
+            key = f"{c['task']}/{c['shift']}/{c['policy_label']}/{c['method']}"
+            if c["method"] != "base":
+                key += f"/a{c['alpha']:g}" if c["method"] == "pcd" else f"/w{c['cfg_weight']:g}k{c['cfg_start']}"
+                key += f"/{c['annotator']}/{c['tracker']}/{c['inpainter']}/b{c['beta']:g}/{c['strategy']}"
+                key += f"/{c['decoder'].replace(' ', '/')}" if c["decoder"] != "-" else ""
+            self.run.summary[f"{key}/success_any"] = c["any_step"]["rate"]
+            self.run.summary[f"{key}/success_final"] = c["final_step"]["rate"]
+            self.run.summary[f"{key}/n"] = c["any_step"]["n"]
+            if c["pcd_fallback"] is not None:
+                self.run.summary[f"{key}/pcd_fallback"] = c["pcd_fallback"]
         log = Path(self.run.dir).parent / f"run-{self.run.id}.wandb"
         self.run.finish()
         self.run = None

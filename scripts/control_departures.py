@@ -73,7 +73,7 @@ def perception(task: str, policy_name: str, arm: str, seeds: range, store_path: 
     from workers.simulators.maniskill import ManiSkillSimulator
 
     store = ResultStore(store_path, readonly=True)
-    trials = {sp.seed: (sp, r) for sp, r in store.sweep_results(STUDY)
+    trials = {sp.seed: (sp, r) for sp, r in store.results(STUDY)
               if sp.task == task and sp.policy == policy_name and _control_arm(sp) == arm and sp.seed in seeds}
     checkpoint = next(c for n, c in store.sweeps()[0]["config"]["policies"].items() if n == policy_name)
     store.close()

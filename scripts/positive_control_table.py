@@ -1,6 +1,6 @@
 """The positive control's table for RESULTS.md (#26): per cell, the committed prediction beside what the
 study measured, the paired difference to the base with its 95% interval and the McNemar p (raw and Holm).
-The numbers are `pcd report`'s (orchestrator/report.py), printed compactly.
+The numbers are `pcd report`'s (orchestrator/report/), printed compactly.
 
     python scripts/positive_control_table.py [--store results/positive_control.sqlite] [--summary]
 
@@ -25,7 +25,7 @@ def main() -> None:
     ap.add_argument("--store", default=str(ROOT / "results" / "positive_control.sqlite"))
     ap.add_argument("--summary", action="store_true")
     args = ap.parse_args()
-    from orchestrator.report import report_data
+    from orchestrator.report.data import report_data
 
     (data,) = [d for d in report_data(args.store) if d["study"] == "positive_control"]
     print(f"{data['episodes']} episodes, {data['counts']}\n")

@@ -5,7 +5,7 @@ cue-broken ones), and every arm pooled over the policies. Any-step success decid
 
     python scripts/preregistered_table.py [--store results/preregistered.sqlite]
 
-The numbers are `pcd report`'s (orchestrator/report.py: study_rows, cue_cost, paired_difference), printed
+The numbers are `pcd report`'s (orchestrator/report/: cells.summarise, cells.cue_cost, stats.paired_difference), printed
 compactly. A partial run prints what it has, with its pair counts: the sweep is episode-major, so every arm
 grows together.
 """
@@ -48,8 +48,8 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--store", default=str(ROOT / "results" / "preregistered.sqlite"))
     args = ap.parse_args()
-    from orchestrator.aggregate import holm, mcnemar_p, paired_difference
-    from orchestrator.report import cue_cost
+    from orchestrator.report.cells import cue_cost
+    from orchestrator.report.stats import holm, mcnemar_p, paired_difference
     from orchestrator.store import ResultStore
 
     store = ResultStore(args.store, readonly=True)
@@ -60,7 +60,7 @@ def main() -> None:
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     costs = []
     for name in sweeps:
-        results = store.sweep_results(name)
+        results = store.results(name)
         arms = _arm_pairs(results)
         labels = sorted(arms)
         ps = [mcnemar_p(arms[a]["success_any"]) for a in labels]

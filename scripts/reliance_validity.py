@@ -31,8 +31,9 @@ MIN_PAIRS = 50
 
 def outcomes(stores: list[str]):
     """(cue costs by (task, policy, broken scene), PCD alpha-1 effects by (task, policy, scene), checks)."""
-    from orchestrator.aggregate import decoder_knobs, paired_difference
-    from orchestrator.report import cue_cost
+    from orchestrator.report.cells import cue_cost
+    from orchestrator.report.stats import paired_difference
+    from orchestrator.spec import decoder_knobs
     from orchestrator.store import ResultStore
 
     costs, effects, checks = {}, {}, []
@@ -73,7 +74,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("stores", nargs="*", default=[str(ROOT / "experiments" / "cue_attempts" / "results.sqlite")])
     args = ap.parse_args()
-    from orchestrator.reliance import probe_label
+    from orchestrator.report.reliance_tables import probe_label
 
     costs, effects, checks = outcomes(args.stores)
     by_setting: dict[str, dict[str, list]] = defaultdict(lambda: defaultdict(list))

@@ -26,7 +26,7 @@ MIN_EPISODES = 100
 
 
 def main_setting(spec) -> bool:
-    from orchestrator.aggregate import decoder_knobs
+    from orchestrator.spec import decoder_knobs
 
     if spec.method == "base":
         return True
@@ -60,7 +60,7 @@ def plot(data: dict, out: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from orchestrator.aggregate import wilson
+    from orchestrator.report.stats import wilson
 
     fig, axes = plt.subplots(1, 3, figsize=(15, 8.2), sharey=True)
     for ax, (family, title) in zip(axes, FAMILIES, strict=True):

@@ -220,7 +220,7 @@ def test_static_export_opens_without_a_server(fixture, browser, tmp_path):
 
 
 def test_reliance_page_shows_the_report_rows_and_flags_the_object_blind_policy(fixture, browser, tmp_path):
-    from orchestrator.reliance import reliance_data, table_rows
+    from orchestrator.report.reliance_tables import reliance_data, table_rows
 
     page, errors = open_page(browser, fixture["url"] + "/#/reliance", "#/reliance")
     text = page.inner_text("#reliance")

@@ -122,7 +122,8 @@ def test_a_pooled_fit_takes_an_intercept_per_frame_and_resamples_whole_seeds():
 def test_the_carry_frame_is_checked_and_only_a_non_default_frame_enters_the_key():
     """`--carry-step`: frames outside the expert's carry are refused by name; the default frame keeps
     the keys of results stored before the frame was a choice; pick_cube (reach at step 0) never varies."""
-    from orchestrator.reliance import probe_label, result_key
+    from orchestrator.reliance import result_key
+    from orchestrator.report.reliance_tables import probe_label
     from workers.diagnostics.reliance import carry_label, check_carry_step, check_control, parse_carry_step
 
     for bad in (26, 37, (30, 40)):
@@ -181,7 +182,7 @@ def test_pcd_reliance_writes_results_the_report_and_dashboard_show(tmp_path):
 
 
 def test_report_tables_the_fixture_checks_and_keeps_html_as_text(tmp_path):
-    from orchestrator.reliance import RETIRED, markdown, setting_rows, table_rows
+    from orchestrator.report.reliance_tables import RETIRED, markdown, setting_rows, table_rows
 
     checks = reliance_checks()
     rows = table_rows(checks)

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from scipy.stats import binomtest, norm
 
-from orchestrator.aggregate import holm, paired_difference
-from orchestrator.report import mcnemar_p, report_data, write_report
+from orchestrator.report import write_report
+from orchestrator.report.data import report_data
+from orchestrator.report.stats import holm, mcnemar_p, paired_difference
 from tests.fixture_store import build
 
 
@@ -70,7 +71,7 @@ def test_rows_carry_rates_gains_and_paired_tests(store):
 
 
 def test_every_paired_cell_pooled_by_alpha(store, tmp_path):
-    from orchestrator.report import pooled_data
+    from orchestrator.report.data import pooled_data
 
     rows = {r["alpha"]: r for r in pooled_data(store)}
     assert sorted(rows) == [0.5, 1.0]
@@ -111,7 +112,8 @@ def test_a_shift_study_table_names_the_scene_once():
     text glued on), in markdown or LaTeX; an alpha study keeps its alpha column."""
     from dataclasses import replace
 
-    from orchestrator.report import latex, markdown, study_rows
+    from orchestrator.report.cells import summarise
+    from orchestrator.report.tables import latex, markdown
     from orchestrator.studies import STUDIES
     from tests.fixture_store import result, spec
 
@@ -120,7 +122,7 @@ def test_a_shift_study_table_names_the_scene_once():
     for kind, x_header in (("alpha", "alpha"), ("shifts", None)):
         study = STUDIES.get(kind)
         data = {"name": "s", "study": kind, "title": study.title, "x_label": study.x_label,
-                "rows": study_rows(results, study)}
+                "rows": summarise(results, study)}
         header = markdown(data).splitlines()[2]
         cols = [c.strip() for c in header.strip("|").split("|")]
         assert cols.count("scene") == 1 and (x_header is None or x_header in cols), (kind, cols)
@@ -168,7 +170,8 @@ def test_line_studies_draw_one_series_and_one_base_per_task_scene_and_policy():
     base line and its own paired test (a series per policy alone would merge the two scenes' cells)."""
     from dataclasses import replace
 
-    from orchestrator.report import chart_series, study_rows
+    from orchestrator.report.cells import summarise
+    from orchestrator.report.figures import chart_series
     from orchestrator.studies import STUDIES
     from tests.fixture_store import SUCCESS, result, spec
 
@@ -178,7 +181,7 @@ def test_line_studies_draw_one_series_and_one_base_per_task_scene_and_policy():
             for seed in range(10):
                 s = replace(spec(method, alpha, seed), shift=shift)
                 results.append((s, result(((seed - shifted_seeds) % 10) in wins)))
-    rows = study_rows(results, STUDIES.get("alpha"))
+    rows = summarise(results, STUDIES.get("alpha"))
     assert {r["series"] for r in rows} == {"pick_cube / train / toy_policy", "pick_cube / cue_broken / toy_policy"}
     assert all("(" not in str(r["x"]) for r in rows)  # no two cells share an x within a series
     cs = chart_series({"rows": rows, "plot": "line"})
@@ -189,7 +192,7 @@ def test_line_studies_draw_one_series_and_one_base_per_task_scene_and_policy():
 
 def test_the_sweep_prints_a_one_line_reading_of_its_paired_cells():
     """base wins seeds 0-5 of 10; alpha 0.5 wins 0-7 (won 2, lost 0), alpha 1 wins 2-9 (won 4, lost 2)."""
-    from orchestrator.aggregate import reading
+    from orchestrator.report.cells import reading
     from tests.fixture_store import SUCCESS, result, spec
 
     results = [(spec(m, a, s), result(s in wins)) for (m, a), wins in SUCCESS.items() for s in range(10)]
@@ -215,7 +218,7 @@ def test_cue_cost_pairs_a_training_scene_with_its_cue_broken_twin_by_seed():
     pairs there and wins 1 (diff -3 of 10), paired by seed; a scene with no twin gives no row."""
     from dataclasses import replace
 
-    from orchestrator.report import broken_scene, cue_cost
+    from orchestrator.report.cells import broken_scene, cue_cost
     from tests.fixture_store import result, spec
 
     assert (broken_scene("train"), broken_scene("beacon")) == ("cue_broken", "beacon_cue_broken")

@@ -171,6 +171,19 @@ def test_failed_trials_retry_until_max_attempts(tmp_path):
     assert store.todo([a.trial_id], max_attempts=3) == []
 
 
+def test_a_sweep_lists_a_failed_trial_another_sweep_registered_first(tmp_path):
+    store = ResultStore(tmp_path / "s.sqlite")
+    a, b = spec(), spec(seed=9)
+    store.register("first", [a])
+    store.start(a.trial_id, "w")
+    store.fail(a.trial_id, "boom", final=True)
+    store.register("second", [a, b])  # a is shared, not copied: it stays registered by "first"
+    assert [t for t, _, _ in store.failures("second")] == [a.trial_id]
+    assert store.counts("second") == {"failed": 1, "pending": 1}
+    assert store.counts("first") == {"failed": 1}
+    assert store.sweep_names() == ["first", "second"]
+
+
 def test_readers_open_the_store_read_only(tmp_path):
     store = ResultStore(tmp_path / "s.sqlite")
     store.register("t", [spec()])

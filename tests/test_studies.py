@@ -95,11 +95,11 @@ def test_a_study_run_at_two_scales_into_one_store_keeps_both(tmp_path):
             store.finish(s.trial_id, result(True))
     for cfg in scales:
         assert run_sweep(cfg, out=io.StringIO(), declared=declared) == 0
-    got = {s.trial_id for s, _ in store.sweep_results(declared.name)}
+    got = {s.trial_id for s, _ in store.results(declared.name)}
     assert got == {s.trial_id for cfg in scales for s in expand(cfg)}
-    assert {s.policy for s, _ in store.sweep_results(declared.name)} == set(declared.policies)
+    assert {s.policy for s, _ in store.results(declared.name)} == set(declared.policies)
     run_sweep(scales[1], out=io.StringIO())  # without the declared study: only the last scale's
-    assert {s.policy for s, _ in store.sweep_results(declared.name)} == {"ar_multitask", "flow_multitask"}
+    assert {s.policy for s, _ in store.results(declared.name)} == {"ar_multitask", "flow_multitask"}
 
 
 def test_a_research_wing_config_dry_runs_from_its_new_home_with_its_own_shifts():

@@ -3,7 +3,7 @@
 import collections
 import json
 
-from orchestrator.aggregate import summarise
+from orchestrator.report.cells import summarise
 from orchestrator.spec import TrialSpec
 from orchestrator.tracking import Tracker, read_offline_records, resolve_mode, wait_for_offline_log
 

@@ -7,7 +7,7 @@
         results_main_pick_cube --matrix
     python experiments/cue_attempts/results_tables.py experiments/cue_attempts/results.sqlite 'results_*' --count
 
-Every figure comes from `pcd report`'s own cell rows (orchestrator/report.py): Wilson 95% intervals,
+Every figure comes from `pcd report`'s own cell rows (orchestrator/report/): Wilson 95% intervals,
 gain relative to the base cell, exact McNemar p on the shared seeds. This only picks and formats them.
 """
 
@@ -20,7 +20,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
-from orchestrator.report import report_data  # noqa: E402
+from orchestrator.report.data import report_data  # noqa: E402
 
 HEADER = ("| task | scene | policy | method | success any-step [95% CI] | final-step | gain | McNemar p | pairs |\n"
           "| --- | --- | --- | --- | --- | --- | --- | --- | --- |")

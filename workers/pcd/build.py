@@ -25,7 +25,7 @@ def build_decoder(family: str, method: str = "pcd", alpha: float = 1.0, preset: 
     the preset's value; ``token`` (default: the family's contract) overrides the family's."""
     from workers.pcd.config import KDEConfig, TokenContrastConfig, contrast_dims_of
     from workers.pcd.sample_agent import SampleDecoding
-    from workers.policies import TOKEN_FAMILIES
+    from workers.policies.families import TOKEN_FAMILIES
 
     alpha = contrast_alpha(method, alpha)
     reference = preset == "reference"

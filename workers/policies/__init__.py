@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from workers.policies.families import CONTROL_FAMILIES
 from workers.registry import Registry
 
 POLICY_FAMILIES: Registry = Registry("policy family")
@@ -42,8 +43,6 @@ def _load_control_sample(checkpoint: str):
     return ControlSamplePolicy.from_checkpoint(checkpoint)
 
 
-TOKEN_FAMILIES = ("ar", "control_token")  # the token contract (PCDTokenAgent); the rest sample actions
-CONTROL_FAMILIES = ("control_token", "control_sample")  # the synthetic control: a config.json, no weights
 
 
 def checkpoint_family(checkpoint: str) -> str:

@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from workers.policies import CONTROL_FAMILIES as FAMILIES
 from workers.policies.base import CONFIG_FILE, CheckpointError, config_from_dict
+from workers.policies.families import CONTROL_FAMILIES as FAMILIES
 from workers.simulators.base import Observation
 
 NUM_DIMS, NUM_BINS = 7, 256

@@ -1,0 +1,210 @@
+"""The one cell summariser: a sweep's finished trials -> one dict per cell (every field of the cell, the
+study's x and series, success with Wilson intervals, gain and the paired comparison with the base on shared
+seeds, Holm over the cells, costs and the per-step time budget). The console table, `pcd report`, the
+dashboard and W&B all read these rows. Also the store-wide summaries built from the same pairing: every PCD
+cell pooled by alpha, the cue cost, and the quickstart's one-line reading."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+from orchestrator.report.stats import holm, mcnemar_p, paired_difference, wilson
+from orchestrator.spec import OPTIONAL, decoder_knobs
+from orchestrator.studies import Study, setting, study_kind
+
+CELL_FIELDS = ("task", "shift", "policy", "family", "method", "alpha", "annotator", "tracker", "inpainter", "beta",
+               "strategy", "cfg_weight", "cfg_start", "decoder_preset", *OPTIONAL)
+
+
+def fallback_rate(rows: list[dict]) -> float | None:
+    """Step-weighted share of steps where a default-preset safeguard decided; None where no trial recorded it
+    (base trials, and trials stored before it was recorded)."""
+    have = [r for r in rows if r.get("pcd_fallback") is not None]
+    if not have:
+        return None
+    return sum(r["pcd_fallback"] * r["steps"] for r in have) / max(sum(r["steps"] for r in have), 1)
+
+
+BUDGET = ("render", "physics", "policy", "mask", "transport", "queue")
+
+
+def step_budget(rows: list[dict]) -> dict[str, float] | None:
+    """Where a step's time goes, ms per step (step-weighted over the cell's trials): rendering and readback,
+    physics and control, the policy's decision, masking, Ray transport (policy and masker round trips less
+    their compute) and the replica's batching queue. None for trials stored before the sim split its time."""
+    have = [r for r in rows if "physics_ms" in r.get("timings_ms", {})]
+    if not have:
+        return None
+    mean = {k: _per_step_mean(have, k) for k in ("render_ms", "physics_ms", "policy_ms", "mask_ms", "transport_ms",
+                                                 "mask_transport_ms", "queue_ms")}
+    return {"render": mean["render_ms"], "physics": mean["physics_ms"], "policy": mean["policy_ms"],
+            "mask": mean["mask_ms"] - mean["mask_transport_ms"],
+            "transport": mean["transport_ms"] + mean["mask_transport_ms"], "queue": mean["queue_ms"]}
+
+
+def _per_step_mean(rows: list[dict], key: str) -> float:
+    """Step-weighted mean of a per-episode mean timing."""
+    steps = sum(r["steps"] for r in rows)
+    return sum(r["timings_ms"].get(key, 0.0) * r["steps"] for r in rows) / max(steps, 1)
+
+
+def _rate(k: int, n: int) -> dict:
+    r = wilson(k, n)
+    return {"k": k, "n": n, "rate": r.rate, "low": r.low, "high": r.high}
+
+
+def label(value) -> str:
+    return "-" if value is None else (f"{value:g}" if isinstance(value, float) else str(value))
+
+
+def summarise(results, study: Study | None = None, saliency: dict[str, float] | None = None,
+              config: dict | None = None) -> list[dict]:
+    """One dict per cell (sorted by the cell's fields): its fields, the study's x and series (``study``: the
+    main table's when None), rates, gains, paired comparisons, costs, where `pcd saliency` ran the mean share
+    of saliency inside the task objects (original frames), and where the study has one, the committed
+    prediction (``config``: the sweep's, to find checkpoints)."""
+    study = study or study_kind(None)
+    saliency = saliency or {}
+    cells: dict[tuple, list] = defaultdict(list)
+    for spec, res in results:
+        cells[spec.cell].append((spec, res))
+    base_by_seed: dict[tuple, dict[int, dict]] = defaultdict(dict)
+    for spec, res in results:
+        if spec.method == "base":
+            base_by_seed[spec.task, spec.shift, spec.policy][spec.seed] = res
+    rows = []
+    for _, members in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        spec = members[0][0]
+        res = [r for _, r in members]
+        n, steps = len(res), sum(r["steps"] for r in res)
+        row = {f: getattr(spec, f) for f in CELL_FIELDS}
+        row["policy_label"] = spec.policy_label
+        keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
+        row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
+        row["setting"] = setting(spec)
+        row["decoder"] = decoder_knobs(spec)
+        row["series"] = " / ".join(label(getattr(spec, f)) for f in study.series)
+        row["any_step"] = _rate(sum(r["success_any"] for r in res), n)
+        row["final_step"] = _rate(sum(r["success_final"] for r in res), n)
+        row["mask_failure_rate"] = sum(r["mask_failures"] for r in res) / max(steps, 1)
+        row["pcd_fallback"] = fallback_rate(res)
+        row["policy_ms"] = _per_step_mean(res, "policy_ms")
+        row["step_ms"] = sum(_per_step_mean(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
+        row["budget_ms"] = step_budget(res)
+        row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
+        sal = [saliency[s.trial_id] for s, _ in members if s.trial_id in saliency]
+        row["saliency_in_objects"] = float(sum(sal) / len(sal)) if sal else None
+        row["saliency_episodes"] = len(sal)
+        base = base_by_seed.get((spec.task, spec.shift, spec.policy), {})
+        pairs = [(base[s.seed], r) for s, r in members if s.seed in base]
+        row["predicted"] = study.predict(spec, config or {}) if study.predict else None
+        for key, metric in (("any", "success_any"), ("final", "success_final")):
+            if spec.method == "base" or not base:
+                row[f"gain_{key}"], row[f"p_{key}"], row[f"diff_{key}"] = None, None, None
+                continue
+            b_rate = sum(r[metric] for r in base.values()) / len(base)
+            rate = row["any_step" if key == "any" else "final_step"]["rate"]
+            row[f"gain_{key}"] = (rate - b_rate) / b_rate if b_rate > 0 else None
+            outcomes = [(bool(b[metric]), bool(r[metric])) for b, r in pairs]
+            row[f"p_{key}"] = mcnemar_p(outcomes)
+            diff = paired_difference(outcomes)
+            row[f"diff_{key}"] = None if diff is None else {"diff": diff.diff, "low": diff.low, "high": diff.high,
+                                                            "b": diff.b, "c": diff.c}
+        row["pairs"] = len(pairs)
+        rows.append(row)
+    for key in ("any", "final"):  # the study's cells are one family of tests
+        for row, adjusted in zip(rows, holm([r[f"p_{key}"] for r in rows]), strict=True):
+            row[f"p_holm_{key}"] = adjusted
+    seen: dict[tuple, int] = defaultdict(int)
+    for row in rows:
+        seen[row["series"], str(row["x"])] += 1
+    for row in rows:  # two cells at one x of one series (a knob the study does not vary): tell them apart
+        if seen[row["series"], str(row["x"])] > 1:
+            row["x"] = f"{row['x']} ({row['setting']})"
+    return rows
+
+
+def pooled_by_alpha(results) -> list[dict]:
+    """Every PCD trial of the store paired with the base trial of its task, scene, policy and seed, pooled by
+    alpha: the paired difference (Newcombe's paired 95% interval) and the exact McNemar p over all such
+    pairs. The main setting only, GT annotation and beta = 0 (other annotations and beta are studies of their
+    own); cells share policies and seeds, so the pairs are not independent across cells: a summary, not a
+    test of one cell."""
+    base = {(s.task, s.shift, s.policy, s.seed): r for s, r in results if s.method == "base"}
+    pooled: dict[float, list] = defaultdict(list)
+    cells: dict[float, set] = defaultdict(set)
+    for spec, res in results:
+        if spec.method != "pcd" or spec.annotator != "gt" or spec.beta != 0:
+            continue
+        b = base.get((spec.task, spec.shift, spec.policy, spec.seed))
+        if b is not None:
+            pooled[spec.alpha].append((bool(b["success_any"]), bool(res["success_any"])))
+            cells[spec.alpha].add(spec.cell)
+    out = []
+    for alpha in sorted(pooled):
+        d = paired_difference(pooled[alpha])
+        out.append({"alpha": alpha, "cells": len(cells[alpha]), "pairs": d.n, "diff": d.diff, "low": d.low,
+                    "high": d.high, "b": d.b, "c": d.c, "p": mcnemar_p(pooled[alpha])})
+    return out
+
+
+def broken_scene(shift: str) -> str:
+    """The scene with the spurious cue placed at random that goes with a training scene: train ->
+    cue_broken, beacon -> beacon_cue_broken, wide_faint -> wide_faint_cue_broken."""
+    return "cue_broken" if shift == "train" else f"{shift}_cue_broken"
+
+
+def cue_cost(results) -> list[dict]:
+    """What breaking the cue costs the base policy: its episodes on a training scene paired by seed with
+    the same seeds on that scene's cue-broken twin (broken - training, Newcombe's paired 95% interval,
+    exact McNemar p; b: pairs won on the training scene only, c: on the broken scene only)."""
+    base = {(s.task, s.policy, s.shift, s.seed): r for s, r in results if s.method == "base"}
+    scenes = sorted({(task, policy, shift) for task, policy, shift, _ in base})
+    out = []
+    for task, policy, shift in scenes:
+        broken = broken_scene(shift)
+        pairs = [(bool(r["success_any"]), bool(base[task, policy, broken, seed]["success_any"]))
+                 for (t, p, s, seed), r in base.items()
+                 if (t, p, s) == (task, policy, shift) and (task, policy, broken, seed) in base]
+        if not pairs:
+            continue
+        d = paired_difference(pairs)
+        out.append({"task": task, "policy": policy, "scene": shift, "broken": broken, "pairs": d.n,
+                    "train_rate": sum(a for a, _ in pairs) / d.n, "broken_rate": sum(b for _, b in pairs) / d.n,
+                    "diff": d.diff, "low": d.low, "high": d.high, "b": d.b, "c": d.c, "p": mcnemar_p(pairs)})
+    return out
+
+
+def episode_seconds(res: dict) -> float:
+    """One finished episode's time in its simulator worker: steps x (env + mask + policy) + reset."""
+    t = res.get("timings_ms", {})
+    per_step = sum(t.get(k, 0.0) for k in ("env_ms", "mask_ms", "policy_ms"))
+    return (res["steps"] * per_step + t.get("reset_ms", 0.0)) / 1e3
+
+
+def reading(results: list[tuple]) -> str:
+    """One line under a sweep's table: each PCD / CFG cell against the base on the seeds they share
+    (any-step success, episodes won and lost, exact McNemar p), and what that many pairs can tell."""
+    base = {(s.task, s.shift, s.policy, s.seed): r["success_any"] for s, r in results if s.method == "base"}
+    cells: dict[tuple, list[tuple[bool, bool]]] = defaultdict(list)
+    for s, r in results:
+        key = (s.task, s.shift, s.policy, s.seed)
+        if s.method != "base" and key in base:
+            cells[s.cell].append((bool(base[key]), bool(r["success_any"])))
+    if not cells:
+        return "Reading: no cell has base trials on the same seeds to compare with."
+    parts, significant = [], 0
+    for cell, pairs in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
+        spec = next(s for s, _ in results if s.cell == cell)
+        d, p = paired_difference(pairs), mcnemar_p(pairs)
+        significant += p < 0.05
+        what = " ".join(x for x in (
+            f"{spec.method} alpha {spec.alpha:g}" if spec.method == "pcd" else spec.method,
+            spec.annotator if spec.annotator not in (None, "gt") else "",
+            spec.strategy if spec.strategy not in (None, "all") else "",
+            "" if decoder_knobs(spec) == "-" else decoder_knobs(spec)) if x)
+        parts.append(f"{what} {100 * d.diff:+.0f} pts (won {d.c}, lost {d.b} of {d.n} pairs, p {p:.2g})")
+    verdict = (f"{significant} of {len(cells)} significant at p < 0.05 before any correction"
+               if significant else f"none significant at p < 0.05 with {min(len(p) for p in cells.values())} pairs")
+    return (f"Reading (vs base, same seeds): {'; '.join(parts)}; {verdict}. "
+            "What PCD does to policies like these, measured on hundreds of seeds, and why: RESULTS.md.")
