@@ -21,8 +21,7 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from orchestrator.spec import DECODER_PRESETS, METHODS
-from workers.registry import did_you_mean
+from orchestrator.axes import Grid, choice
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT
 
@@ -35,183 +34,6 @@ KNOWN_TASKS = {"pick_cube": False, "move_near": True, "move_near_wrist": True, "
 
 class ConfigError(ValueError):
     """A sweep config that cannot run; the message names the file, the field and the value."""
-
-
-def _in_range(x: float | None, what: str, low: float, high: float, high_open: bool = False) -> float | None:
-    if x is None:
-        return None
-    if not (low <= x <= high) or (high_open and x == high):
-        raise ValueError(f"{what} must lie in [{low:g}, {high:g}{')' if high_open else ']'}, got {x}")
-    return float(x)
-
-
-def _contrast_dims_name(x: str | list[int] | None) -> str | None:
-    """A named set or an index list -> the set's name, or "i,j,..." for other lists; "arm" (the default)
-    is None, so an explicit default and an unset axis give the same trial id."""
-    from workers.pcd.config import CONTRAST_DIM_SETS, contrast_dims_of
-
-    if x is None:
-        return None
-    if isinstance(x, str) and x not in CONTRAST_DIM_SETS and not x.replace(",", "").strip().isdigit():
-        raise ValueError(f"unknown contrast_dims '{x}'{did_you_mean(x, CONTRAST_DIM_SETS)} "
-                         f"(choices: {', '.join(CONTRAST_DIM_SETS)}, "
-                         "or a list of action-dim indices 0-6)")
-    dims = contrast_dims_of(x)
-    name = next((k for k, v in CONTRAST_DIM_SETS.items() if v == dims), None)
-    return None if name == "arm" else name or ",".join(map(str, dims))
-
-
-def _choice(value: str, choices: tuple[str, ...], what: str) -> str:
-    if value not in choices:
-        raise ValueError(f"unknown {what} '{value}'{did_you_mean(value, choices)} (choices: {', '.join(choices)})")
-    return value
-
-
-class Grid(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    method: list[str] = Field(default_factory=lambda: ["base", "pcd"], min_length=1)
-    alpha: list[float] = Field(default_factory=lambda: [1.0], min_length=1)
-    annotator: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
-    tracker: list[str] = Field(default_factory=lambda: ["gt"], min_length=1)
-    inpainter: list[str] = Field(default_factory=lambda: ["telea"], min_length=1)
-    beta: list[float] = Field(default_factory=lambda: [0.0], min_length=1)
-    strategy: list[str] = Field(default_factory=lambda: ["all"], min_length=1)
-    decoder_preset: list[str] = Field(default_factory=lambda: ["default"], min_length=1)
-    shift: list[str] = Field(default_factory=lambda: ["train"], min_length=1)
-    cfg_weight: list[float] = Field(default_factory=lambda: [1.5], min_length=1)
-    cfg_start: list[int] = Field(default_factory=lambda: [0], min_length=1)
-    num_samples: list[int] = Field(default_factory=lambda: [24], min_length=1)
-    # Decoder knobs (PCD trials only; None = the preset's own value). See docs/axes.md.
-    plausibility: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # token policies
-    keep_threshold: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # sample policies
-    bandwidth_factor: list[float | None] = Field(default_factory=lambda: [None], min_length=1)  # sample policies
-    contrast_dims: list[str | list[int] | None] = Field(default_factory=lambda: [None], min_length=1)
-    pcd_steps: list[tuple[int, int] | None] = Field(default_factory=lambda: [None], min_length=1)
-    gripper_phase: list[str | None] = Field(default_factory=lambda: [None], min_length=1)
-
-    @field_validator("plausibility")
-    @classmethod
-    def _plausibility(cls, v):
-        return [_in_range(x, "plausibility", 0.0, 1.0, high_open=True) for x in v]
-
-    @field_validator("keep_threshold")
-    @classmethod
-    def _keep(cls, v):
-        return [_in_range(x, "keep_threshold", 0.0, 1.0) for x in v]
-
-    @field_validator("bandwidth_factor")
-    @classmethod
-    def _bandwidth(cls, v):
-        for x in v:
-            if x is not None and not (x > 0 and math.isfinite(x)):
-                raise ValueError(f"bandwidth_factor must be a finite number > 0, got {x}")
-        return v
-
-    @field_validator("contrast_dims")
-    @classmethod
-    def _contrast_dims(cls, v):
-        return [_contrast_dims_name(x) for x in v]
-
-    @field_validator("pcd_steps")
-    @classmethod
-    def _pcd_steps(cls, v):
-        out = []
-        for x in v:
-            if x is not None and not (len(x) == 2 and 0 <= x[0] < x[1]):
-                raise ValueError(f"pcd_steps must be [start, stop) env steps with 0 <= start < stop, got {x}")
-            out.append(None if x is None else (int(x[0]), int(x[1])))
-        return out
-
-    @field_validator("gripper_phase")
-    @classmethod
-    def _gripper_phase(cls, v):
-        from workers.pcd.config import GRIPPER_PHASES
-
-        out = [None if x is None else _choice(x, GRIPPER_PHASES, "gripper_phase") for x in v]
-        return [None if x == "always" else x for x in out]  # "always" is the default: one trial id for both
-
-    @field_validator("cfg_weight")
-    @classmethod
-    def _cfg_weights(cls, v):
-        if any(not w > 0 for w in v):
-            raise ValueError(f"cfg_weight must be > 0 (1 = no guidance), got {v}")
-        return v
-
-    @field_validator("cfg_start")
-    @classmethod
-    def _cfg_starts(cls, v):
-        if any(k < 0 for k in v):
-            raise ValueError(f"cfg_start must be >= 0, got {v}")
-        return v
-
-    @field_validator("num_samples")
-    @classmethod
-    def _num_samples(cls, v):
-        if any(n < 2 for n in v):
-            raise ValueError(f"num_samples must be >= 2 (KDE-PM needs a spread), got {v}")
-        return v
-
-    @field_validator("method")
-    @classmethod
-    def _methods(cls, v):
-        return [_choice(m, METHODS, "method") for m in v]
-
-    @field_validator("alpha")
-    @classmethod
-    def _alphas(cls, v):
-        for a in v:
-            if not (a >= 0 and math.isfinite(a)):
-                raise ValueError(f"alpha must be a finite number >= 0 (0 is the base policy), got {a}")
-        return v
-
-    @field_validator("annotator")
-    @classmethod
-    def _annotators(cls, v):
-        from workers.maskers import ANNOTATORS
-
-        return [_choice(m, tuple(ANNOTATORS.names()), "annotator") for m in v]
-
-    @field_validator("tracker")
-    @classmethod
-    def _trackers(cls, v):
-        from workers.maskers import TRACKERS
-
-        return [_choice(m, tuple(TRACKERS.names()), "tracker") for m in v]
-
-    @field_validator("inpainter")
-    @classmethod
-    def _inpainters(cls, v):
-        from workers.maskers import INPAINTERS
-
-        return [_choice(m, tuple(INPAINTERS.names()), "inpainter") for m in v]
-
-    @field_validator("beta")
-    @classmethod
-    def _betas(cls, v):
-        for b in v:
-            if not 0 <= b < 1:
-                raise ValueError(f"beta must lie in [0, 1), got {b}")
-        return v
-
-    @field_validator("strategy")
-    @classmethod
-    def _strategies(cls, v):
-        from workers.maskers import STRATEGIES
-
-        return [_choice(m, STRATEGIES, "strategy") for m in v]
-
-    @field_validator("shift")
-    @classmethod
-    def _shifts(cls, v):
-        from workers.simulators.scenes import SHIFTS
-
-        return [_choice(m, tuple(SHIFTS.names()), "shift") for m in v]
-
-    @field_validator("decoder_preset")
-    @classmethod
-    def _presets(cls, v):
-        return [_choice(m, DECODER_PRESETS, "decoder_preset") for m in v]
 
 
 class Batching(BaseModel):
@@ -348,7 +170,7 @@ class SweepConfig(BaseModel):
             return v
         from orchestrator.studies import STUDIES
 
-        return _choice(v, tuple(STUDIES.names()), "study")
+        return choice(v, tuple(STUDIES.names()), "study")
 
     def at_scale(self, scale: str | None) -> SweepConfig:
         """This config with ``scales[scale]`` applied (None: as written, the full run)."""
@@ -388,7 +210,7 @@ class SweepConfig(BaseModel):
     @field_validator("tasks")
     @classmethod
     def _tasks(cls, v):
-        return [_choice(t, tuple(KNOWN_TASKS), "task") for t in v]
+        return [choice(t, tuple(KNOWN_TASKS), "task") for t in v]
 
     def family(self, policy: str) -> str:
         return _checkpoint_family(self.policies[policy])

@@ -13,7 +13,8 @@ import itertools
 from functools import cache
 from pathlib import Path
 
-from orchestrator.config import Grid, SweepConfig
+from orchestrator.axes import Grid
+from orchestrator.config import SweepConfig
 from orchestrator.spec import DECODER_AXES, MASKING_AXES, PRESET_VERSION, TrialSpec
 from workers.pcd.build import contrast_alpha
 from workers.policies.families import TOKEN_FAMILIES

@@ -86,6 +86,12 @@ def test_bad_configs_name_the_file_field_and_value(tmp_path, old, new, field, wo
         assert w in msg
 
 
+def test_every_grid_axis_has_one_value_check():
+    from orchestrator.axes import AXIS_CHECKS, Grid
+
+    assert set(AXIS_CHECKS) == set(Grid.model_fields)
+
+
 def test_missing_checkpoint_and_unknown_keys_are_rejected(tmp_path):
     with pytest.raises(ConfigError, match="no checkpoint at"):
         load_config(write(tmp_path, GOOD.replace(str(CHECKPOINT), "/nonexistent/ckpt")))
