@@ -147,21 +147,14 @@ def _cmd_record(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from workers.policies.ar.train import TrainConfig
-    from workers.policies.ar.train import train as train_ar
-    from workers.policies.diffusion.train import train as train_diffusion
-    from workers.policies.flow.train import train as train_flow
+    from workers.policies.train import TrainConfig, train
 
-    trainers = {"ar": train_ar, "diffusion": train_diffusion, "flow": train_flow}
-    if args.family not in trainers:
-        raise KeyError(f"unknown policy family '{args.family}' (choices: {', '.join(trainers)})")
-    train = trainers[args.family]
     out = args.out or f"checkpoints/{args.family}_pick_cube"
-    summary = train(TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed,
-                                threads=args.threads, batch_size=args.batch_size,
-                                cameras=tuple(args.cameras.split(",")), init=args.init, encoder=args.encoder,
-                                prediction=args.prediction,
-                                **({"lr": args.lr} if args.lr is not None else {})))
+    cfg = TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed, threads=args.threads,
+                      batch_size=args.batch_size, cameras=tuple(args.cameras.split(",")), init=args.init,
+                      encoder=args.encoder, prediction=args.prediction,
+                      **({"lr": args.lr} if args.lr is not None else {}))
+    summary = train(args.family, cfg)
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
           f"final loss {summary['final_loss']:.3f}, {summary['train_seconds']:.0f}s")
     return 0

@@ -151,16 +151,12 @@ def test_training_is_reproducible_from_its_seed(tmp_path, family):
     """Synthetic demos (random pixels: this checks determinism, not learning)."""
     from safetensors.torch import load_file
 
-    from workers.policies.ar.train import TrainConfig
-    from workers.policies.ar.train import train as train_ar
-    from workers.policies.diffusion.train import train as train_diffusion
-    from workers.policies.flow.train import train as train_flow
+    from workers.policies.train import TrainConfig, train
 
     demos = synthetic_demos(tmp_path / "demos")
     small = {"ar": SMALL, "diffusion": SMALL_DIFF, "flow": SMALL_FLOW}[family]
-    trainer = {"ar": train_ar, "diffusion": train_diffusion, "flow": train_flow}[family]
     for run in ("a", "b"):
-        trainer(TrainConfig(demos=str(demos), out=str(tmp_path / run), steps=3, batch_size=4, threads=1,
+        train(family, TrainConfig(demos=str(demos), out=str(tmp_path / run), steps=3, batch_size=4, threads=1,
                             log_every=1), small)
     a, b = load_file(str(tmp_path / "a" / "model.safetensors")), load_file(str(tmp_path / "b" / "model.safetensors"))
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
@@ -174,20 +170,18 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
     another family or demos of another image size. Synthetic demos, random weights."""
     from safetensors.torch import load_file
 
-    from workers.policies.ar.train import TrainConfig
-    from workers.policies.ar.train import train as train_ar
     from workers.policies.base import CheckpointError
-    from workers.policies.diffusion.train import train as train_diffusion
+    from workers.policies.train import TrainConfig, train
 
     def demos(name, size):
         return str(synthetic_demos(tmp_path / name, size, seed=size))
 
     small = {"ar": SMALL, "diffusion": SMALL_DIFF}[family]
-    trainer = {"ar": train_ar, "diffusion": train_diffusion}[family]
+    other = {"ar": "diffusion", "diffusion": "ar"}[family]
     base = dict(demos=demos("d32", 32), steps=3, batch_size=4, threads=1, log_every=1)
-    trainer(TrainConfig(out=str(tmp_path / "start"), seed=0, **base), small)
-    trainer(TrainConfig(out=str(tmp_path / "tuned"), seed=1, lr=1e-7, init=str(tmp_path / "start"), **base))
-    trainer(TrainConfig(out=str(tmp_path / "fresh"), seed=1, lr=1e-7, **base), small)
+    train(family, TrainConfig(out=str(tmp_path / "start"), seed=0, **base), small)
+    train(family, TrainConfig(out=str(tmp_path / "tuned"), seed=1, lr=1e-7, init=str(tmp_path / "start"), **base))
+    train(family, TrainConfig(out=str(tmp_path / "fresh"), seed=1, lr=1e-7, **base), small)
     start, tuned, fresh = (load_file(str(tmp_path / r / "model.safetensors")) for r in ("start", "tuned", "fresh"))
     assert start.keys() == tuned.keys()
     near = max(float((start[k].float() - tuned[k].float()).abs().max()) for k in start)
@@ -195,11 +189,10 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
     assert near < 1e-4 < far
     assert load_policy(family, str(tmp_path / "tuned")) is not None
 
-    other = {"ar": train_diffusion, "diffusion": train_ar}[family]
     with pytest.raises(CheckpointError, match=f"family '{family}'"):
-        other(TrainConfig(out=str(tmp_path / "x"), init=str(tmp_path / "start"), **base))
+        train(other, TrainConfig(out=str(tmp_path / "x"), init=str(tmp_path / "start"), **base))
     with pytest.raises(ValueError, match="image_size 32 .checkpoint. vs 16 .demos."):
-        trainer(TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "start"),
+        train(family, TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "start"),
                             **{**base, "demos": demos("d16", 16)}))
 
 
@@ -212,14 +205,12 @@ def test_the_diffusion_family_takes_a_vit_encoder(tmp_path):
 
     from safetensors.torch import load_file
 
-    from workers.policies.ar.train import TrainConfig
-    from workers.policies.ar.train import train as train_ar
-    from workers.policies.diffusion.train import train as train_diffusion
+    from workers.policies.train import TrainConfig, train
 
     demos = synthetic_demos(tmp_path / "demos")
     base = dict(demos=str(demos), steps=3, batch_size=4, threads=1, log_every=1, encoder="vit")
     for run in ("a", "b"):
-        train_diffusion(TrainConfig(out=str(tmp_path / run), **base))
+        train("diffusion", TrainConfig(out=str(tmp_path / run), **base))
     a, b = load_file(str(tmp_path / "a" / "model.safetensors")), load_file(str(tmp_path / "b" / "model.safetensors"))
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
     assert any(k.startswith("vision.") for k in a) and not any(k.startswith("encoder.") for k in a)
@@ -229,9 +220,9 @@ def test_the_diffusion_family_takes_a_vit_encoder(tmp_path):
     assert x.shape == (2, 4, 4, 7) and np.all(np.isfinite(x)) and not np.allclose(x[0], x[1])
 
     with pytest.raises(ValueError, match="ar family has one image encoder"):
-        train_ar(TrainConfig(out=str(tmp_path / "x"), **base))
+        train("ar", TrainConfig(out=str(tmp_path / "x"), **base))
     with pytest.raises(ValueError, match="keeps its checkpoint's encoder"):
-        train_diffusion(TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "a"), **base))
+        train("diffusion", TrainConfig(out=str(tmp_path / "y"), init=str(tmp_path / "a"), **base))
     with pytest.raises(ValueError, match="encoder must be cnn or vit"):
         replace(SMALL_DIFF, encoder="resnet")
     with pytest.raises(ValueError, match="multiple of patch_size"):
@@ -245,9 +236,7 @@ def test_the_diffusion_denoiser_may_predict_the_clean_chunk(tmp_path):
     Random weights and a few steps: code paths, not learning."""
     from dataclasses import replace
 
-    from workers.policies.ar.train import TrainConfig
-    from workers.policies.ar.train import train as train_ar
-    from workers.policies.diffusion.train import train as train_diffusion
+    from workers.policies.train import TrainConfig, train
 
     net = DiffusionPolicyNet(replace(SMALL_DIFF, prediction="sample"))
     ctx, x = torch.randn(3, SMALL_DIFF.width), torch.randn(3, SMALL_DIFF.horizon, 7)
@@ -263,8 +252,8 @@ def test_the_diffusion_denoiser_may_predict_the_clean_chunk(tmp_path):
 
     demos = synthetic_demos(tmp_path / "demos")
     base = dict(demos=str(demos), steps=2, batch_size=4, threads=1, log_every=1)
-    train_diffusion(TrainConfig(out=str(tmp_path / "eps"), **base))
-    train_diffusion(TrainConfig(out=str(tmp_path / "x0"), init=str(tmp_path / "eps"), prediction="sample", **base))
+    train("diffusion", TrainConfig(out=str(tmp_path / "eps"), **base))
+    train("diffusion", TrainConfig(out=str(tmp_path / "x0"), init=str(tmp_path / "eps"), prediction="sample", **base))
     config = json.loads((tmp_path / "x0" / "config.json").read_text())["config"]
     assert config["prediction"] == "sample"
     assert json.loads((tmp_path / "eps" / "config.json").read_text())["config"]["prediction"] == "epsilon"
@@ -272,7 +261,9 @@ def test_the_diffusion_denoiser_may_predict_the_clean_chunk(tmp_path):
                                                                       n=4, seed=0)
     assert x.shape == (2, 4, 4, 7) and np.all(np.isfinite(x)) and not np.allclose(x[0], x[1])
     with pytest.raises(ValueError, match="diffusion family choice"):
-        train_ar(TrainConfig(out=str(tmp_path / "ar"), prediction="sample", **base))
+        train("ar", TrainConfig(out=str(tmp_path / "ar"), prediction="sample", **base))
+    with pytest.raises(ValueError, match="either a model config or the choices"):  # not silently dropped
+        train("diffusion", TrainConfig(out=str(tmp_path / "both"), prediction="sample", **base), SMALL_DIFF)
 
 
 @pytest.mark.parametrize("steps", [1, 2, 3, 12])
@@ -281,7 +272,7 @@ def test_fit_runs_any_number_of_steps(steps):
     one-parameter least-squares problem moves towards its solution either way."""
     from types import SimpleNamespace
 
-    from workers.policies.data import fit
+    from workers.policies.train import fit
 
     w = torch.nn.Linear(1, 1, bias=False)
     torch.nn.init.zeros_(w.weight)

@@ -1,10 +1,7 @@
-"""Demonstration loading, augmentation and the training loop shared by the policy families."""
+"""Demonstrations: loading, augmentation and action chunks (the training loop is workers/policies/train.py)."""
 
 from __future__ import annotations
 
-import dataclasses
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -52,61 +49,6 @@ def load_demos(directories: str | Path | list, cameras: tuple[str, ...] = ("base
     return out
 
 
-def start_training(cfg) -> tuple[torch.Generator, dict]:
-    """Seed everything, load the demos, and return (generator, data) with ``images`` uint8,
-    ``proprio`` float32 and ``words`` int64 as tensors (the rest of ``data`` stays NumPy)."""
-    torch.set_num_threads(cfg.threads)
-    torch.manual_seed(cfg.seed)
-    gen = torch.Generator().manual_seed(cfg.seed)
-    data = load_demos(cfg.demos, tuple(cfg.cameras))
-    data["images"] = torch.from_numpy(data["images"])
-    data["proprio"] = torch.from_numpy(data["proprio"].astype(np.float32))
-    data["words"] = torch.from_numpy(data["words"])
-    return gen, data
-
-
-def shape_of(data: dict, cfg) -> dict:
-    """The model-config fields the demos decide: image size, proprio size, the views."""
-    return {"image_size": int(data["images"].shape[-2]), "proprio_dim": int(data["proprio"].shape[1]),
-            "cameras": tuple(cfg.cameras)}
-
-
-def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None):
-    """The network to train: fresh from ``model_cfg`` (default: the demos' shapes), or, with
-    ``cfg.init``, warm-started from that checkpoint of the same family (its config and weights; the
-    demos must have its image size, proprio size and views). Fine-tuning a policy that already reads
-    the objects is how #9's attempt 8 moves it onto scenes where the cue matters."""
-    from workers.policies.base import load_net
-
-    fields = {f.name for f in dataclasses.fields(config_cls)}
-    encoder = getattr(cfg, "encoder", None)
-    if encoder and "encoder" not in fields:
-        raise ValueError(f"the {family} family has one image encoder; an encoder choice ({encoder!r}) is for "
-                         "the diffusion family")
-    prediction = getattr(cfg, "prediction", None)
-    if prediction and "prediction" not in fields:
-        raise ValueError(f"a denoiser target ({prediction!r}) is a diffusion family choice, not the {family} family's")
-    if not cfg.init:
-        chosen = {k: v for k, v in (("encoder", encoder), ("prediction", prediction)) if v}
-        return net_cls(model_cfg or config_cls(**shape_of(data, cfg), **chosen))
-    if model_cfg is not None:
-        raise ValueError("give either a model config or a checkpoint to start from (init), not both")
-    if encoder:
-        raise ValueError(f"a fine-tune keeps its checkpoint's encoder; drop the encoder choice ({encoder!r}) or init")
-    net = load_net(cfg.init, family, config_cls, net_cls)
-    if prediction and prediction != net.cfg.prediction:
-        # the same weights, the denoiser retrained toward the other target (#9, attempt 20)
-        state = net.state_dict()
-        net = net_cls(dataclasses.replace(net.cfg, prediction=prediction))
-        net.load_state_dict(state, strict=True)
-    want = shape_of(data, cfg)  # the configs keep cameras as a tuple, as shape_of does
-    wrong = {k: (getattr(net.cfg, k), v) for k, v in want.items() if getattr(net.cfg, k) != v}
-    if wrong:
-        raise ValueError(f"init checkpoint {cfg.init} does not fit these demos: "
-                         + ", ".join(f"{k} {a!r} (checkpoint) vs {b!r} (demos)" for k, (a, b) in wrong.items()))
-    return net
-
-
 def random_shift(images: torch.Tensor, shift: int, gen: torch.Generator) -> torch.Tensor:
     if shift == 0:
         return images
@@ -132,31 +74,3 @@ def action_chunks(actions: np.ndarray, episode: np.ndarray, horizon: int) -> np.
         last[where] = where[-1]
     idx = np.minimum(idx, last[:, None])
     return actions[idx]
-
-
-MIN_ONE_CYCLE_STEPS = 10  # shorter runs (tests, smoke checks) train at a constant learning rate
-
-
-def fit(net: torch.nn.Module, cfg, num_items: int, batch_loss: Callable, gen: torch.Generator, tag: str) -> dict:
-    """AdamW + one-cycle LR (constant below MIN_ONE_CYCLE_STEPS) over ``cfg.steps`` batches of
-    ``cfg.batch_size`` random items; ``batch_loss(idx, gen)`` returns the scalar loss of those items.
-    Returns loss and time."""
-    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-    if cfg.steps >= MIN_ONE_CYCLE_STEPS:
-        sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
-                                                    pct_start=max(0.05, 2 / cfg.steps))
-    else:  # OneCycleLR divides by zero on 2 steps; a smoke run this short gets the constant rate
-        sched = torch.optim.lr_scheduler.ConstantLR(opt, factor=1.0, total_iters=0)
-    start, losses = time.time(), []
-    for step in range(1, cfg.steps + 1):
-        idx = torch.randint(0, num_items, (cfg.batch_size,), generator=gen)
-        loss = batch_loss(idx, gen)
-        opt.zero_grad(set_to_none=True)
-        loss.backward()
-        opt.step()
-        sched.step()
-        losses.append(loss.item())
-        if step % cfg.log_every == 0 or step == cfg.steps:
-            print(f"[train {tag}] step {step}/{cfg.steps} loss {np.mean(losses[-cfg.log_every:]):.4f} "
-                  f"{time.time() - start:.0f}s", flush=True)
-    return {"final_loss": float(np.mean(losses[-cfg.log_every:])), "train_seconds": time.time() - start}

@@ -3,11 +3,30 @@ autoregressive head that scores the bins of action dim d given the tokens chosen
 
 from __future__ import annotations
 
+import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.encoders import attach_obs_encoder, encode_obs
+
+
+def action_to_tokens(actions: np.ndarray, num_bins: int) -> np.ndarray:
+    """Uniform bins over [-1, 1]: bin i covers [-1 + 2i/n, -1 + 2(i+1)/n)."""
+    idx = np.floor((np.clip(actions, -1, 1) + 1) / 2 * num_bins).astype(np.int64)
+    return np.clip(idx, 0, num_bins - 1)
+
+
+def tokens_to_values(tokens: np.ndarray, num_bins: int) -> np.ndarray:
+    return -1 + (np.asarray(tokens) + 0.5) * 2 / num_bins
+
+
+def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:
+    """Gaussian-smoothed one-hot targets over the bins (sigma in bins)."""
+    bins = torch.arange(num_bins, dtype=torch.float32)
+    w = torch.exp(-0.5 * ((bins - tokens[..., None].float()) / sigma) ** 2)
+    return w / w.sum(-1, keepdim=True)
 
 
 class ARPolicyNet(nn.Module):
@@ -44,3 +63,16 @@ class ARPolicyNet(nn.Module):
         prefix = torch.cumsum(emb, dim=1) - emb  # sum over dims < d
         h = context[:, None] + self.dim_embed.weight[None] + prefix
         return self.head(h)
+
+    # -- training (workers/policies/train.py) -------------------------------------------------------
+    def training_targets(self, data: dict) -> torch.Tensor:
+        """Each frame's expert action as tokens [N, D]."""
+        return torch.from_numpy(action_to_tokens(data["actions"], self.cfg.num_bins))
+
+    def training_loss(self, batch: dict, gen: torch.Generator, train_cfg) -> torch.Tensor:
+        """Cross-entropy of the teacher-forced logits on Gaussian-smoothed bin targets
+        (``train_cfg.sigma_bins`` bins)."""
+        ctx = self.encode(batch["images"], batch["proprio"], batch["words"])
+        logits = self.teacher_forced_logits(ctx, batch["targets"])
+        target = soft_targets(batch["targets"], self.cfg.num_bins, train_cfg.sigma_bins)
+        return -(target * F.log_softmax(logits, -1)).sum(-1).mean()

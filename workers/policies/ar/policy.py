@@ -9,22 +9,12 @@ import numpy as np
 import torch
 
 from workers.policies.ar.configuration import ARPolicyConfig
-from workers.policies.ar.modeling import ARPolicyNet
+from workers.policies.ar.modeling import ARPolicyNet, action_to_tokens, tokens_to_values
 from workers.policies.base import load_net, obs_tensors
 from workers.policies.cameras import with_main_view
 from workers.simulators.base import Observation
 
 FAMILY = "ar"
-
-
-def action_to_tokens(actions: np.ndarray, num_bins: int) -> np.ndarray:
-    """Uniform bins over [-1, 1]: bin i covers [-1 + 2i/n, -1 + 2(i+1)/n)."""
-    idx = np.floor((np.clip(actions, -1, 1) + 1) / 2 * num_bins).astype(np.int64)
-    return np.clip(idx, 0, num_bins - 1)
-
-
-def tokens_to_values(tokens: np.ndarray, num_bins: int) -> np.ndarray:
-    return -1 + (np.asarray(tokens) + 0.5) * 2 / num_bins
 
 
 class ARPolicy:

@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import torch
 from torch import nn
 
+from workers.policies.data import action_chunks
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.encoders import attach_obs_encoder, attach_vit_encoder, encode_obs
 
@@ -87,3 +89,13 @@ class DiffusionPolicyNet(nn.Module):
             x0 = ((x - (1 - a).sqrt() * eps) / a.sqrt()).clamp(-1.5, 1.5)
             x = a_prev.sqrt() * x0 + (1 - a_prev).sqrt() * eps
         return x
+
+    # -- training (workers/policies/train.py) -------------------------------------------------------
+    def training_targets(self, data: dict) -> torch.Tensor:
+        """Each frame's next ``horizon`` expert actions [N, horizon, D] (padded with the episode's last)."""
+        return torch.from_numpy(action_chunks(data["actions"], data["episode"], self.cfg.horizon).astype(np.float32))
+
+    def training_loss(self, batch: dict, gen: torch.Generator, train_cfg) -> torch.Tensor:
+        """Denoising score matching on the batch's chunks (noise levels and noise from ``gen``)."""
+        ctx = self.encode(batch["images"], batch["proprio"], batch["words"])
+        return self.loss(ctx, batch["targets"], gen)

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import copy
 
+import numpy as np
 import torch
 from torch import nn
 
+from workers.policies.data import action_chunks
 from workers.policies.flow.configuration import FlowPolicyConfig
 
 
@@ -79,6 +81,15 @@ class FlowPolicyNet(nn.Module):
                 v = v_u + guidance * (v - v_u)
             x = x - v / steps
         return x
+
+    # -- training (workers/policies/train.py) -------------------------------------------------------
+    def training_targets(self, data: dict) -> torch.Tensor:
+        """Each frame's next ``horizon`` expert actions [N, horizon, D] (padded with the episode's last)."""
+        return torch.from_numpy(action_chunks(data["actions"], data["episode"], self.cfg.horizon).astype(np.float32))
+
+    def training_loss(self, batch: dict, gen: torch.Generator, train_cfg) -> torch.Tensor:
+        """π0's flow-matching loss on the batch's chunks (noise and flow times from ``gen``)."""
+        return self.loss(batch["images"], batch["proprio"], batch["words"], batch["targets"], gen)
 
 
 def _select(prefix, rows: torch.Tensor):

@@ -1,0 +1,164 @@
+"""`pcd train --family ar|diffusion|flow`: behaviour cloning on recorded demonstrations, one loop for the
+three families, LeRobot-style: a family's network says what it learns from each frame
+(``training_targets(data)``: action tokens, or chunks of the next actions) and its loss on a batch
+(``training_loss(batch, gen, train_cfg)``); seeding, demo loading, augmentation (+-``shift`` pixels of
+random translation), AdamW with a one-cycle learning rate, and the checkpoint are this module's.
+
+Reproducible: the seed fixes the weights (torch's global generator) and one seeded generator draws the
+batches, the augmentation and each family's noise; one thread count.
+
+    summary = train("diffusion", TrainConfig(demos=".cache/demos/move_near", out="checkpoints/mine"))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import torch
+
+from workers.policies.base import load_net, write_checkpoint
+from workers.policies.data import load_demos, random_shift
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    demos: str
+    out: str
+    steps: int = 4000
+    batch_size: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    seed: int = 0
+    threads: int = 2
+    sigma_bins: float = 2.0  # the token family's target smoothing, in bins
+    shift: int = 4
+    log_every: int = 200
+    cameras: tuple[str, ...] = ("base_camera",)  # several = a multi-view policy (demos must have the views)
+    init: str | None = None  # a checkpoint of the same family to fine-tune (None: fresh weights)
+    encoder: str | None = None  # the diffusion family's image encoder, cnn | vit (None: the config's default)
+    prediction: str | None = None  # the diffusion family's denoiser target, epsilon | sample (None: default / init's)
+
+
+# family -> (module, config class, network class): the families `pcd train` trains
+TRAINABLE = {"ar": ("workers.policies.ar", "ARPolicyConfig", "ARPolicyNet"),
+             "diffusion": ("workers.policies.diffusion", "DiffusionPolicyConfig", "DiffusionPolicyNet"),
+             "flow": ("workers.policies.flow", "FlowPolicyConfig", "FlowPolicyNet")}
+
+
+def family_classes(family: str) -> tuple[type, type]:
+    """(config class, network class) of a trainable family."""
+    if family not in TRAINABLE:
+        raise KeyError(f"unknown policy family '{family}' to train (choices: {', '.join(TRAINABLE)})")
+    package, config_name, net_name = TRAINABLE[family]
+    config = getattr(importlib.import_module(f"{package}.configuration"), config_name)
+    return config, getattr(importlib.import_module(f"{package}.modeling"), net_name)
+
+
+def train(family: str, cfg: TrainConfig, model_cfg=None) -> dict:
+    """Train a ``family`` policy on ``cfg.demos`` and write its checkpoint to ``cfg.out``; ``model_cfg``: the
+    network's config (default: the demos' shapes, or ``cfg.init``'s); returns the run's summary."""
+    config_cls, net_cls = family_classes(family)
+    gen, data = start_training(cfg)
+    net = build_net(cfg, data, family, config_cls, net_cls, model_cfg)
+    net.train()
+    targets = net.training_targets(data)
+    images, proprio, words = data["images"], data["proprio"], data["words"]
+
+    def batch_loss(idx, gen):
+        batch = {"images": random_shift(images[idx], cfg.shift, gen), "proprio": proprio[idx], "words": words[idx],
+                 "targets": targets[idx]}
+        return net.training_loss(batch, gen, cfg)
+
+    result = fit(net, cfg, len(targets), batch_loss, gen, family)
+    summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(targets), **result}
+    write_checkpoint(cfg.out, family, net.cfg.to_dict(), net.state_dict(), summary)
+    return summary
+
+
+def start_training(cfg) -> tuple[torch.Generator, dict]:
+    """Seed everything, load the demos, and return (generator, data) with ``images`` uint8,
+    ``proprio`` float32 and ``words`` int64 as tensors (the rest of ``data`` stays NumPy)."""
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    data = load_demos(cfg.demos, tuple(cfg.cameras))
+    data["images"] = torch.from_numpy(data["images"])
+    data["proprio"] = torch.from_numpy(data["proprio"].astype(np.float32))
+    data["words"] = torch.from_numpy(data["words"])
+    return gen, data
+
+
+def shape_of(data: dict, cfg) -> dict:
+    """The model-config fields the demos decide: image size, proprio size, the views."""
+    return {"image_size": int(data["images"].shape[-2]), "proprio_dim": int(data["proprio"].shape[1]),
+            "cameras": tuple(cfg.cameras)}
+
+
+def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None):
+    """The network to train: fresh from ``model_cfg`` (default: the demos' shapes), or, with
+    ``cfg.init``, warm-started from that checkpoint of the same family (its config and weights; the
+    demos must have its image size, proprio size and views). Fine-tuning a policy that already reads
+    the objects is how #9's attempt 8 moves it onto scenes where the cue matters."""
+    fields = {f.name for f in dataclasses.fields(config_cls)}
+    encoder = getattr(cfg, "encoder", None)
+    if encoder and "encoder" not in fields:
+        raise ValueError(f"the {family} family has one image encoder; an encoder choice ({encoder!r}) is for "
+                         "the diffusion family")
+    prediction = getattr(cfg, "prediction", None)
+    if prediction and "prediction" not in fields:
+        raise ValueError(f"a denoiser target ({prediction!r}) is a diffusion family choice, not the {family} family's")
+    chosen = {k: v for k, v in (("encoder", encoder), ("prediction", prediction)) if v}
+    if model_cfg is not None and chosen:
+        raise ValueError(f"give either a model config or the choices {sorted(chosen)}, not both (the model config "
+                         "sets them)")
+    if not cfg.init:
+        return net_cls(model_cfg or config_cls(**shape_of(data, cfg), **chosen))
+    if model_cfg is not None:
+        raise ValueError("give either a model config or a checkpoint to start from (init), not both")
+    if encoder:
+        raise ValueError(f"a fine-tune keeps its checkpoint's encoder; drop the encoder choice ({encoder!r}) or init")
+    net = load_net(cfg.init, family, config_cls, net_cls)
+    if prediction and prediction != net.cfg.prediction:
+        # the same weights, the denoiser retrained toward the other target (#9, attempt 20)
+        state = net.state_dict()
+        net = net_cls(dataclasses.replace(net.cfg, prediction=prediction))
+        net.load_state_dict(state, strict=True)
+    want = shape_of(data, cfg)  # the configs keep cameras as a tuple, as shape_of does
+    wrong = {k: (getattr(net.cfg, k), v) for k, v in want.items() if getattr(net.cfg, k) != v}
+    if wrong:
+        raise ValueError(f"init checkpoint {cfg.init} does not fit these demos: "
+                         + ", ".join(f"{k} {a!r} (checkpoint) vs {b!r} (demos)" for k, (a, b) in wrong.items()))
+    return net
+
+
+MIN_ONE_CYCLE_STEPS = 10  # shorter runs (tests, smoke checks) train at a constant learning rate
+
+
+def fit(net: torch.nn.Module, cfg, num_items: int, batch_loss: Callable, gen: torch.Generator, tag: str) -> dict:
+    """AdamW + one-cycle LR (constant below MIN_ONE_CYCLE_STEPS) over ``cfg.steps`` batches of
+    ``cfg.batch_size`` random items; ``batch_loss(idx, gen)`` returns the scalar loss of those items.
+    Returns loss and time."""
+    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    if cfg.steps >= MIN_ONE_CYCLE_STEPS:
+        sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
+                                                    pct_start=max(0.05, 2 / cfg.steps))
+    else:  # OneCycleLR divides by zero on 2 steps; a smoke run this short gets the constant rate
+        sched = torch.optim.lr_scheduler.ConstantLR(opt, factor=1.0, total_iters=0)
+    start, losses = time.time(), []
+    for step in range(1, cfg.steps + 1):
+        idx = torch.randint(0, num_items, (cfg.batch_size,), generator=gen)
+        loss = batch_loss(idx, gen)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        losses.append(loss.item())
+        if step % cfg.log_every == 0 or step == cfg.steps:
+            print(f"[train {tag}] step {step}/{cfg.steps} loss {np.mean(losses[-cfg.log_every:]):.4f} "
+                  f"{time.time() - start:.0f}s", flush=True)
+    return {"final_loss": float(np.mean(losses[-cfg.log_every:])), "train_seconds": time.time() - start}
