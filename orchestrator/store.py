@@ -288,6 +288,11 @@ class ResultStore:
                                "ORDER BY finished_at").fetchall()
         return [(r["trial_id"], json.loads(r["result"]), r["finished_at"]) for r in rows]
 
+    def failed(self, trial_ids: list[str]) -> list[str]:
+        """Those of ``trial_ids`` that failed (retries spent, or the error was final)."""
+        rows = self._rows(trial_ids)
+        return [t for t in trial_ids if t in rows and rows[t]["status"] == "failed"]
+
     def todo(self, trial_ids: list[str], max_attempts: int) -> list[str]:
         """Trials of this sweep still to run: not ok, and not failed for good."""
         rows = self._rows(trial_ids)

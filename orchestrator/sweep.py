@@ -246,9 +246,8 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
                               max_attempts=cfg.resources.max_attempts,
                               recycle_after=cfg.resources.recycle_after,
                               trial_timeout_s=cfg.resources.trial_timeout_s, on_event=on_event, workers=handed)
-            state = sched.run(todo, keep_workers=not own)
+            sched.run(todo, keep_workers=not own)
             session.workers = [] if own else sched.idle
-            status = 1 if state.failed else 0
         except KeyboardInterrupt:
             print("\ninterrupted: finished trials are stored; run the same command to resume", file=out)
             status = 130
@@ -257,6 +256,7 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
             if own or status == 130:
                 session.close()
         print(f"ran {len(todo)} trials in {time.time() - started:.0f}s", file=out)
+    status = exit_status(store, list(specs), interrupted=status == 130)
     results = [(s, r) for s, r in store.results() if s.trial_id in specs]
     cells = summarise(results)
     if todo:
@@ -268,6 +268,15 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
             print(f"  trial {trial_id} (attempts {attempts}): {error.splitlines()[-1] if error else ''}", file=out)
     store.close()
     return status
+
+
+def exit_status(store: ResultStore, trial_ids: list[str], interrupted: bool) -> int:
+    """The README's exit-code table: 130 when interrupted (finished trials kept, the same command resumes),
+    1 when any of the sweep's trials failed, in this run or an earlier one (a resumed sweep does not rerun
+    a trial whose retries are spent, but it has still failed), else 0. Bad input (2) never gets this far."""
+    if interrupted:
+        return 130
+    return 1 if store.failed(trial_ids) else 0
 
 
 def status_report(path: str | Path) -> str:

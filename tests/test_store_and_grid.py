@@ -190,6 +190,27 @@ def test_a_sweep_lists_a_failed_trial_another_sweep_registered_first(tmp_path):
     assert store.sweep_names() == ["first", "second"]
 
 
+def test_the_exit_code_table_0_1_and_130(tmp_path):
+    """README: 0 every trial finished, 1 some failed (also when a resumed sweep skips a trial whose retries an
+    earlier run spent), 130 interrupted. Exit 2 (bad input) is tested where each input is checked
+    (tests/test_bad_input.py, test_e2e.py)."""
+    from orchestrator.sweep import exit_status
+
+    store = ResultStore(tmp_path / "s.sqlite")
+    a, b = spec(), spec(seed=9)
+    store.register("t", [a, b])
+    ids = [a.trial_id, b.trial_id]
+    store.start(a.trial_id, "w")
+    store.finish(a.trial_id, {"success_any": True})
+    store.start(b.trial_id, "w")
+    store.fail(b.trial_id, "boom", final=True)
+    assert exit_status(store, ids, interrupted=False) == 1
+    assert exit_status(store, [a.trial_id], interrupted=False) == 0
+    assert exit_status(store, ids, interrupted=True) == 130
+    store.fail(a.trial_id, "late", final=True)  # a finished trial stays finished
+    assert exit_status(store, [a.trial_id], interrupted=False) == 0
+
+
 def test_readers_open_the_store_read_only(tmp_path):
     store = ResultStore(tmp_path / "s.sqlite")
     store.register("t", [spec()])
