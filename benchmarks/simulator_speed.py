@@ -1,7 +1,9 @@
 """Simulator cost per task and camera size: make, reset, steps/s with rgb+segmentation, RSS.
 
 Each (task, size) runs in its own subprocess so memory is per worker and shader caches are warm
-alike. Usage: python benchmarks/simulator_speed.py [--tasks ...] [--sizes 64 128] [--steps 60]
+alike. SIMPLER's Bridge scenes render at their own camera (640x480, whatever --sizes says) and have no
+scripted expert: they step small seeded random actions. Their assets come from MS_ASSET_DIR.
+Usage: python benchmarks/simulator_speed.py [--tasks ...] [--sizes 64 128] [--steps 60]
 """
 
 from __future__ import annotations
@@ -31,15 +33,22 @@ def one(task: str, size: int, steps: int) -> dict:
         t = time.perf_counter()
         obs = sim.reset(seed)
         resets.append(time.perf_counter() - t)
-    act = sim.expert()
+    try:
+        act = sim.expert()
+    except NotImplementedError:  # a Bridge scene: no scripted expert here
+        rng = np.random.default_rng(0)
+
+        def act(obs, k):
+            return np.concatenate([rng.uniform(-0.01, 0.01, 6), [1.0]]).astype(np.float32)
     t = time.perf_counter()
     for k in range(steps):
         obs, _, _ = sim.step(act(obs, k))
     step_s = (time.perf_counter() - t) / steps
     rss = psutil.Process().memory_info().rss / 2**20
     sim.close()
-    return {"task": task, "size": size, "make_s": make_s, "reset_ms": 1e3 * float(np.median(resets)),
-            "steps_per_s": 1 / step_s, "rss_mb": rss}
+    frame = obs.images[sim.task.camera].shape
+    return {"task": task, "size": f"{frame[1]}x{frame[0]}", "make_s": make_s,
+            "reset_ms": 1e3 * float(np.median(resets)), "steps_per_s": 1 / step_s, "rss_mb": rss}
 
 
 def main() -> None:

@@ -190,6 +190,20 @@ def _bind_error(err: OSError, host: str, port: int) -> Exception:
     return err
 
 
+def _cmd_assets(args) -> int:
+    """Exit 0 when every task asked about can run (on the stand-in stage where the scan is absent), else 1."""
+    root = None
+    if args.asset_dir:
+        if not Path(args.asset_dir).is_dir():
+            raise UsageError(f"--asset-dir {args.asset_dir}: no such folder")
+        root = Path(args.asset_dir).resolve() / "data"  # what ManiSkill reads with MS_ASSET_DIR set to it
+    from workers.simulators.tasks.simpler import check_lines
+
+    lines, runnable = check_lines(args.task, root)
+    print("\n".join(lines))
+    return 0 if runnable else 1
+
+
 def _cmd_render_shifts(args) -> int:
     from workers.simulators.render_shifts import render_shifts
 
@@ -302,6 +316,12 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--port", type=port, default=8000)
     s.add_argument("--threads", type=positive_int, default=1)
     s.set_defaults(func=_cmd_serve)
+
+    s = sub.add_parser("assets", help="which downloaded ManiSkill assets the SIMPLER Bridge tasks have")
+    s.add_argument("action", choices=("check",))
+    s.add_argument("--task", action="append", help="a task to check (repeatable; default: every asset task)")
+    s.add_argument("--asset-dir", help="the asset folder (default: $MS_ASSET_DIR)")
+    s.set_defaults(func=_cmd_assets)
 
     s = sub.add_parser("render-shifts", help="render one frame per scene shift (docs pictures)")
     s.add_argument("--task", default="put_on_plate")

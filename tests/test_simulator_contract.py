@@ -67,8 +67,10 @@ def test_the_suite_covers_the_paper_task_kinds():
 def test_asset_tasks_fail_at_once_naming_the_missing_assets(task, tmp_path, monkeypatch):
     import time
 
+    from workers.simulators import bridge_assets
     from workers.simulators.maniskill import ManiSkillSimulator
 
+    monkeypatch.setattr(bridge_assets, "asset_root", lambda: tmp_path)  # an empty asset folder, whatever is set
     start = time.monotonic()
     with pytest.raises(AssetsMissingError, match="bridge_v2_real2sim|widowx250s") as err:
         ManiSkillSimulator(task)

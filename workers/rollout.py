@@ -15,6 +15,7 @@ import numpy as np
 
 from workers.maskers.post import gripper_closed
 from workers.pcd.config import PCDWindow
+from workers.simulators.base import policy_view
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,14 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             masked = res.masked if res.ok and _pcd_acts(spec.window, obs) else None
         if frames is not None:
             frames.add(obs, res)
-        action, info = agent.act(obs, masked, sim.instruction, spec.decoder)
+        size = getattr(sim, "policy_size", None)  # frames rendered larger than the policy's input (SIMPLER)
+        if size is not None:
+            t2 = time.perf_counter()
+            obs_in, masked = policy_view(obs, size), None if masked is None else policy_view(masked, size)
+            timer.add("resize_ms", 1e3 * (time.perf_counter() - t2))
+        else:
+            obs_in = obs
+        action, info = agent.act(obs_in, masked, sim.instruction, spec.decoder)
         if frames is not None:
             frames.actions.append(np.asarray(action, dtype=np.float32))
         timer.add("policy_ms", info.get("policy_ms", 0.0))

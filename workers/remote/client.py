@@ -41,7 +41,7 @@ class RemotePolicyError(RuntimeError):
 
 class RemotePolicy:
     def __init__(self, uri: str, timeout_s: float = 30.0, max_reconnects: int = 3,
-                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str = "base_camera",
+                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str | None = None,
                  image_key: str = "observation/image", state_key: str = "observation/state"):
         if not is_remote(uri):
             raise ValueError(f"remote policy address {uri!r} must start with ws:// or wss://")
@@ -50,6 +50,8 @@ class RemotePolicy:
         self.image_key, self.state_key = image_key, state_key
         self._ws = None
         self.metadata = self._connect()
+        # the view it is sent: the one asked for, else the one the server names, else the task's main view
+        self.camera = self.camera or self.metadata.get("camera")
         self.family = str(self.metadata.get("family", "remote"))
         self.extended = int(self.metadata.get("pcd_protocol", 0)) >= 1
         if "num_bins" in self.metadata:
@@ -114,16 +116,21 @@ class RemotePolicy:
 
     # -- requests ----------------------------------------------------------------------------------
     def _request(self, obs_batch, instruction: str, **extra) -> dict:
-        return {self.image_key: np.stack([o.images[self.camera] for o in obs_batch]),
+        return {self.image_key: np.stack([o.images[self._view(o)] for o in obs_batch]),
                 self.state_key: np.stack([o.proprio for o in obs_batch]).astype(np.float32),
                 "prompt": instruction, "pcd/batch": True, "pcd/step": int(obs_batch[0].step), **extra}
+
+    def _view(self, obs) -> str:
+        """The camera sent: ``camera`` if set, else the observation's main view (its first: base_camera on the
+        tabletop tasks, SIMPLER's 3rd_view_camera on Bridge)."""
+        return self.camera or next(iter(obs.images))
 
     def _parts(self, obs_batch: list) -> list[list]:
         """The batch in pieces the server takes (its metadata's max_batch)."""
         return [obs_batch[i:i + self.max_batch] for i in range(0, len(obs_batch), self.max_batch)]
 
     def _single(self, obs, instruction: str) -> dict:
-        return {self.image_key: obs.images[self.camera], self.state_key: np.asarray(obs.proprio, np.float32),
+        return {self.image_key: obs.images[self._view(obs)], self.state_key: np.asarray(obs.proprio, np.float32),
                 "prompt": instruction}
 
     def sample_actions(self, obs_batch, instruction: str, n: int, seed: int) -> np.ndarray:

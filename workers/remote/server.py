@@ -48,11 +48,13 @@ DEFAULT_MAX_BATCH = 8  # images per request: benchmarks/policy_server_fairness.p
 
 class PolicyServer:
     def __init__(self, policy, host: str = "127.0.0.1", port: int = 8000,
-                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str = "base_camera",
+                 max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str | None = None,
                  max_batch: int = DEFAULT_MAX_BATCH):
         self.policy, self.host, self.port = policy, host, port
-        self.max_message_bytes, self.camera, self.max_batch = max_message_bytes, camera, max_batch
         cfg = getattr(policy, "cfg", None)
+        # the view the policy reads (its checkpoint's main camera: 3rd_view_camera for a Bridge policy)
+        camera = camera or (tuple(getattr(cfg, "cameras", ()) or ("base_camera",))[0])
+        self.max_message_bytes, self.camera, self.max_batch = max_message_bytes, camera, max_batch
         size = getattr(cfg, "image_size", None)
         self.image_shape = None if size is None else (int(size), int(size), 3)  # None: any size (the control)
         state = getattr(cfg, "proprio_dim", None)

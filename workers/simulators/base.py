@@ -31,7 +31,20 @@ class Observation:
                            robot_ids=self.robot_ids)
 
 
+def policy_view(obs: Observation, size: int) -> Observation:
+    """The observation as a policy with ``size`` x ``size`` input sees it: every camera's frame resized with
+    area averaging (OpenCV's INTER_AREA, the antialiased choice for shrinking; a 640x480 SIMPLER frame is
+    squashed to the square, as Octo's and OpenVLA's image preprocessing does)."""
+    import cv2
+
+    return obs.with_images({c: cv2.resize(im, (size, size), interpolation=cv2.INTER_AREA)
+                            for c, im in obs.images.items()})
+
+
 class Simulator(Protocol):
+    """``policy_size`` (optional): the policy's input size where frames are rendered larger (None: as
+    rendered); the masker works on the frames as rendered, the policy on ``policy_view``."""
+
     instruction: str
     task_objects: tuple[str, ...]
     max_steps: int

@@ -28,7 +28,7 @@ class ManiSkillSimulator:
         import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
 
         from workers.simulators import brdf_lut
-        from workers.simulators.tasks.simpler import check_assets
+        from workers.simulators.tasks.simpler import check_assets, stage_of
 
         brdf_lut.install()  # before the first picture: skips SAPIEN's 9.5 s BRDF table where it has no effect
 
@@ -43,13 +43,19 @@ class ManiSkillSimulator:
         self.instruction = self.task.instruction
         self.task_objects = self.task.task_objects
         self.max_steps = self.task.max_steps
-        self.env = gym.make(
-            self.task.env_id, obs_mode="rgb+segmentation", render_mode="rgb_array",
-            sim_backend="cpu", render_backend="cpu", control_mode=self.task.control_mode, num_envs=1,
-            sensor_configs=dict(width=image_size, height=image_size),
-            max_episode_steps=self.task.max_steps, **kwargs,
-        )
-        self.unwrapped = self.env.unwrapped
+        # SIMPLER's scenes render at their camera's own size (the real photo is overlaid at it); the policy
+        # gets each frame resized to ``policy_size`` after masking (workers.rollout), the masker the full frame
+        self.policy_size = image_size if self.task.native_camera else None
+        if not self.task.native_camera:
+            kwargs["sensor_configs"] = dict(width=image_size, height=image_size)
+        self.stage = stage_of(self.task)  # Bridge: "scanned", or "substitute" where the flat box stands in
+        with self._scene_loading():
+            self.env = gym.make(
+                self.task.env_id, obs_mode="rgb+segmentation", render_mode="rgb_array",
+                sim_backend="cpu", render_backend="cpu", control_mode=self.task.control_mode, num_envs=1,
+                max_episode_steps=self.task.max_steps, **kwargs,
+            )
+            self.unwrapped = self.env.unwrapped  # ManiSkill loads the scene in its constructor
         self._object_ids, self._robot_ids = self._segmentation_ids()
         self._t = 0
         self.last_timings: dict[str, float] = {}  # the last step's physics_ms and render_ms
@@ -70,6 +76,13 @@ class ManiSkillSimulator:
 
         self.unwrapped.get_obs = timed_get_obs
 
+    def _scene_loading(self):
+        import contextlib
+
+        from workers.simulators.bridge_assets import substitute_missing_stage
+
+        return substitute_missing_stage() if self.stage == "substitute" else contextlib.nullcontext()
+
     def _segmentation_ids(self) -> tuple[dict[str, tuple[int, ...]], tuple[int, ...]]:
         from mani_skill.utils.structs import Link
 
@@ -89,7 +102,8 @@ class ManiSkillSimulator:
 
     def _observation(self, raw) -> Observation:
         sensors = raw["sensor_data"]
-        tcp = _np(self.unwrapped.agent.tcp.pose.p)[0]
+        agent = self.unwrapped.agent
+        tcp = _np((agent.tcp if hasattr(agent, "tcp") else agent.robot.links_map["ee_gripper_link"]).pose.p)[0]
         qpos = _np(raw["agent"]["qpos"])[0]
         proprio = np.concatenate([tcp, [qpos[-2] + qpos[-1]], [self._t / self.max_steps]]).astype(np.float32)
         return Observation(
@@ -103,7 +117,8 @@ class ManiSkillSimulator:
 
     def reset(self, seed: int) -> Observation:
         self._t = 0
-        raw, _ = self.env.reset(seed=int(seed))
+        with self._scene_loading():  # a reset may reload the scene (ManiSkill's reconfigure)
+            raw, _ = self.env.reset(seed=int(seed))
         return self._observation(raw)
 
     def step(self, action: np.ndarray) -> tuple[Observation, bool, bool]:

@@ -30,6 +30,7 @@ class TaskInfo:
     robot: str = "panda"
     control_mode: str = "pd_ee_delta_pose"
     needs_assets: bool = False  # downloaded ManiSkill assets (user-supplied, see tasks/simpler.py)
+    native_camera: bool = False  # render at the camera's own size (SIMPLER's 640x480); policies get it resized
 
     @property
     def task_objects(self) -> tuple[str, ...]:

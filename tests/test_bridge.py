@@ -1,0 +1,152 @@
+"""SIMPLER Bridge scenes (#29). The asset checks run everywhere; the scenes themselves need the Bridge assets,
+which the lab keeps beside the checkout (never copied into it): tests point MS_ASSET_DIR at that folder in a
+child process (ManiSkill fixes its asset folder when first imported) and skip, naming the download command,
+where it is absent."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import ROOT
+from workers.simulators.bridge_assets import DOWNLOAD
+
+SHARED = ROOT.parent / "shared" / "simpler_bridge"
+needs_assets = pytest.mark.skipif(not (SHARED / "data").is_dir(),
+                                  reason=f"no Bridge assets at {SHARED}; on a machine with network: {DOWNLOAD}")
+RUNNABLE = ("bridge_carrot_plate", "bridge_spoon_towel", "bridge_stack_cube")
+
+
+def test_assets_check_without_assets_names_every_file_and_the_download(tmp_path):
+    from workers.simulators.tasks.simpler import check_lines
+
+    lines, runnable = check_lines(root=tmp_path)
+    text = "\n".join(lines)
+    assert not runnable and DOWNLOAD in text
+    for task in (*RUNNABLE, "bridge_eggplant_basket"):
+        assert f"{task} (" in text and "cannot run" in next(line for line in lines if line.startswith(task))
+    assert "wx250s.urdf" in text and "bridge_real_eval_1.png" in text
+
+
+@needs_assets
+def test_assets_check_with_the_shared_assets_is_truthful(capsys):
+    """Three tasks run on the flat stand-in for the missing scanned stage; the eggplant task cannot (its visual
+    mesh and its sink stage are absent), so the command exits 1."""
+    from orchestrator.cli import main
+
+    assert main(["assets", "check", "--asset-dir", str(SHARED)]) == 1
+    out = capsys.readouterr().out
+    verdicts = {line.split(" (")[0]: line for line in out.splitlines() if line.startswith("bridge_")}
+    for task in RUNNABLE:
+        assert "runs on the flat stand-in" in verdicts[task]
+    assert "cannot run: 2 file(s) missing" in verdicts["bridge_eggplant_basket"]
+    assert "eggplant/textured.glb" in out and "bridge_table_1_v2.glb" in out
+    assert main(["assets", "check", "--asset-dir", str(SHARED), "--task", "bridge_carrot_plate"]) == 0
+
+
+SCENE_CHECK = """
+import json, sys
+import numpy as np
+from workers.runtime import ensure_render_env
+ensure_render_env()
+from workers.simulators.base import policy_view
+from workers.simulators.maniskill import ManiSkillSimulator
+from workers.simulators.tasks.simpler import AssetsMissingError
+out = {}
+for task in sys.argv[1:]:
+    sim = ManiSkillSimulator(task, image_size=128)
+    obs = sim.reset(seed=0)
+    for _ in range(2):
+        obs, success, done = sim.step(np.zeros(7, dtype=np.float32))
+    cam = sim.task.camera
+    seg = obs.segmentation[cam]
+    out[task] = {"shape": list(obs.images[cam].shape), "stage": sim.stage, "policy_size": sim.policy_size,
+                 "policy_shape": list(policy_view(obs, sim.policy_size).images[cam].shape),
+                 "object_pixels": {n: int(np.isin(seg, ids).sum()) for n, ids in obs.object_ids.items()},
+                 "instruction": sim.instruction, "mean": float(obs.images[cam].mean())}
+    sim.close()
+try:
+    ManiSkillSimulator("bridge_eggplant_basket")
+    out["eggplant"] = "built"
+except AssetsMissingError as err:
+    out["eggplant"] = str(err)
+print(json.dumps(out))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_the_bridge_scenes_build_step_and_render_at_simplers_camera():
+    """SIMPLER's 3rd-view camera at 640x480 with the real photo overlaid; the policy's view is the frame
+    resized to its input; GT masks see both task objects; the stage is recorded as the stand-in."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", SCENE_CHECK, *RUNNABLE], cwd=ROOT, env=env, capture_output=True,
+                         text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    for task in RUNNABLE:
+        got = out[task]
+        assert got["shape"] == [480, 640, 3] and got["policy_shape"] == [128, 128, 3] and got["policy_size"] == 128
+        assert got["stage"] == "substitute"
+        assert len(got["object_pixels"]) == 2 and all(n > 200 for n in got["object_pixels"].values()), got
+        assert 20 < got["mean"] < 235  # the photo, not a blank frame
+    assert out["bridge_carrot_plate"]["instruction"] == "put carrot on plate"
+    assert "eggplant/textured.glb" in out["eggplant"] and DOWNLOAD in out["eggplant"]
+
+
+@needs_assets
+@pytest.mark.sim
+@pytest.mark.ray
+@pytest.mark.e2e
+def test_a_bridge_smoke_sweep_through_a_policy_served_over_openpi(tmp_path):
+    """The path a lab takes with its own Octo or π0 server: `pcd sweep` on bridge_carrot_plate, the policy behind
+    `pcd serve` (openpi's protocol), base and PCD with GT masks at SIMPLER's camera. The policy is a random-weight
+    diffusion checkpoint the test builds (it reads 3rd_view_camera at 128 px): this checks the path, not skill."""
+    import sqlite3
+    import textwrap
+    import time
+    from dataclasses import replace
+
+    import torch
+
+    from tests.test_job_submit import free_port
+    from tests.test_policy import SMALL_DIFF
+    from workers.policies.base import write_checkpoint
+    from workers.policies.diffusion.modeling import DiffusionPolicyNet
+
+    cfg = replace(SMALL_DIFF, image_size=128, cameras=("3rd_view_camera",))
+    torch.manual_seed(0)
+    write_checkpoint(tmp_path / "ckpt", "diffusion", cfg.to_dict(), DiffusionPolicyNet(cfg).state_dict(),
+                     {"note": "random weights (test)"})
+    port = free_port()
+    server = subprocess.Popen([sys.executable, "-m", "orchestrator.cli", "serve", str(tmp_path / "ckpt"), "--port",
+                               str(port)], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        deadline = time.time() + 120
+        while "serving" not in (server.stdout.readline() or "") and time.time() < deadline:
+            assert server.poll() is None, "pcd serve exited"
+        store = tmp_path / "bridge.sqlite"
+        (tmp_path / "bridge.yaml").write_text(textwrap.dedent(f"""
+            name: bridge_smoke
+            store: {store}
+            tasks: [bridge_carrot_plate]
+            policies: {{served: "ws://127.0.0.1:{port}"}}
+            grid: {{method: [base, pcd], alpha: [1.0], annotator: [gt], tracker: [gt]}}
+            episodes: 1
+            tracking: {{wandb: "off"}}
+        """))
+        env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+        run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(tmp_path / "bridge.yaml")],
+                             cwd=ROOT, env=env, capture_output=True, text=True, timeout=900)
+        assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
+        rows = sqlite3.connect(store).execute("SELECT spec, result FROM trials WHERE status='ok'").fetchall()
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+    got = {json.loads(s)["method"]: json.loads(r) for s, r in rows}
+    assert set(got) == {"base", "pcd"}
+    for res in got.values():
+        assert res["stage"] == "substitute" and res["steps"] > 0
+    assert got["pcd"]["mask_failures"] < got["pcd"]["steps"]  # GT masks found the carrot and the plate
