@@ -248,8 +248,8 @@ class SimulatorWorkerImpl:
         out["started_at"] = started_at  # wall clock when the worker took the trial (start-up measurements)
         out["ready_at"] = ready_at  # ... and when its episode started running
         out["masker_in"] = None if masker is None else ("worker" if isinstance(masker, LocalMasker) else "actor")
-        if getattr(sim, "stage", None) is not None:  # SIMPLER scenes: the scanned stage, or the flat stand-in
-            out["stage"] = sim.stage
+        if getattr(sim, "stage", None) is not None:  # SIMPLER scenes: what stands in for missing assets
+            out["stage"], out["gripper"] = sim.stage, sim.gripper
         return out
 
     def pid(self) -> int:

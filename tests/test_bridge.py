@@ -60,12 +60,17 @@ for task in sys.argv[1:]:
     obs = sim.reset(seed=0)
     for _ in range(2):
         obs, success, done = sim.step(np.zeros(7, dtype=np.float32))
+    closing = [0, 0, 0, 0, 0, 0, -1]  # the gripper closes on nothing: the fingers must reach their stop
+    for _ in range(5):
+        sim.step(np.asarray(closing, dtype=np.float32))
+    fingers = sim.unwrapped.agent.robot.get_qpos()[0, -2:].numpy().tolist()
     cam = sim.task.camera
     seg = obs.segmentation[cam]
     out[task] = {"shape": list(obs.images[cam].shape), "stage": sim.stage, "policy_size": sim.policy_size,
                  "policy_shape": list(policy_view(obs, sim.policy_size).images[cam].shape),
                  "object_pixels": {n: int(np.isin(seg, ids).sum()) for n, ids in obs.object_ids.items()},
-                 "instruction": sim.instruction, "mean": float(obs.images[cam].mean())}
+                 "instruction": sim.instruction, "mean": float(obs.images[cam].mean()),
+                 "gripper": sim.gripper, "fingers": fingers}
     sim.close()
 try:
     ManiSkillSimulator("bridge_eggplant_basket")
@@ -89,7 +94,8 @@ def test_the_bridge_scenes_build_step_and_render_at_simplers_camera():
     for task in RUNNABLE:
         got = out[task]
         assert got["shape"] == [480, 640, 3] and got["policy_shape"] == [128, 128, 3] and got["policy_size"] == 128
-        assert got["stage"] == "substitute"
+        assert got["stage"] == "substitute" and got["gripper"] == "exclusions"
+        assert max(got["fingers"]) < 0.02, got["fingers"]  # open is 0.037; jammed fingers stay there
         assert len(got["object_pixels"]) == 2 and all(n > 200 for n in got["object_pixels"].values()), got
         assert 20 < got["mean"] < 235  # the photo, not a blank frame
     assert out["bridge_carrot_plate"]["instruction"] == "put carrot on plate"
@@ -148,5 +154,5 @@ def test_a_bridge_smoke_sweep_through_a_policy_served_over_openpi(tmp_path):
     got = {json.loads(s)["method"]: json.loads(r) for s, r in rows}
     assert set(got) == {"base", "pcd"}
     for res in got.values():
-        assert res["stage"] == "substitute" and res["steps"] > 0
+        assert res["stage"] == "substitute" and res["gripper"] == "exclusions" and res["steps"] > 0
     assert got["pcd"]["mask_failures"] < got["pcd"]["steps"]  # GT masks found the carrot and the plate

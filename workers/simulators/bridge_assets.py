@@ -106,3 +106,26 @@ def substitute_missing_stage():
         yield
     finally:
         ActorBuilder.add_nonconvex_collision_from_file, ActorBuilder.add_visual_from_file = real_collision, real_visual
+
+
+GRIPPER_LINKS = ("left_finger_link", "right_finger_link", "gripper_bar_link", "gripper_prop_link", "gripper_link",
+                 "fingers_link", "ee_arm_link")
+NO_COLLISION_BIT = 29  # a bit of SAPIEN's collision group 2: shapes sharing a set bit there never collide
+
+
+def srdf_present(root: Path | None = None) -> bool:
+    return ((root or asset_root()) / ROBOT.with_suffix(".srdf")).exists()
+
+
+def free_the_gripper(robot) -> None:
+    """The WidowX description here has no SRDF (the file that lists the link pairs a robot's own collisions
+    skip), and without one the fingers jam against the gripper bar: measured, the finger joints stay at
+    0.037 under a closing drive, with a 224 N s contact impulse on the bar. Where no ``wx250s.srdf`` lies
+    beside the URDF, the gripper's own links stop colliding with each other (SAPIEN's collision group 2);
+    they still collide with everything else. Trials record ``gripper: exclusions`` then."""
+    for name in GRIPPER_LINKS:
+        for body in robot.links_map[name]._bodies:
+            for shape in body.collision_shapes:
+                groups = shape.get_collision_groups()
+                groups[2] |= 1 << NO_COLLISION_BIT
+                shape.set_collision_groups(groups)

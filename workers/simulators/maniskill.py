@@ -56,6 +56,13 @@ class ManiSkillSimulator:
                 max_episode_steps=self.task.max_steps, **kwargs,
             )
             self.unwrapped = self.env.unwrapped  # ManiSkill loads the scene in its constructor
+        self.gripper = None  # Bridge: "srdf", or "exclusions" where the description has none (bridge_assets)
+        if self.stage is not None:
+            from workers.simulators.bridge_assets import free_the_gripper, srdf_present
+
+            self.gripper = "srdf" if srdf_present() else "exclusions"
+            if self.gripper == "exclusions":
+                free_the_gripper(self.unwrapped.agent.robot)
         self._object_ids, self._robot_ids = self._segmentation_ids()
         self._t = 0
         self.last_timings: dict[str, float] = {}  # the last step's physics_ms and render_ms
