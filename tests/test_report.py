@@ -131,6 +131,24 @@ def test_a_shift_study_table_names_the_scene_once():
     assert rows and all(r.count("table\\_texture") <= 1 for r in rows)  # the last study: shifts
 
 
+def test_what_stood_in_for_missing_assets_shows_in_every_table():
+    """SIMPLER's stand-ins (docs/bridge.md) are part of the scene's name in the console, Markdown and CSV tables."""
+    from orchestrator.report.cells import summarise
+    from orchestrator.report.tables import csv_text, format_table, markdown
+    from orchestrator.studies import STUDIES
+    from tests.fixture_store import result, spec
+
+    results = [(spec(m, a, s), {**result(True), "stage": "substitute", "gripper": "exclusions"})
+               for m, a in (("base", 0.0), ("pcd", 1.0)) for s in range(2)]
+    rows = summarise(results)
+    assert {r["stand_ins"] for r in rows} == {"gripper: exclusions, stage: substitute"}
+    study = STUDIES.get("main")
+    data = {"name": "s", "study": "main", "title": study.title, "x_label": study.x_label, "rows": rows}
+    for text in (format_table(rows), markdown(data), csv_text(data)):
+        assert "stage: substitute" in text
+    assert summarise([(spec("base", 0.0, 0), result(True))])[0]["stand_ins"] is None
+
+
 def test_results_tables_script_prints_the_report_cells_compactly(store, capsys):
     """experiments/cue_attempts/results_tables.py formats report_data's cells, also as one line per
     (task, scene, policy), and counts distinct PCD cells by their paired test (a cell two studies share

@@ -164,7 +164,8 @@ function studyTable(rows, xLabel, xRepeats, predicted) {
     "saliency in objects"];
   return el("table", { id: "study-table" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
     ...rows.map((r) => el("tr", {},
-      el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy), el("td", {}, r.method),
+      el("td", {}, r.task), el("td", {}, r.stand_ins ? `${r.shift} (${r.stand_ins})` : r.shift), el("td", {}, r.policy),
+      el("td", {}, r.method),
       ...(xRepeats ? [] : [el("td", {}, label(r.x))]), el("td", {}, r.setting),
       ...(predicted ? [el("td", { class: "num" }, r.predicted == null ? "-" : `${(100 * r.predicted).toFixed(0)}%`)] : []),
       el("td", { class: "num" }, pct(r.any_step)), el("td", { class: "num" }, pct(r.final_step)),

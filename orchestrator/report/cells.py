@@ -91,6 +91,10 @@ def summarise(results, study: Study | None = None, saliency: dict[str, float] | 
         row["policy_ms"] = _per_step_mean(res, "policy_ms")
         row["step_ms"] = sum(_per_step_mean(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
         row["budget_ms"] = step_budget(res)
+        # what stood in for missing simulator assets (SIMPLER's stage, the gripper's SRDF), None where nothing did
+        stand_ins = sorted({f"{k}: {r[k]}" for r in res for k in ("stage", "gripper")
+                            if r.get(k) in ("substitute", "exclusions")})
+        row["stand_ins"] = ", ".join(stand_ins) or None
         row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
         sal = [saliency[s.trial_id] for s, _ in members if s.trial_id in saliency]
         row["saliency_in_objects"] = float(sum(sal) / len(sal)) if sal else None

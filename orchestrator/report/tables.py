@@ -14,6 +14,11 @@ def format_budget(budget: dict[str, float] | None) -> str:
     return "-" if budget is None else " / ".join(f"{budget[k]:.1f}" for k in BUDGET)
 
 
+def scene(row: dict) -> str:
+    """The scene, with what stood in for missing simulator assets (docs/bridge.md), so no table hides it."""
+    return row["shift"] + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
+
+
 def _knob(row: dict) -> str:
     return {"base": "-", "pcd": f"{row['alpha']:g}"}.get(row["method"], f"w={row['cfg_weight']:g} k={row['cfg_start']}")
 
@@ -31,7 +36,7 @@ def format_table(rows: list[dict]) -> str:
     def rate(r: dict) -> str:
         return f"{100 * r['rate']:5.1f}% [{100 * r['low']:4.1f}, {100 * r['high']:5.1f}] ({r['k']}/{r['n']})"
 
-    table = [[r["task"], r["shift"], r["policy_label"], r["method"], _knob(r), r["annotator"] or "-",
+    table = [[r["task"], scene(r), r["policy_label"], r["method"], _knob(r), r["annotator"] or "-",
               r["tracker"] or "-", r["inpainter"] or "-", "-" if r["method"] == "base" else f"{r['beta']:g}",
               r["strategy"] or "-", r["decoder"], rate(r["any_step"]), rate(r["final_step"]),
               f"{100 * r['mask_failure_rate']:.1f}%",
@@ -97,7 +102,7 @@ def table_rows(data: dict) -> list[list[str]]:
     for r in data["rows"]:
         gain = "-" if r["gain_any"] is None else f"{100 * r['gain_any']:+.0f}%"
         predicted = "-" if r.get("predicted") is None else f"{100 * r['predicted']:.0f}%"
-        out.append([r["task"], r["shift"], r["policy"], r["method"], label(r["x"]), r["setting"], predicted,
+        out.append([r["task"], scene(r), r["policy"], r["method"], label(r["x"]), r["setting"], predicted,
                     _pct(r["any_step"]), _pct(r["final_step"]), gain, _diff(r.get("diff_any")), _p(r["p_any"]),
                     _p(r.get("p_holm_any")), str(r["pairs"]), f"{100 * r['mask_failure_rate']:.1f}%",
                     "-" if r["pcd_fallback"] is None else f"{100 * r['pcd_fallback']:.1f}%",
@@ -164,7 +169,7 @@ def csv_text(data: dict) -> str:
                 "final_rate", "final_low", "final_high", "gain_any", "p_any", "gain_final", "p_final", "diff_any",
                 "diff_any_low", "diff_any_high", "p_holm_any", "predicted", "pairs",
                 "mask_failure_rate", "pcd_fallback", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects",
-                *(f"{k}_ms" for k in BUDGET)])
+                *(f"{k}_ms" for k in BUDGET), "stand_ins"])
     for r in data["rows"]:
         a, f = r["any_step"], r["final_step"]
         w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
@@ -172,7 +177,7 @@ def csv_text(data: dict) -> str:
                     r["gain_final"], r["p_final"], *_diff_cells(r.get("diff_any")), r.get("p_holm_any"),
                     r.get("predicted"), r["pairs"], r["mask_failure_rate"], r["pcd_fallback"],
                     r["policy_ms"], r["step_ms"], r["policy_rss_mb"], r["saliency_in_objects"],
-                    *((r["budget_ms"] or {}).get(k) for k in BUDGET)])
+                    *((r["budget_ms"] or {}).get(k) for k in BUDGET), r.get("stand_ins")])
     return buf.getvalue()
 
 
