@@ -1,8 +1,8 @@
 """Simulator cost per task and camera size: make, reset, steps/s with rgb+segmentation, RSS.
 
 Each (task, size) runs in its own subprocess so memory is per worker and shader caches are warm
-alike. SIMPLER's Bridge scenes render at their own camera (640x480, whatever --sizes says) and have no
-scripted expert: they step small seeded random actions. Their assets come from MS_ASSET_DIR.
+alike. SIMPLER's Bridge scenes render at their own camera (640x480, whatever --sizes says); their assets come
+from MS_ASSET_DIR.
 Usage: python benchmarks/simulator_speed.py [--tasks ...] [--sizes 64 128] [--steps 60]
 """
 
@@ -35,7 +35,7 @@ def one(task: str, size: int, steps: int) -> dict:
         resets.append(time.perf_counter() - t)
     try:
         act = sim.expert()
-    except NotImplementedError:  # a Bridge scene: no scripted expert here
+    except NotImplementedError:  # a task without a scripted expert
         rng = np.random.default_rng(0)
 
         def act(obs, k):

@@ -156,3 +156,33 @@ def test_a_bridge_smoke_sweep_through_a_policy_served_over_openpi(tmp_path):
     for res in got.values():
         assert res["stage"] == "substitute" and res["gripper"] == "exclusions" and res["steps"] > 0
     assert got["pcd"]["mask_failures"] < got["pcd"]["steps"]  # GT masks found the carrot and the plate
+
+
+EXPERT_CHECK = """
+import json, sys
+from workers.runtime import ensure_render_env
+ensure_render_env()
+from workers.simulators.maniskill import ManiSkillSimulator
+from workers.simulators.recorder import record_episode
+sim = ManiSkillSimulator(sys.argv[1])
+demo = record_episode(sim, 100000, noise=0.1)
+print(json.dumps(None if demo is None else {"images": list(demo["images"].shape), "masks": list(demo["masks"].shape),
+                                            "mask_pixels": demo["masks"].sum(axis=(0, 2, 3)).tolist(),
+                                            "actions": list(demo["actions"].shape)}))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_the_widowx_expert_records_a_noisy_demo_at_the_policys_size():
+    """`pcd record` on a Bridge scene: the waypoint expert finishes the episode with the carrot on the plate
+    under DART noise (3 mm a step), and the demo holds the frames and masks as the policy sees them (128 px),
+    not SIMPLER's 640x480."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", EXPERT_CHECK, "bridge_carrot_plate"], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    demo = json.loads(run.stdout.strip().splitlines()[-1])
+    assert demo is not None, "the expert failed the episode"
+    assert demo["images"] == [60, 128, 128, 3] and demo["masks"] == [60, 2, 128, 128] and demo["actions"] == [60, 7]
+    assert min(demo["mask_pixels"]) > 1000  # carrot and plate visible through the episode

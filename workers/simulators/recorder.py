@@ -49,7 +49,22 @@ def episode_path(out_dir: str | Path, index: int) -> Path:
     return Path(out_dir) / f"episode_{index:06d}.npz"
 
 
+def _policy_frames(sim, image: np.ndarray, masks: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A frame and its masks as the policy sees them: resized to ``sim.policy_size`` where the scene renders
+    larger (SIMPLER's 640x480; area interpolation for the image, nearest for the masks)."""
+    size = getattr(sim, "policy_size", None)
+    if size is None:
+        return image, masks
+    import cv2
+
+    small = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
+    return small, np.stack([cv2.resize(m.astype(np.uint8), (size, size), interpolation=cv2.INTER_NEAREST) > 0
+                            for m in masks])
+
+
 def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None:
+    """``noise``: the executed action's Gaussian noise, as a share of the task's per-step translation
+    (``TaskInfo.action_scale``: 1 on the normalised tabletop controllers, metres on SIMPLER's)."""
     rng = np.random.default_rng(seed)
     obs = sim.reset(seed)
     act = sim.expert()
@@ -57,17 +72,22 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
     extra = {c: ([], []) for c in sim.task.extra_cameras}
     cam = sim.task.camera
     nouns = list(sim.task_objects)
+    scale = sim.task.action_scale
     for t in range(sim.max_steps):
         label = act(obs, t)
-        frames.append(obs.images[cam])
-        masks.append(np.stack([np.isin(obs.segmentation[cam], obs.object_ids[n]) for n in nouns]))
+        image, mask = _policy_frames(sim, obs.images[cam],
+                                     np.stack([np.isin(obs.segmentation[cam], obs.object_ids[n]) for n in nouns]))
+        frames.append(image)
+        masks.append(mask)
         for c, (imgs, ms) in extra.items():
-            imgs.append(obs.images[c])
-            ms.append(np.stack([np.isin(obs.segmentation[c], obs.object_ids[n]) for n in nouns]))
+            image, mask = _policy_frames(sim, obs.images[c],
+                                         np.stack([np.isin(obs.segmentation[c], obs.object_ids[n]) for n in nouns]))
+            imgs.append(image)
+            ms.append(mask)
         proprio.append(obs.proprio)
         actions.append(label)
         executed = label.copy()
-        executed[:3] = np.clip(executed[:3] + rng.normal(0, noise, 3), -1, 1)
+        executed[:3] = np.clip(executed[:3] + rng.normal(0, noise * scale, 3), -scale, scale)
         obs, success, done = sim.step(executed)
         if done:  # demos run the full horizon: the expert keeps holding the cube after success
             break

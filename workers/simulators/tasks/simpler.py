@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 from workers.simulators.tasks import TASKS, TaskInfo
 
 BRIDGE = {  # task name -> (env id, instruction, noun -> actor name, steps, scene)
@@ -105,12 +107,72 @@ def check_lines(names: list[str] | None = None, root=None) -> tuple[list[str], b
     return lines, runnable
 
 
-def _no_expert(sim):
-    raise NotImplementedError(f"{sim.task.name} has no scripted expert: it evaluates user-supplied policies")
+# The WidowX expert's phases: (goal object, height above it, gripper (+1 open, -1 closed), min steps,
+# max steps, distance at which the phase is done (None: it runs its max)); heights in metres on the TCP
+PHASES = (("source", 0.07, 1.0, 6, 15, 0.01),  # hover, turning the fingers across the object's long axis
+          ("source", 0.0, 1.0, 2, 10, 0.008),  # descend to the object's centre
+          ("source", 0.0, -1.0, 4, 4, None),  # close
+          ("source", 0.10, -1.0, 3, 8, 0.015),  # lift
+          ("target", 0.10, -1.0, 3, 15, 0.015),  # carry
+          ("target", 0.045, -1.0, 2, 6, 0.01),  # lower onto the target
+          ("target", 0.045, 1.0, 4, 4, None),  # release
+          ("target", 0.12, 1.0, 10**6, 10**6, None))  # back off and hold
+STEP_M = 0.03  # the largest translation the expert asks for in one step (5 Hz control)
+# Where along the source's long axis the fingers close (m from its origin): the spoon's handle is narrower
+# than the closed fingers (3 cm apart), so they pinch its bowl; measured, 3 of 3 lifts vs 2 of 6 at 0
+GRASP_OFFSET = {"bridge_spoon_towel": 0.035}
+
+
+def _half_turn(a: float) -> float:
+    """An angle folded into [-pi/2, pi/2): a parallel gripper is the same after half a turn."""
+    return (a + np.pi / 2) % np.pi - np.pi / 2
+
+
+def bridge_expert(sim):
+    """A waypoint pick-and-place on the true object poses for SIMPLER's WidowX (``PHASES``). It steers the
+    arm controller's own target (which accumulates every executed delta, the recorder's noise included), so
+    a noisy step is corrected on the next one; it first turns the fingers to close across the source's long
+    axis (the carrot is 11.5 cm long and 3.2 cm wide: along it the fingers land on top)."""
+    env = sim.unwrapped
+    robot, names = env.agent.robot, env.obj_names
+    source, target = env.objs[names[0]], env.objs[names[1]]
+    arm = env.agent.controller.controllers["arm"]
+    root = robot.pose.to_transformation_matrix()[0].numpy()
+    tcp = robot.links_map["ee_gripper_link"]
+    left, right = (robot.links_map[f"{s}_finger_link"].pose.p[0].numpy() for s in ("left", "right"))
+    long_axis = source.pose.to_transformation_matrix()[0, :3, 0].numpy()
+    closing = left - right
+    turn = _half_turn(np.arctan2(long_axis[1], long_axis[0]) + np.pi / 2 - np.arctan2(closing[1], closing[0]))
+    state = {"phase": 0, "k": 0, "turned": 0.0}
+
+    grip_at = GRASP_OFFSET.get(sim.task.name, 0.0)
+
+    def goal(phase: int) -> np.ndarray:
+        which, dz = PHASES[phase][:2]
+        if which == "source":  # along the long axis, where the object is wide enough to pinch
+            axis = source.pose.to_transformation_matrix()[0, :3, 0].numpy()
+            return source.pose.p[0].numpy() + grip_at * axis + [0.0, 0.0, dz]
+        return target.pose.p[0].numpy() + [0.0, 0.0, dz]
+
+    def act(obs, t: int) -> np.ndarray:
+        here = tcp.pose.p[0].numpy()
+        _, _, grip, k_min, k_max, tol = PHASES[state["phase"]]
+        near = tol is not None and np.linalg.norm(goal(state["phase"]) - here) < tol
+        if state["k"] >= k_max or (state["k"] >= k_min and near):
+            state["phase"], state["k"] = min(state["phase"] + 1, len(PHASES) - 1), 0
+            grip = PHASES[state["phase"]][2]
+        state["k"] += 1
+        aim = root[:3, :3] @ arm._target_pose.p[0].numpy() + root[:3, 3]  # the controller's target, world frame
+        step = np.clip(goal(state["phase"]) - aim, -STEP_M, STEP_M)
+        yaw = float(np.clip(turn - state["turned"], -0.3, 0.3)) if state["phase"] == 0 else 0.0
+        state["turned"] += yaw
+        return np.concatenate([root[:3, :3].T @ step, [0.0, 0.0, yaw], [grip]]).astype(np.float32)
+
+    return act
 
 
 for _name, (_env, _instr, _objects, _steps, _scene) in BRIDGE.items():
     TASKS.register(_name)(TaskInfo(name=_name, env_id=_env, instruction=_instr, objects=_objects, max_steps=_steps,
-                                   expert=_no_expert, camera="3rd_view_camera", robot="widowx",
+                                   expert=bridge_expert, camera="3rd_view_camera", robot="widowx",
                                    control_mode="arm_pd_ee_target_delta_pose_align2_gripper_pd_joint_pos",
-                                   needs_assets=True, native_camera=True))
+                                   needs_assets=True, native_camera=True, action_scale=STEP_M))
