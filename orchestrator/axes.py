@@ -51,9 +51,11 @@ def _maskers(registry: str) -> Callable[[], tuple[str, ...]]:
 
 
 def _shifts() -> tuple[str, ...]:
+    """Every scene shift: the tabletop tasks' and SIMPLER's Bridge scenes' (which task takes which: config.py)."""
+    from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
     from workers.simulators.scenes import SHIFTS
 
-    return tuple(SHIFTS.names())
+    return (*SHIFTS.names(), *(s for s in BRIDGE_SHIFTS if s != "train"))
 
 
 def _contrast_dims_name(x: str | list[int]) -> str | None:

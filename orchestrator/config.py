@@ -25,11 +25,11 @@ from orchestrator.axes import Grid, choice
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT
 
-# Task name -> whether it takes scene shifts. Kept in step with workers.simulators.tasks by a test, so
-# that validating a config never has to import the simulator.
+# Task name -> which scene shifts it takes (True: the tabletop ones, "bridge": SIMPLER's, False: none). Kept in
+# step with workers.simulators.tasks by a test, so that validating a config never has to import the simulator.
 KNOWN_TASKS = {"pick_cube": False, "move_near": True, "move_near_wrist": True, "stack_cube": True,
-               "put_on_plate": True, "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": False,
-               "bridge_eggplant_basket": False, "bridge_stack_cube": False, "bridge_spoon_towel": False}
+               "put_on_plate": True, "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": "bridge",
+               "bridge_eggplant_basket": "bridge", "bridge_stack_cube": "bridge", "bridge_spoon_towel": "bridge"}
 
 
 class ConfigError(ValueError):
@@ -161,6 +161,14 @@ class SweepConfig(BaseModel):
         shifted = sorted({s for g in self.grids for s in g.shift if s != "train"})
         if fixed and shifted:
             raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
+        from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
+
+        for kind, fits in (("bridge", lambda s: s in BRIDGE_SHIFTS), (True, lambda s: s not in BRIDGE_SHIFTS)):
+            tasks = [t for t in self.tasks if KNOWN_TASKS[t] == kind]
+            wrong = [s for s in shifted if not fits(s)]
+            if tasks and wrong:
+                which = "SIMPLER's Bridge shifts" if kind == "bridge" else "the tabletop shifts"
+                raise ValueError(f"tasks {tasks} take {which} only, but the grid asks for {wrong}")
         return self
 
     @field_validator("study")

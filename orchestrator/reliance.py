@@ -26,7 +26,7 @@ def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_ba
     from workers.diagnostics.reliance import carry_label
 
     label = carry_label(carry_step)
-    frame = f"|carry{label}" if KNOWN_TASKS[task] and label != str(CARRY_STEP) else ""
+    frame = f"|carry{label}" if KNOWN_TASKS[task] is True and label != str(CARRY_STEP) else ""
     extra = "" if control == "none" else f"|{control}"
     return (f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas)
             + frame + extra)
@@ -36,7 +36,7 @@ def scene_for(task: str, shift: str) -> str:
     """Tasks without scene shifts (pick_cube) run their only scene."""
     from orchestrator.config import KNOWN_TASKS
 
-    return shift if KNOWN_TASKS[task] else "train"
+    return shift if KNOWN_TASKS[task] is True else "train"
 
 
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,

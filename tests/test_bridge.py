@@ -186,3 +186,57 @@ def test_the_widowx_expert_records_a_noisy_demo_at_the_policys_size():
     assert demo is not None, "the expert failed the episode"
     assert demo["images"] == [60, 128, 128, 3] and demo["masks"] == [60, 2, 128, 128] and demo["actions"] == [60, 7]
     assert min(demo["mask_pixels"]) > 1000  # carrot and plate visible through the episode
+
+
+def test_bridge_shifts_go_with_bridge_tasks_only(tmp_path):
+    """A Bridge shift on a tabletop task, or a tabletop shift on a Bridge task, is refused before anything runs,
+    naming the tasks and the shifts."""
+    from orchestrator.config import ConfigError, load_config
+    from tests.conftest import CHECKPOINT
+
+    def config(task: str, shift: str):
+        path = tmp_path / "c.yaml"
+        path.write_text(f"name: c\nstore: {tmp_path}/s.sqlite\ntasks: [{task}]\npolicies: {{p: {CHECKPOINT}}}\n"
+                        f"grid: {{method: [base], shift: [train, {shift}]}}\nepisodes: 1\n")
+        return path
+
+    with pytest.raises(ConfigError, match=r"\['move_near'\] take the tabletop shifts only.*bridge_dim"):
+        load_config(config("move_near", "bridge_dim"))
+    with pytest.raises(ConfigError, match=r"\['bridge_carrot_plate'\] take SIMPLER's Bridge shifts only.*cue_broken"):
+        load_config(config("bridge_carrot_plate", "cue_broken"))
+
+
+SHIFT_CHECK = """
+import json
+from workers.runtime import ensure_render_env
+ensure_render_env()
+from workers.simulators.maniskill import ManiSkillSimulator
+out = {}
+for shift in ("train", "bridge_distractors", "bridge_other_photo", "bridge_off_grid", "bridge_dim"):
+    sim = ManiSkillSimulator("bridge_carrot_plate", shift=shift)
+    obs = sim.reset(seed=0)
+    env = sim.unwrapped
+    out[shift] = {"source": env.objs[env.obj_names[0]].pose.p[0].tolist(), "distractors": sorted(env.distractors),
+                  "photo": list(env.rgb_overlay_paths.values())[0], "mean": float(obs.images[sim.task.camera].mean()),
+                  "task_objects": sorted(obs.object_ids)}
+    sim.close()
+print(json.dumps(out))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_each_bridge_shift_changes_what_it_names():
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", SHIFT_CHECK], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    train = out["train"]
+    assert train["distractors"] == [] and train["photo"].endswith("bridge_real_eval_1.png")
+    assert len(out["bridge_distractors"]["distractors"]) == 2
+    assert out["bridge_distractors"]["task_objects"] == ["carrot", "plate"]  # distractors are never masked
+    assert out["bridge_other_photo"]["photo"].endswith("bridge_sink.png")
+    assert out["bridge_other_photo"]["mean"] != train["mean"]
+    assert out["bridge_off_grid"]["source"][:2] != train["source"][:2]
+    assert out["bridge_dim"]["mean"] < train["mean"]

@@ -49,9 +49,14 @@ class ManiSkillSimulator:
         if not self.task.native_camera:
             kwargs["sensor_configs"] = dict(width=image_size, height=image_size)
         self.stage = stage_of(self.task)  # Bridge: "scanned", or "substitute" where the flat box stands in
+        env_id = self.task.env_id
+        if self.task.shifts == "bridge":  # ManiSkill's Bridge env, subclassed to take a shift
+            from workers.simulators.bridge_scenes import ensure_registered
+
+            env_id = ensure_registered(env_id)
         with self._scene_loading():
             self.env = gym.make(
-                self.task.env_id, obs_mode="rgb+segmentation", render_mode="rgb_array",
+                env_id, obs_mode="rgb+segmentation", render_mode="rgb_array",
                 sim_backend="cpu", render_backend="cpu", control_mode=self.task.control_mode, num_envs=1,
                 max_episode_steps=self.task.max_steps, **kwargs,
             )

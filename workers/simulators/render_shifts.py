@@ -11,16 +11,22 @@ from workers.simulators.scenes import SHIFTS
 
 
 def render_shifts(task: str, out_dir: str | Path, seed: int = 0, size: int = 256) -> Path:
+    """Every shift the task takes (the tabletop ones, or SIMPLER's Bridge ones at their own 640x480 camera,
+    saved at ``size`` px wide)."""
+    from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
     from workers.simulators.maniskill import ManiSkillSimulator
+    from workers.simulators.tasks import load_tasks
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tiles = []
-    for shift in SHIFTS.names():
+    kind = load_tasks().get(task).shifts
+    for shift in BRIDGE_SHIFTS if kind == "bridge" else SHIFTS.names():
         sim = ManiSkillSimulator(task, shift=shift)
-        frame = sim.reset(seed).images["base_camera"]
+        frame = sim.reset(seed).images[sim.task.camera]
         sim.close()
-        big = cv2.resize(frame, (size, size), interpolation=cv2.INTER_NEAREST)[..., ::-1].copy()
+        height = round(size * frame.shape[0] / frame.shape[1])
+        big = cv2.resize(frame, (size, height), interpolation=cv2.INTER_AREA)[..., ::-1].copy()
         cv2.imwrite(str(out / f"{task}_{shift}.png"), big)
         cv2.putText(big, shift, (6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 2, cv2.LINE_AA)
         tiles.append(big)

@@ -24,7 +24,9 @@ class TaskInfo:
     expert: Callable  # expert(sim) -> callable(obs, t) -> action
     env_kwargs: dict = field(default_factory=dict)
     subtasks: tuple[tuple[str, ...], ...] = ()  # per stage, the nouns to mask (long-horizon tasks)
-    shifts: bool = False  # whether the task takes a scene shift (workers.simulators.scenes)
+    # which scene shifts the task takes: True the tabletop ones (workers.simulators.scenes), "bridge" SIMPLER's
+    # (workers.simulators.bridge_scenes), False none
+    shifts: bool | str = False
     camera: str = "base_camera"  # the policy's main view (and the one masks and recordings start from)
     extra_cameras: tuple[str, ...] = ()  # further views (e.g. the wrist's "hand_camera"), multi-view policies
     robot: str = "panda"
