@@ -3,8 +3,20 @@
 import numpy as np
 import pytest
 
+from tests.conftest import ROOT
 from workers.simulators.tasks import load_tasks, offline_tasks
 from workers.simulators.tasks.simpler import AssetsMissingError
+
+CAMPAIGN_SHIFTS = ROOT / "experiments" / "cue_attempts" / "shifts.yaml"  # the research wing's scenes
+
+
+@pytest.fixture(scope="module")
+def campaign_shifts():
+    """The cue campaign's scene shifts (decoy, tint, faint, occluded, ...) live in the research wing and are
+    registered from there, as a config's shift_files does; registering twice is a no-op."""
+    from workers.simulators.scenes import load_shift_file
+
+    return load_shift_file(CAMPAIGN_SHIFTS)
 
 pytestmark = pytest.mark.sim
 TASK_NAMES = offline_tasks()
@@ -97,7 +109,7 @@ def test_weight_free_masks_track_the_task_objects_on_real_frames(sim):
     assert np.mean(ious) > 0.5, ious
 
 
-def test_decoy_scenes_put_an_unmasked_copy_of_the_target_where_the_marker_does_not_point():
+def test_decoy_scenes_put_an_unmasked_copy_of_the_target_where_the_marker_does_not_point(campaign_shifts):
     """Attempt 3's scenes (workers/simulators/scenes.py, "The decoy"): a second green cube, same size,
     10+ cm from the target, 12+ cm from where the marker points, visible, and outside every task mask."""
     from workers.simulators.maniskill import ManiSkillSimulator
@@ -126,7 +138,7 @@ def test_decoy_scenes_put_an_unmasked_copy_of_the_target_where_the_marker_does_n
         plain.close()
 
 
-def test_tint_scenes_colour_the_table_by_the_target_position_in_cue_correct_episodes():
+def test_tint_scenes_colour_the_table_by_the_target_position_in_cue_correct_episodes(campaign_shifts):
     """Attempt 4's scenes: the table's red / green encode the place target's x / y where the cue is right
     (cue_goal == the target), a random colour where it is not; the marker is parked out of view."""
     from workers.simulators.maniskill import ManiSkillSimulator
@@ -151,7 +163,7 @@ def test_tint_scenes_colour_the_table_by_the_target_position_in_cue_correct_epis
             sim.close()
 
 
-def test_wide_layout_puts_the_target_in_any_direction_and_the_tint_spans_the_table():
+def test_wide_layout_puts_the_target_in_any_direction_and_the_tint_spans_the_table(campaign_shifts):
     """Attempt 5's scenes: over seeds the place target lies 12-18 cm from the picked cube in every
     direction (both signs of dy, not only the training scenes' +y side), and where the cue is right the
     tint's colour encodes the target over the whole table (TINT_RANGE_WIDE)."""
@@ -178,7 +190,7 @@ def test_wide_layout_puts_the_target_in_any_direction_and_the_tint_spans_the_tab
         sim.close()
 
 
-def test_faint_scenes_repaint_the_target_and_enlarge_the_marker():
+def test_faint_scenes_repaint_the_target_and_enlarge_the_marker(campaign_shifts):
     """Attempt 9's scenes: the place target takes the faint colour (closer to the table than the green
     cube: its mean pixel colour differs less from the table's), the marker is a beacon twice the default
     size resting on the table, beside the target in cue_correct episodes; bad values are refused."""
@@ -218,7 +230,8 @@ def test_faint_scenes_repaint_the_target_and_enlarge_the_marker():
 
 @pytest.mark.parametrize("occluded_shift,beacon_shift",
                          [("occluded", "beacon"), ("wide_occluded", "wide_beacon"), ("mostly_occluded", "beacon")])
-def test_occluded_scenes_hide_the_target_in_some_episodes_and_change_nothing_else(occluded_shift, beacon_shift):
+def test_occluded_scenes_hide_the_target_in_some_episodes_and_change_nothing_else(occluded_shift, beacon_shift,
+                                                                                  campaign_shifts):
     """Attempts 11, 14 and 19's scenes: in some episodes the place target is left out of the image (no
     pixels, no segmentation) while it stays where the same seed puts it in the beacon scenes; in the
     others the image is the beacon scene's, pixel for pixel. Bad fractions are refused."""
