@@ -130,9 +130,12 @@ def sweep_command(tmp_path):
 def wait_for_first_result(store, timeout=300):
     deadline = time.time() + timeout
     while time.time() < deadline:
-        if store.exists() and sqlite3.connect(store).execute(
-                "SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0] >= 1:
-            return
+        try:
+            if store.exists() and sqlite3.connect(store).execute(
+                    "SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0] >= 1:
+                return
+        except sqlite3.OperationalError:  # the driver has created the file but not yet its tables
+            pass
         time.sleep(0.2)
     raise AssertionError("no trial finished before the fault point")
 
