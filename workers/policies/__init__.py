@@ -95,7 +95,7 @@ def check_checkpoint(checkpoint: str) -> str:
     from safetensors import SafetensorError, safe_open
 
     try:
-        with safe_open(str(weights), "pt"):  # reads the header; checks it covers the file
+        with safe_open(str(weights), "np"):  # the header (it must cover the file); "np" keeps torch out of the driver
             pass
     except (SafetensorError, OSError) as err:
         raise CheckpointError(f"checkpoint {checkpoint}: {WEIGHTS_FILE} is damaged ({err})") from err
