@@ -265,6 +265,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="pcd", description="Evaluate robot policies with Policy Contrastive Decoding.")
     sub = p.add_subparsers(dest="command", required=True)
 
+    _add_runs(sub)
+    _add_reliance(sub)
+    _add_record(sub)
+    _add_train(sub)
+    _add_serving(sub)
+    return p
+
+
+def _add_runs(sub) -> None:
+    """Sweeps and what reads their stores."""
     s = sub.add_parser("sweep", help="run (or resume) sweep configs")
     s.add_argument("config", nargs="+", help="one or more sweep configs, run in order in one Ray session")
     s.add_argument("--dry-run", action="store_true", help="print the grid and a sample of trials; run nothing")
@@ -292,14 +302,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--threads", type=positive_int, default=2)
     s.set_defaults(func=_cmd_saliency)
 
-    _add_reliance(sub)
-
     s = sub.add_parser("dashboard", help="review a store in the browser (local web app, read-only)")
     s.add_argument("store")
     s.add_argument("--host", default="127.0.0.1", help="default: loopback only")
     s.add_argument("--port", type=port, default=8265 + 100)
     s.set_defaults(func=_cmd_dashboard)
 
+
+def _add_record(sub) -> None:
     s = sub.add_parser("record", help="record scripted-expert demonstrations (resumable)")
     s.add_argument("--task", default="pick_cube")
     s.add_argument("--episodes", type=positive_int, default=400)
@@ -309,7 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--noise", type=float, default=0.1)
     s.set_defaults(func=_cmd_record)
 
-    _add_train(sub)
+
+def _add_serving(sub) -> None:
+    """A policy server, the simulator's assets and its scene pictures."""
     s = sub.add_parser("serve", help="serve a policy checkpoint with openpi's websocket protocol")
     s.add_argument("checkpoint")
     s.add_argument("--host", default="127.0.0.1", help="default: loopback only")
@@ -328,7 +340,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="docs/shifts")
     s.add_argument("--seed", type=int, default=0)
     s.set_defaults(func=_cmd_render_shifts)
-    return p
 
 
 def main(argv: list[str] | None = None) -> int:

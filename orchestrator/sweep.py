@@ -257,17 +257,23 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
                 session.close()
         print(f"ran {len(todo)} trials in {time.time() - started:.0f}s", file=out)
     status = exit_status(store, list(specs), interrupted=status == 130)
-    results = [(s, r) for s, r in store.results() if s.trial_id in specs]
-    cells = summarise(results)
+    cells = _print_outcome(store, cfg.name, specs, out)
     if todo:
         tracker.finish(cells)
-    print(format_table(cells), file=out)
-    print(reading(results), file=out)
-    for trial_id, attempts, error in store.failures(cfg.name):
-        if trial_id in specs:
-            print(f"  trial {trial_id} (attempts {attempts}): {error.splitlines()[-1] if error else ''}", file=out)
     store.close()
     return status
+
+
+def _print_outcome(store: ResultStore, name: str, specs: dict[str, TrialSpec], out) -> list[dict]:
+    """The sweep's table, its reading against the base and its failed trials; returns the table's cells."""
+    results = [(s, r) for s, r in store.results() if s.trial_id in specs]
+    cells = summarise(results)
+    print(format_table(cells), file=out)
+    print(reading(results), file=out)
+    for trial_id, attempts, error in store.failures(name):
+        if trial_id in specs:
+            print(f"  trial {trial_id} (attempts {attempts}): {error.splitlines()[-1] if error else ''}", file=out)
+    return cells
 
 
 def exit_status(store: ResultStore, trial_ids: list[str], interrupted: bool) -> int:

@@ -81,24 +81,11 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     for t in range(sim.max_steps):
         if heartbeat is not None:
             heartbeat()
-        masked, res = None, None
-        if use_masker:
-            t1 = time.perf_counter()
-            res = masker.mask(obs)
-            timer.add("mask_ms", 1e3 * (time.perf_counter() - t1))
-            if "transport_ms" in res.timings:  # a masker in another process
-                timer.add("mask_transport_ms", res.timings["transport_ms"])
-            failures += not res.ok
-            masked = res.masked if res.ok and _pcd_acts(spec.window, obs) else None
+        res, masked = _mask(masker, obs, spec.window, timer) if use_masker else (None, None)
+        failures += res is not None and not res.ok
         if frames is not None:
             frames.add(obs, res)
-        size = getattr(sim, "policy_size", None)  # frames rendered larger than the policy's input (SIMPLER)
-        if size is not None:
-            t2 = time.perf_counter()
-            obs_in, masked = policy_view(obs, size), None if masked is None else policy_view(masked, size)
-            timer.add("resize_ms", 1e3 * (time.perf_counter() - t2))
-        else:
-            obs_in = obs
+        obs_in, masked = _policy_inputs(sim, obs, masked, timer)
         action, info = agent.act(obs_in, masked, sim.instruction, spec.decoder)
         if frames is not None:
             frames.actions.append(np.asarray(action, dtype=np.float32))
@@ -117,11 +104,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         if "transport_ms" in info:  # behind a policy replica: the round trip less the replica's own time
             timer.add("transport_ms", info["transport_ms"])
         if trace is not None:
-            trace.append({"step": t, "action": np.asarray(action, dtype=np.float32).tolist(), "success": bool(success),
-                          "mask_ok": None if res is None else bool(res.ok), "policy_ms": info.get("policy_ms", 0.0),
-                          "env_ms": env_ms, "changed_dims": info.get("changed_dims", 0),
-                          "batch_size": info.get("batch_size", 1), "pcd_fallback": int(info.get("pcd_fallback", 0)),
-                          "pcd_acts": masked is not None})
+            trace.append(_trace_row(t, action, success, res, info, env_ms, masked is not None))
         steps = t + 1
         if success and not success_any:
             success_any, first = True, t
@@ -132,6 +115,35 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
                          changed_dims=changed, policy_rss_mb=rss, trace=trace,
                          pcd_fallback=fallbacks / max(steps, 1) if use_masker else None,
                          frames=frames.arrays() if frames is not None else None)
+
+
+def _mask(masker, obs, window: PCDWindow | None, timer: _Timer):
+    """The masker's result on this frame, and the masked frame PCD contrasts (None where it sits out)."""
+    t1 = time.perf_counter()
+    res = masker.mask(obs)
+    timer.add("mask_ms", 1e3 * (time.perf_counter() - t1))
+    if "transport_ms" in res.timings:  # a masker in another process
+        timer.add("mask_transport_ms", res.timings["transport_ms"])
+    return res, (res.masked if res.ok and _pcd_acts(window, obs) else None)
+
+
+def _policy_inputs(sim, obs, masked, timer: _Timer):
+    """The frames at the policy's input size, where the simulator renders them larger (SIMPLER)."""
+    size = getattr(sim, "policy_size", None)
+    if size is None:
+        return obs, masked
+    t2 = time.perf_counter()
+    view = policy_view(obs, size), None if masked is None else policy_view(masked, size)
+    timer.add("resize_ms", 1e3 * (time.perf_counter() - t2))
+    return view
+
+
+def _trace_row(t: int, action, success, res, info: dict, env_ms: float, pcd_acts: bool) -> dict:
+    return {"step": t, "action": np.asarray(action, dtype=np.float32).tolist(), "success": bool(success),
+            "mask_ok": None if res is None else bool(res.ok), "policy_ms": info.get("policy_ms", 0.0),
+            "env_ms": env_ms, "changed_dims": info.get("changed_dims", 0),
+            "batch_size": info.get("batch_size", 1), "pcd_fallback": int(info.get("pcd_fallback", 0)),
+            "pcd_acts": pcd_acts}
 
 
 def _pcd_acts(window: PCDWindow | None, obs) -> bool:

@@ -64,7 +64,6 @@ def summarise(results, study: Study | None = None, saliency: dict[str, float] | 
     of saliency inside the task objects (original frames), and where the study has one, the committed
     prediction (``config``: the sweep's, to find checkpoints)."""
     study = study or study_kind(None)
-    saliency = saliency or {}
     cells: dict[tuple, list] = defaultdict(list)
     for spec, res in results:
         cells[spec.cell].append((spec, res))
@@ -75,57 +74,78 @@ def summarise(results, study: Study | None = None, saliency: dict[str, float] | 
     rows = []
     for _, members in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
         spec = members[0][0]
-        res = [r for _, r in members]
-        n, steps = len(res), sum(r["steps"] for r in res)
-        row = {f: getattr(spec, f) for f in CELL_FIELDS}
-        row["policy_label"] = spec.policy_label
-        keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
-        row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
-        row["setting"] = setting(spec)
-        row["decoder"] = decoder_knobs(spec)
-        row["series"] = " / ".join(label(getattr(spec, f)) for f in study.series)
-        row["any_step"] = _rate(sum(r["success_any"] for r in res), n)
-        row["final_step"] = _rate(sum(r["success_final"] for r in res), n)
-        row["mask_failure_rate"] = sum(r["mask_failures"] for r in res) / max(steps, 1)
-        row["pcd_fallback"] = fallback_rate(res)
-        row["policy_ms"] = _per_step_mean(res, "policy_ms")
-        row["step_ms"] = sum(_per_step_mean(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
-        row["budget_ms"] = step_budget(res)
-        # what stood in for missing simulator assets (SIMPLER's stage, the gripper's SRDF), None where nothing did
-        stand_ins = sorted({f"{k}: {r[k]}" for r in res for k in ("stage", "gripper")
-                            if r.get(k) in ("substitute", "exclusions")})
-        row["stand_ins"] = ", ".join(stand_ins) or None
-        row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
-        sal = [saliency[s.trial_id] for s, _ in members if s.trial_id in saliency]
-        row["saliency_in_objects"] = float(sum(sal) / len(sal)) if sal else None
-        row["saliency_episodes"] = len(sal)
-        base = base_by_seed.get((spec.task, spec.shift, spec.policy), {})
-        pairs = [(base[s.seed], r) for s, r in members if s.seed in base]
+        row = _cell_row(study, members, saliency or {})
         row["predicted"] = study.predict(spec, config or {}) if study.predict else None
-        for key, metric in (("any", "success_any"), ("final", "success_final")):
-            if spec.method == "base" or not base:
-                row[f"gain_{key}"], row[f"p_{key}"], row[f"diff_{key}"] = None, None, None
-                continue
-            b_rate = sum(r[metric] for r in base.values()) / len(base)
-            rate = row["any_step" if key == "any" else "final_step"]["rate"]
-            row[f"gain_{key}"] = (rate - b_rate) / b_rate if b_rate > 0 else None
-            outcomes = [(bool(b[metric]), bool(r[metric])) for b, r in pairs]
-            row[f"p_{key}"] = mcnemar_p(outcomes)
-            diff = paired_difference(outcomes)
-            row[f"diff_{key}"] = None if diff is None else {"diff": diff.diff, "low": diff.low, "high": diff.high,
-                                                            "b": diff.b, "c": diff.c}
-        row["pairs"] = len(pairs)
+        row.update(_against_base(row, members, base_by_seed.get((spec.task, spec.shift, spec.policy), {})))
         rows.append(row)
-    for key in ("any", "final"):  # the study's cells are one family of tests
+    _adjust(rows)
+    return rows
+
+
+def _cell_row(study: Study, members: list, saliency: dict[str, float]) -> dict:
+    """A cell's fields, its place in the study, its rates and its costs."""
+    spec = members[0][0]
+    res = [r for _, r in members]
+    n, steps = len(res), sum(r["steps"] for r in res)
+    row = {f: getattr(spec, f) for f in CELL_FIELDS}
+    row["policy_label"] = spec.policy_label
+    keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
+    row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
+    row["setting"] = setting(spec)
+    row["decoder"] = decoder_knobs(spec)
+    row["series"] = " / ".join(label(getattr(spec, f)) for f in study.series)
+    row["any_step"] = _rate(sum(r["success_any"] for r in res), n)
+    row["final_step"] = _rate(sum(r["success_final"] for r in res), n)
+    row["mask_failure_rate"] = sum(r["mask_failures"] for r in res) / max(steps, 1)
+    row["pcd_fallback"] = fallback_rate(res)
+    row["policy_ms"] = _per_step_mean(res, "policy_ms")
+    row["step_ms"] = sum(_per_step_mean(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
+    row["budget_ms"] = step_budget(res)
+    # what stood in for missing simulator assets (SIMPLER's stage, the gripper's SRDF), None where nothing did
+    stand_ins = sorted({f"{k}: {r[k]}" for r in res for k in ("stage", "gripper")
+                        if r.get(k) in ("substitute", "exclusions")})
+    row["stand_ins"] = ", ".join(stand_ins) or None
+    row["policy_rss_mb"] = max((r.get("policy_rss_mb", 0.0) for r in res), default=0.0)
+    sal = [saliency[s.trial_id] for s, _ in members if s.trial_id in saliency]
+    row["saliency_in_objects"] = float(sum(sal) / len(sal)) if sal else None
+    row["saliency_episodes"] = len(sal)
+    return row
+
+
+def _against_base(row: dict, members: list, base: dict[int, dict]) -> dict:
+    """The cell against the base on the same task, scene, policy and seeds: relative gain, exact McNemar p
+    and the paired difference with its interval, at any step and at the final step."""
+    spec = members[0][0]
+    pairs = [(base[s.seed], r) for s, r in members if s.seed in base]
+    out: dict = {}
+    for key, metric in (("any", "success_any"), ("final", "success_final")):
+        if spec.method == "base" or not base:
+            out[f"gain_{key}"], out[f"p_{key}"], out[f"diff_{key}"] = None, None, None
+            continue
+        b_rate = sum(r[metric] for r in base.values()) / len(base)
+        rate = row["any_step" if key == "any" else "final_step"]["rate"]
+        out[f"gain_{key}"] = (rate - b_rate) / b_rate if b_rate > 0 else None
+        outcomes = [(bool(b[metric]), bool(r[metric])) for b, r in pairs]
+        out[f"p_{key}"] = mcnemar_p(outcomes)
+        diff = paired_difference(outcomes)
+        out[f"diff_{key}"] = None if diff is None else {"diff": diff.diff, "low": diff.low, "high": diff.high,
+                                                        "b": diff.b, "c": diff.c}
+    out["pairs"] = len(pairs)
+    return out
+
+
+def _adjust(rows: list[dict]) -> None:
+    """Holm over the study's cells (one family of tests), and x labels that tell apart two cells at one x of
+    one series (a knob the study does not vary)."""
+    for key in ("any", "final"):
         for row, adjusted in zip(rows, holm([r[f"p_{key}"] for r in rows]), strict=True):
             row[f"p_holm_{key}"] = adjusted
     seen: dict[tuple, int] = defaultdict(int)
     for row in rows:
         seen[row["series"], str(row["x"])] += 1
-    for row in rows:  # two cells at one x of one series (a knob the study does not vary): tell them apart
+    for row in rows:
         if seen[row["series"], str(row["x"])] > 1:
             row["x"] = f"{row['x']} ({row['setting']})"
-    return rows
 
 
 def pooled_by_alpha(results) -> list[dict]:

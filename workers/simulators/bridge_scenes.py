@@ -74,66 +74,71 @@ def ensure_registered(env_id: str) -> str:
 
 
 def _shifted(base: type) -> type:
-    import sapien
-    import torch
+    return type(f"Shifted{base.__name__}", (ShiftMixin, base), {})
 
-    class Shifted(base):
-        def __init__(self, *args, shift: str = "train", **kwargs):
-            self.pcd_shift = factors(shift)
-            self._photo = None
-            self.distractors: dict[str, object] = {}
-            super().__init__(*args, **kwargs)
-            spread = self.pcd_shift.get("spread")
-            if spread:  # every later reset draws from the spread grid
-                xy = self.xyz_configs[..., :2]
-                centre = xy.reshape(-1, 2).mean(0)
-                self.xyz_configs[..., :2] = centre + spread * (xy - centre)
 
-        # the photo behind the table: the base class sets it in its constructor; the shift's wins
-        @property
-        def rgb_overlay_paths(self):
-            overlay = getattr(self, "pcd_shift", {}).get("overlay")
-            if overlay is None or self._photo is None:
-                return self._photo
-            from workers.simulators.bridge_assets import DATASET, OVERLAYS, asset_root
+class ShiftMixin:
+    """Goes before a ManiSkill Bridge env class in a subclass's bases: takes ``shift=<name>`` and applies its
+    factors (module docstring)."""
 
-            return {camera: str(asset_root() / DATASET / OVERLAYS[overlay]) for camera in self._photo}
+    def __init__(self, *args, shift: str = "train", **kwargs):
+        self.pcd_shift = factors(shift)
+        self._photo = None
+        self.distractors: dict[str, object] = {}
+        super().__init__(*args, **kwargs)
+        spread = self.pcd_shift.get("spread")
+        if spread:  # every later reset draws from the spread grid
+            xy = self.xyz_configs[..., :2]
+            centre = xy.reshape(-1, 2).mean(0)
+            self.xyz_configs[..., :2] = centre + spread * (xy - centre)
 
-        @rgb_overlay_paths.setter
-        def rgb_overlay_paths(self, value):
-            self._photo = value
+    # the photo behind the table: the base class sets it in its constructor; the shift's wins
+    @property
+    def rgb_overlay_paths(self):
+        overlay = getattr(self, "pcd_shift", {}).get("overlay")
+        if overlay is None or self._photo is None:
+            return self._photo
+        from workers.simulators.bridge_assets import DATASET, OVERLAYS, asset_root
 
-        def _load_lighting(self, options: dict):
-            factor = self.pcd_shift.get("light", 1.0)
-            if factor == 1.0:
-                return super()._load_lighting(options)
-            scene = self.scene
-            ambient, directional = scene.set_ambient_light, scene.add_directional_light
-            scene.set_ambient_light = lambda color, *a, **k: ambient([factor * c for c in color], *a, **k)
-            scene.add_directional_light = lambda direction, color, *a, **k: directional(
-                direction, [factor * c for c in color], *a, **k)
-            try:
-                return super()._load_lighting(options)
-            finally:
-                del scene.set_ambient_light, scene.add_directional_light
+        return {camera: str(asset_root() / DATASET / OVERLAYS[overlay]) for camera in self._photo}
 
-        def _load_scene(self, options: dict):
-            super()._load_scene(options)
-            for model in distractors_for(list(self.obj_names), self.pcd_shift.get("distractors", 0), self.model_db):
-                actor = self._build_actor_helper(model, initial_pose=sapien.Pose([0, 0, 2]))
-                self.remove_object_from_greenscreen(actor)  # drawn over the photo, like the task's objects
-                self.distractors[model] = actor
+    @rgb_overlay_paths.setter
+    def rgb_overlay_paths(self, value):
+        self._photo = value
 
-        def _initialize_episode(self, env_idx, options: dict):
-            """Distractors first, at their spots just above the table; the base class then places the task's
-            objects and lets everything settle together."""
-            centre = self.xyz_configs[..., :2].reshape(-1, 2).mean(0).cpu().numpy()
-            z = float(self.xyz_configs[..., 2].max()) + 0.01
-            for (dx, dy), actor in zip(DISTRACTOR_SPOTS, self.distractors.values(), strict=False):
-                actor.set_pose(sapien.Pose([float(centre[0] + dx), float(centre[1] + dy), z]))
-                actor.set_linear_velocity(torch.zeros(3))
-                actor.set_angular_velocity(torch.zeros(3))
-            super()._initialize_episode(env_idx, options)
+    def _load_lighting(self, options: dict):
+        factor = self.pcd_shift.get("light", 1.0)
+        if factor == 1.0:
+            return super()._load_lighting(options)
+        scene = self.scene
+        ambient, directional = scene.set_ambient_light, scene.add_directional_light
+        scene.set_ambient_light = lambda color, *a, **k: ambient([factor * c for c in color], *a, **k)
+        scene.add_directional_light = lambda direction, color, *a, **k: directional(
+            direction, [factor * c for c in color], *a, **k)
+        try:
+            return super()._load_lighting(options)
+        finally:
+            del scene.set_ambient_light, scene.add_directional_light
 
-    Shifted.__name__ = Shifted.__qualname__ = f"Shifted{base.__name__}"
-    return Shifted
+    def _load_scene(self, options: dict):
+        import sapien
+
+        super()._load_scene(options)
+        for model in distractors_for(list(self.obj_names), self.pcd_shift.get("distractors", 0), self.model_db):
+            actor = self._build_actor_helper(model, initial_pose=sapien.Pose([0, 0, 2]))
+            self.remove_object_from_greenscreen(actor)  # drawn over the photo, like the task's objects
+            self.distractors[model] = actor
+
+    def _initialize_episode(self, env_idx, options: dict):
+        """Distractors first, at their spots just above the table; the base class then places the task's
+        objects and lets everything settle together."""
+        import sapien
+        import torch
+
+        centre = self.xyz_configs[..., :2].reshape(-1, 2).mean(0).cpu().numpy()
+        z = float(self.xyz_configs[..., 2].max()) + 0.01
+        for (dx, dy), actor in zip(DISTRACTOR_SPOTS, self.distractors.values(), strict=False):
+            actor.set_pose(sapien.Pose([float(centre[0] + dx), float(centre[1] + dy), z]))
+            actor.set_linear_velocity(torch.zeros(3))
+            actor.set_angular_velocity(torch.zeros(3))
+        super()._initialize_episode(env_idx, options)
