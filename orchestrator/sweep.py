@@ -78,7 +78,7 @@ def init_ray(*cfgs: SweepConfig) -> None:
     # the policy slots add up over the sweeps.
     num_cpus = max(os.cpu_count() or 2, math.ceil(needed))
     dashboard = any(c.resources.ray_dashboard for c in cfgs)
-    _api_server(start=dashboard)
+    _head_processes(dashboard)
     ray.init(address="local", num_cpus=num_cpus, include_dashboard=dashboard, log_to_driver=False,
              resources={"simulator": max(c.resources.simulators for c in cfgs),
                         "policy": sum(len(c.policies) for c in cfgs), "masker": len(cfgs)},
@@ -108,25 +108,30 @@ class RaySession:
             self.started = False
 
 
-def _api_server(start: bool) -> None:
-    """Ray (2.x) starts its dashboard's API-server process even with ``include_dashboard=False``, and
-    ``ray.init`` waits for it (1-1.8 s measured here). A local sweep never talks to it, so unless
-    ``resources.ray_dashboard`` asks for Ray's dashboard this driver's ``ray.init`` leaves it out. Ray's
-    internals are not an API: where they differ, nothing is changed."""
+def _head_processes(dashboard: bool) -> None:
+    """Two of the processes Ray (2.x) starts on a local head are of no use to a local sweep unless
+    ``resources.ray_dashboard`` asks for Ray's dashboard, so this driver's ``ray.init`` leaves them out:
+    - the dashboard's API server, started even with ``include_dashboard=False``, which ``ray.init`` waits for
+      (1-1.8 s measured here);
+    - the autoscaler's monitor (there is no autoscaler on one machine): its start-up is a Python process
+      importing Ray beside the simulator workers', and ``ray.shutdown`` waits 1.0 s for it to exit (shutdown
+      1.1-1.4 s -> 0.15-0.35 s, three runs each way). A cluster's head (`ray start`) keeps its own.
+    Ray's internals are not an API: where they differ, nothing is changed."""
     from ray._private import node
 
-    current = getattr(node.Node, "start_api_server", None)
-    if current is None:
-        return
-    original = getattr(current, "_pcd_original", current)
-    if start:
-        node.Node.start_api_server = original
-    elif current is original:
-        def skipped(self, **kwargs) -> None:
-            return None
+    for method in ("start_api_server", "start_monitor"):
+        current = getattr(node.Node, method, None)
+        if current is None:
+            continue
+        original = getattr(current, "_pcd_original", current)
+        if dashboard:
+            setattr(node.Node, method, original)
+        elif current is original:
+            def skipped(self, **kwargs) -> None:
+                return None
 
-        skipped._pcd_original = original
-        node.Node.start_api_server = skipped
+            skipped._pcd_original = original
+            setattr(node.Node, method, skipped)
 
 
 def start_services(cfg: SweepConfig):

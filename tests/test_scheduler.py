@@ -102,3 +102,39 @@ def test_step_watchdog_fires_only_when_the_beat_stops():
     dog.disarm()
     time.sleep(0.6)
     assert len(fired) == 1
+
+
+LOCAL_HEAD = """
+import ray
+from orchestrator.config import load_config
+from orchestrator.sweep import init_ray
+init_ray(load_config("configs/quickstart.yaml"))
+print(sorted(ray._private.worker._global_node.all_processes))
+ray.shutdown()
+"""
+
+
+def test_a_local_session_starts_neither_the_autoscaler_monitor_nor_the_api_server():
+    """No autoscaler on one machine, no dashboard unless asked: ray.init leaves both processes out (the
+    monitor alone held ray.shutdown 1.0 s), and asking for Ray's dashboard puts Ray's own methods back."""
+    import subprocess
+    import sys
+
+    from ray._private import node
+
+    from orchestrator.sweep import _head_processes
+    from tests.conftest import ROOT
+
+    run = subprocess.run([sys.executable, "-c", LOCAL_HEAD], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    started = run.stdout.strip().splitlines()[-1]
+    assert "'gcs_server'" in started and "'raylet'" in started
+    assert "'monitor'" not in started and "api_server" not in started and "'dashboard'" not in started
+    originals = node.Node.start_monitor, node.Node.start_api_server
+    try:
+        _head_processes(dashboard=False)
+        assert node.Node.start_monitor._pcd_original is originals[0]
+        _head_processes(dashboard=True)
+        assert (node.Node.start_monitor, node.Node.start_api_server) == originals
+    finally:
+        node.Node.start_monitor, node.Node.start_api_server = originals
