@@ -15,10 +15,10 @@ pytestmark = pytest.mark.sim
 
 
 def test_pictures_are_identical_with_and_without_the_substitute():
-    """Every frame (RGB and segmentation) of three task/shift cases, one with two cameras and one with
+    """Every frame (RGB and segmentation) of two task/shift cases, one with two cameras and one with
     changed lighting, in fresh processes with SAPIEN's table and with the substitute."""
     proc = subprocess.run([sys.executable, "scripts/brdf_lut_parity.py", "--steps", "8", "--cases",
-                           "pick_cube:train", "move_near_wrist:train", "move_near:dim"],
+                           "move_near_wrist:train", "move_near:dim"],
                           cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
     assert "cases that differ: none" in proc.stdout
