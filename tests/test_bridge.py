@@ -219,6 +219,8 @@ for shift in ("train", "bridge_distractors", "bridge_other_photo", "bridge_off_g
     out[shift] = {"source": env.objs[env.obj_names[0]].pose.p[0].tolist(), "distractors": sorted(env.distractors),
                   "photo": list(env.rgb_overlay_paths.values())[0], "mean": float(obs.images[sim.task.camera].mean()),
                   "task_objects": sorted(obs.object_ids)}
+    if shift == "train":  # seed k is SIMPLER's episode k mod 24
+        out["seeds"] = {k: (sim.reset(seed=k), env.objs[env.obj_names[0]].pose.p[0].tolist())[1] for k in (1, 24, 25)}
     sim.close()
 print(json.dumps(out))
 """
@@ -240,3 +242,56 @@ def test_each_bridge_shift_changes_what_it_names():
     assert out["bridge_other_photo"]["mean"] != train["mean"]
     assert out["bridge_off_grid"]["source"][:2] != train["source"][:2]
     assert out["bridge_dim"]["mean"] < train["mean"]
+    seeds = out["seeds"]
+    assert seeds["24"] == train["source"] and seeds["25"] == seeds["1"] != train["source"]
+
+
+BRIDGE_STUDY = ROOT / "configs" / "studies" / "bridge.yaml"
+
+
+@needs_assets
+def test_the_bridge_study_validates_at_both_scales_with_every_arm(monkeypatch):
+    """The study (configs/studies/bridge.yaml): every task and family on the same seeds, the base on the training
+    scenes and each Bridge shift, PCD with GT masks at alpha 0.2 and 1 and the placebo; the smoke scale keeps
+    every PCD arm and one shift."""
+    from orchestrator.config import load_config
+    from orchestrator.grid import expand
+    from orchestrator.studies import STUDIES
+
+    monkeypatch.setenv("MS_ASSET_DIR", str(SHARED))
+    full, smoke = load_config(BRIDGE_STUDY), load_config(BRIDGE_STUDY, scale="smoke")
+    arm = STUDIES.get("bridge").x_of
+    arms = {arm(s) for s in expand(full)}
+    assert full.study == smoke.study == "bridge" and full.episodes >= 100 and smoke.episodes == 1
+    assert arms == {"base", *(f"base {s}" for s in ("bridge_dim", "bridge_bright", "bridge_distractors",
+                                                    "bridge_other_photo", "bridge_off_grid")),
+                    "PCD α=0.2", "PCD α=1", "PCD α=1 placebo"}, arms
+    assert len(expand(full)) == len(arms) * 3 * 3 * full.episodes  # 3 tasks x 3 families, paired seeds
+    assert {arm(s) for s in expand(smoke)} == arms - {f"base {s}" for s in ("bridge_bright", "bridge_distractors",
+                                                                             "bridge_other_photo", "bridge_off_grid")}
+
+
+@needs_assets
+@pytest.mark.sim
+@pytest.mark.ray
+@pytest.mark.e2e
+def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
+    """`pcd sweep configs/studies/bridge.yaml --scale smoke` with the shipped diffusion Bridge policy, then `pcd
+    report`: every arm lands once, on the stand-in stage, and the study's table names the arms."""
+    import sqlite3
+
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    store = tmp_path / "bridge.sqlite"
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(BRIDGE_STUDY), "--scale", "smoke",
+                          "--store", str(store), "--no-wandb"], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
+    rows = sqlite3.connect(store).execute("SELECT status, result FROM trials").fetchall()
+    assert len(rows) == 5 and {s for s, _ in rows} == {"ok"}
+    assert all(json.loads(r)["stage"] == "substitute" for _, r in rows)
+    out = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(store), "--out", str(tmp_path / "r")],
+                         cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    md = (tmp_path / "r" / "study_bridge.md").read_text()
+    for arm in ("base bridge_dim", "PCD α=0.2", "PCD α=1 placebo"):
+        assert arm in md, md

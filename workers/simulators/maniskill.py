@@ -130,7 +130,8 @@ class ManiSkillSimulator:
     def reset(self, seed: int) -> Observation:
         self._t = 0
         with self._scene_loading():  # a reset may reload the scene (ManiSkill's reconfigure)
-            raw, _ = self.env.reset(seed=int(seed))
+            options = self.task.reset_options(self.unwrapped, int(seed)) if self.task.reset_options else None
+            raw, _ = self.env.reset(seed=int(seed), options=options)
         return self._observation(raw)
 
     def step(self, action: np.ndarray) -> tuple[Observation, bool, bool]:

@@ -34,6 +34,7 @@ class TaskInfo:
     needs_assets: bool = False  # downloaded ManiSkill assets (user-supplied, see tasks/simpler.py)
     native_camera: bool = False  # render at the camera's own size (SIMPLER's 640x480); policies get it resized
     action_scale: float = 1.0  # the largest per-step translation an action takes (SIMPLER's are metres)
+    reset_options: Callable | None = None  # (env, seed) -> the env's reset options (SIMPLER: its episode id)
 
     @property
     def task_objects(self) -> tuple[str, ...]:

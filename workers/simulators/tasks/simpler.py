@@ -171,8 +171,15 @@ def bridge_expert(sim):
     return act
 
 
+def simpler_episode(env, seed: int) -> dict:
+    """Seed k is SIMPLER's episode k mod the grid's size (24 placements per task: seeds 0-23 are SIMPLER's own
+    evaluation set, and 100 seeds visit every placement 4 or 5 times, not at random)."""
+    return {"episode_id": int(seed) % (len(env.xyz_configs) * len(env.quat_configs))}
+
+
 for _name, (_env, _instr, _objects, _steps, _scene) in BRIDGE.items():
     TASKS.register(_name)(TaskInfo(name=_name, env_id=_env, instruction=_instr, objects=_objects, max_steps=_steps,
                                    expert=bridge_expert, camera="3rd_view_camera", robot="widowx",
                                    control_mode="arm_pd_ee_target_delta_pose_align2_gripper_pd_joint_pos",
-                                   needs_assets=True, native_camera=True, action_scale=STEP_M, shifts="bridge"))
+                                   needs_assets=True, native_camera=True, action_scale=STEP_M, shifts="bridge",
+                                   reset_options=simpler_episode))
