@@ -143,6 +143,18 @@ def _preregistered_arm(spec) -> str:
     return _pcd_arm(spec)
 
 
+def _bridge_arm(spec) -> str:
+    """The Bridge study's arms (#29): the base on each scene (training or a Bridge shift), PCD's alpha, the
+    placebo."""
+    if spec.method == "base":
+        return "base" if spec.shift == "train" else f"base {spec.shift}"
+    return _pcd_arm(spec)
+
+
+_register("bridge", Study("SIMPLER Bridge (WidowX, real photo): base on the training and shifted scenes, PCD with GT "
+                          "masks and the placebo", _bridge_arm, "arm", series=("task", "policy")))
+
+
 _register("preregistered", Study("The pre-registered test (configs/preregistered/README.md): base vs PCD on "
                                  "cue-broken scenes, paired, Holm over the arms", _preregistered_arm, "arm",
                                  series=("task", "policy")))

@@ -14,7 +14,8 @@ from orchestrator.config import load_config
 from orchestrator.studies import STUDIES
 from tests.conftest import ROOT
 
-CONFIGS = [*sorted((ROOT / "configs" / "studies").glob("*.yaml")),
+BRIDGE = ROOT / "configs" / "studies" / "bridge.yaml"  # needs the Bridge assets: tests/test_bridge.py runs it
+CONFIGS = [*sorted(p for p in (ROOT / "configs" / "studies").glob("*.yaml") if p != BRIDGE),
            ROOT / "configs" / "preregistered" / "test_primary.yaml"]
 
 
@@ -25,7 +26,7 @@ def test_every_study_kind_has_a_config_that_validates_at_both_scales():
         kinds.add(full.study)
         assert smoke.episodes < full.episodes or smoke.episodes == 1, path.name
         assert Path(smoke.store).name.endswith("-smoke.sqlite") and smoke.study == full.study
-    assert kinds == set(STUDIES.names())
+    assert kinds == set(STUDIES.names()) - {"bridge"}
 
 
 @pytest.mark.e2e
@@ -43,7 +44,7 @@ def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
     from dashboards.app import Dashboard
 
     summary = Dashboard(store).summary()
-    assert {s["study"] for s in summary["studies"]} == set(STUDIES.names())
+    assert {s["study"] for s in summary["studies"]} == set(STUDIES.names()) - {"bridge"}
     assert all(s["counts"] == {"ok": s["total"]} for s in summary["studies"]), summary["studies"]
     for s in summary["studies"]:
         md = (tmp_path / "r" / f"{s['name']}.md").read_text()

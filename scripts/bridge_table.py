@@ -1,0 +1,116 @@
+"""The SIMPLER Bridge study's tables (#29, configs/studies/bridge.yaml), compactly, from its store:
+
+1. each family's base success per task on the training scenes and on each Bridge shift (any-step success,
+   Wilson 95% interval, seeds finished);
+2. PCD with GT masks (alpha 0.2, 1) and the placebo mask against the base on the training scenes, paired on
+   the seeds both finished: paired difference with Newcombe's 95% interval, pairs lost / won, exact McNemar
+   p, Holm over the study's PCD cells; final-step difference beside it.
+
+Seed k is SIMPLER's episode k mod 24 (docs/bridge.md), so the seeds of one cell repeat its 24 placements.
+The "placements" column is the repeat-proof check: per placement, the arm's success rate over its seeds
+against the base's, and an exact sign test over the placements where they differ (won / lost placements).
+
+    python scripts/bridge_table.py [--store results/bridge.sqlite]
+
+A partial run prints what it has: the sweep is episode-major, so every cell grows together.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+EPISODES = 24  # SIMPLER's placements per Bridge task (workers.simulators.tasks.simpler.simpler_episode)
+
+
+def _pts(d) -> str:
+    return f"{100 * d.diff:+.1f} [{100 * d.low:+.1f}, {100 * d.high:+.1f}]"
+
+
+def base_table(results, arm) -> list[str]:
+    from orchestrator.report.stats import wilson
+
+    cells: dict = defaultdict(list)
+    for s, r in results:
+        if s.method == "base":
+            cells[(s.task, s.policy, s.shift)].append(bool(r["success_any"]))
+    shifts = sorted({k[2] for k in cells}, key=lambda x: (x != "train", x))
+    rows = [f"| task | policy | {' | '.join(shifts)} |", "| --- | --- |" + " --- |" * len(shifts)]
+    for task, policy in sorted({k[:2] for k in cells}):
+        out = []
+        for shift in shifts:
+            got = cells.get((task, policy, shift), [])
+            rate = wilson(sum(got), len(got)) if got else None
+            out.append(f"{100 * rate.rate:.0f}% [{100 * rate.low:.0f}, {100 * rate.high:.0f}] ({len(got)})"
+                       if rate else "-")
+        rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
+    return rows
+
+
+def placement_sign_test(pairs: list[tuple[int, bool, bool]]) -> tuple[int, int, float]:
+    """(placements where the arm's rate is above the base's, below it, exact two-sided sign-test p)."""
+    from scipy.stats import binomtest
+
+    per: dict = defaultdict(lambda: [0, 0, 0])
+    for seed, b, a in pairs:
+        cell = per[seed % EPISODES]
+        cell[0] += b
+        cell[1] += a
+        cell[2] += 1
+    won = sum(a > b for b, a, _ in per.values())
+    lost = sum(a < b for b, a, _ in per.values())
+    return won, lost, (binomtest(won, won + lost).pvalue if won + lost else 1.0)
+
+
+def pcd_table(results, arm) -> list[str]:
+    from orchestrator.report.stats import holm, mcnemar_p, paired_difference
+
+    base = {(s.task, s.policy, s.seed): r for s, r in results if s.method == "base" and s.shift == "train"}
+    cells: dict = defaultdict(list)
+    for s, r in results:
+        b = base.get((s.task, s.policy, s.seed))
+        if s.method == "pcd" and b is not None:
+            cells[(s.task, s.policy, arm(s))].append((s.seed, b, r))
+    keys = sorted(cells)
+    any_pairs = {k: [(bool(b["success_any"]), bool(r["success_any"])) for _, b, r in cells[k]] for k in keys}
+    ps = [mcnemar_p(any_pairs[k]) for k in keys]
+    rows = ["| task | policy | arm | pairs | success any-step (arm vs base) | paired diff, points [95% CI] | "
+            "lost / won | McNemar p | Holm p | placements won / lost (sign p) | final-step diff |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for k, p, p_holm in zip(keys, ps, holm(ps), strict=True):
+        pairs = any_pairs[k]
+        d = paired_difference(pairs)
+        f = paired_difference([(bool(b["success_final"]), bool(r["success_final"])) for _, b, r in cells[k]])
+        won, lost, sign_p = placement_sign_test([(seed, x, y) for (seed, _, _), (x, y) in zip(cells[k], pairs,
+                                                                                            strict=True)])
+        rate, base_rate = sum(y for _, y in pairs) / d.n, sum(x for x, _ in pairs) / d.n
+        rows.append(f"| {k[0]} | {k[1]} | {k[2]} | {d.n} | {100 * rate:.0f}% vs {100 * base_rate:.0f}% | {_pts(d)} "
+                    f"| {d.b} / {d.c} | {p:.2g} | {p_holm:.2g} | {won} / {lost} ({sign_p:.2g}) | {_pts(f)} |")
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--store", default=str(ROOT / "results" / "bridge.sqlite"))
+    ap.add_argument("--sweep", default="study_bridge")
+    args = ap.parse_args()
+    from orchestrator.store import ResultStore
+    from orchestrator.studies import STUDIES
+
+    store = ResultStore(args.store, readonly=True)
+    results = store.results(args.sweep)
+    store.close()
+    arm = STUDIES.get("bridge").x_of
+    print("Base success (any-step, Wilson 95%, seeds):\n")
+    print("\n".join(base_table(results, arm)))
+    print("\nPCD and the placebo against the base, training scenes, paired on seeds:\n")
+    print("\n".join(pcd_table(results, arm)))
+
+
+if __name__ == "__main__":
+    main()
