@@ -18,9 +18,8 @@ train() {  # family steps
   pcd train --family "$1" --demos "$DEMOS" --cameras 3rd_view_camera --out "checkpoints/$1_bridge" \
     --steps "$2" --seed 0 --threads "${THREADS:-1}"
 }
-if [ "${PARALLEL:-0}" = 1 ]; then
-  train flow 3000 & train ar 7000 & wait
-  train diffusion 4000
+if [ "${PARALLEL:-0}" = 1 ]; then  # the shipped checkpoints: all three at once on 2 cores, 42 min (ar the longest)
+  train flow 3000 & train ar 7000 & train diffusion 4000 & wait
 else
   train flow 3000; train ar 7000; train diffusion 4000
 fi
