@@ -122,15 +122,13 @@ def test_serve_refuses_damaged_checkpoints_and_busy_ports(capsys, tmp_path):
     assert exit_.value.code == 2 and "1-65535" in capsys.readouterr().err
 
 
-def test_the_size_cap_bounds_every_shipped_config_from_above(monkeypatch):
+def test_the_size_cap_bounds_every_shipped_config_from_above():
     from orchestrator.config import trial_bound
     from orchestrator.grid import expand
     from tests.conftest import ROOT
-    from tests.test_bridge import SHARED
 
-    monkeypatch.setenv("MS_ASSET_DIR", str(SHARED))  # bridge.yaml's tasks need the assets (skipped without)
     for path in sorted((ROOT / "configs" / "studies").glob("*.yaml")):
-        if path.name == "bridge.yaml" and not (SHARED / "data").is_dir():
+        if path.name == "bridge.yaml":  # needs the Bridge assets in a fresh process: tests/test_bridge.py
             continue
         cfg = load_config(path)
         assert len(expand(cfg)) <= trial_bound(cfg) <= 1_000_000, path

@@ -249,26 +249,40 @@ def test_each_bridge_shift_changes_what_it_names():
 BRIDGE_STUDY = ROOT / "configs" / "studies" / "bridge.yaml"
 
 
+STUDY_CHECK = """
+import json, sys
+from orchestrator.config import load_config, trial_bound
+from orchestrator.grid import expand
+from orchestrator.studies import STUDIES
+arm = STUDIES.get("bridge").x_of
+out = {}
+for scale in (None, "smoke"):
+    cfg = load_config(sys.argv[1], scale=scale)
+    specs = expand(cfg)
+    out[scale or "full"] = {"study": cfg.study, "episodes": cfg.episodes, "trials": len(specs),
+                            "bound": trial_bound(cfg), "arms": sorted({arm(s) for s in specs})}
+print(json.dumps(out))
+"""
+
+
 @needs_assets
-def test_the_bridge_study_validates_at_both_scales_with_every_arm(monkeypatch):
+def test_the_bridge_study_validates_at_both_scales_with_every_arm():
     """The study (configs/studies/bridge.yaml): every task and family on the same seeds, the base on the training
     scenes and each Bridge shift, PCD with GT masks at alpha 0.2 and 1 and the placebo; the smoke scale keeps
-    every PCD arm and one shift."""
-    from orchestrator.config import load_config
-    from orchestrator.grid import expand
-    from orchestrator.studies import STUDIES
-
-    monkeypatch.setenv("MS_ASSET_DIR", str(SHARED))
-    full, smoke = load_config(BRIDGE_STUDY), load_config(BRIDGE_STUDY, scale="smoke")
-    arm = STUDIES.get("bridge").x_of
-    arms = {arm(s) for s in expand(full)}
-    assert full.study == smoke.study == "bridge" and full.episodes >= 100 and smoke.episodes == 1
-    assert arms == {"base", *(f"base {s}" for s in ("bridge_dim", "bridge_bright", "bridge_distractors",
-                                                    "bridge_other_photo", "bridge_off_grid")),
-                    "PCD α=0.2", "PCD α=1", "PCD α=1 placebo"}, arms
-    assert len(expand(full)) == len(arms) * 3 * 3 * full.episodes  # 3 tasks x 3 families, paired seeds
-    assert {arm(s) for s in expand(smoke)} == arms - {f"base {s}" for s in ("bridge_bright", "bridge_distractors",
-                                                                             "bridge_other_photo", "bridge_off_grid")}
+    every PCD arm and one shift. (A fresh process: ManiSkill fixes its asset folder when first imported.)"""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", STUDY_CHECK, str(BRIDGE_STUDY)], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    full, smoke = out["full"], out["smoke"]
+    shifted = {f"base {s}" for s in ("bridge_dim", "bridge_bright", "bridge_distractors", "bridge_other_photo",
+                                     "bridge_off_grid")}
+    arms = {"base", *shifted, "PCD α=0.2", "PCD α=1", "PCD α=1 placebo"}
+    assert full["study"] == smoke["study"] == "bridge" and full["episodes"] >= 100 and smoke["episodes"] == 1
+    assert set(full["arms"]) == arms, full["arms"]
+    assert full["trials"] == len(arms) * 3 * 3 * full["episodes"] <= full["bound"]  # 3 tasks x 3 families, paired
+    assert set(smoke["arms"]) == arms - shifted | {"base bridge_dim"}
 
 
 @needs_assets
