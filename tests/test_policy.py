@@ -163,6 +163,41 @@ def test_training_is_reproducible_from_its_seed(tmp_path, family):
     assert load_policy(family, str(tmp_path / "a")) is not None
 
 
+@pytest.mark.parametrize("family", ["diffusion", "flow"])
+def test_sample_policies_learn_in_unit_range_and_act_in_the_controllers_units(tmp_path, family):
+    """Demos whose actions are centimetres (SIMPLER's WidowX): `pcd train` records each dim's largest magnitude
+    as the action scale, the network's targets fill [-1, 1], and its samples come back in the controller's
+    units (a diffusion sample is clamped to 1.5 scales). A checkpoint without the field acts as it always did.
+    Synthetic demos, random weights after 3 steps: this checks the units, not learning."""
+    import json
+
+    from workers.policies.data import load_demos
+    from workers.policies.train import TrainConfig, train
+
+    folder = synthetic_demos(tmp_path / "demos")
+    for f in folder.glob("*.npz"):  # shrink the demos' actions to SIMPLER's scale: 3 cm, 0.3 rad, gripper +-1
+        d = dict(np.load(f))
+        d["actions"] = d["actions"] * np.array([0.03, 0.03, 0.03, 0.0, 0.0, 0.3, 1.0])
+        np.savez(f, **d)
+    small = {"diffusion": SMALL_DIFF, "flow": SMALL_FLOW}[family]
+    assert small.action_scale is None
+    train(family, TrainConfig(demos=str(folder), out=str(tmp_path / "p"), steps=3, batch_size=4, threads=1,
+                              log_every=1), small)
+    data = load_demos(str(folder), ("base_camera",))
+    scale = json.loads((tmp_path / "p" / "config.json").read_text())["config"]["action_scale"]
+    assert scale == pytest.approx([*np.abs(data["actions"]).max(0)[:3], 1.0, 1.0, np.abs(data["actions"][:, 5]).max(),
+                                   np.abs(data["actions"][:, 6]).max()])
+    policy = load_policy(family, str(tmp_path / "p"))
+    targets = policy.net.training_targets(data)
+    assert float(targets.abs().amax(dim=(0, 1)).max()) == pytest.approx(1.0)
+    x = policy.sample_actions([obs(0)], "pick up the red cube", n=16, seed=0)
+    if family == "diffusion":
+        assert np.all(np.abs(x) <= 1.5 * np.asarray(scale) + 1e-6)
+    assert np.abs(x[..., 3:5]).max() > 0  # never-moving dims keep scale 1, not a divide by zero
+    old = type(small)(**{**small.to_dict(), "action_scale": None})
+    assert torch.equal(type(policy.net)(old).action_scale, torch.ones(7))
+
+
 @pytest.mark.parametrize("family", ["ar", "diffusion"])
 def test_training_can_start_from_a_checkpoint(tmp_path, family):
     """`pcd train --init`: the run starts from the checkpoint's weights (one step at a tiny learning

@@ -33,3 +33,11 @@ def with_main_view(main, obs_batch, cameras: tuple[str, ...]):
         return main
     rest = [torch.from_numpy(np.stack([o.images[c] for o in obs_batch])).float() for c in cameras[1:]]
     return torch.stack([main, *rest], dim=1)
+
+
+def check_action_scale(scale, action_dim: int) -> tuple[float, ...]:
+    """A sample policy's per-dim action divisor: ``action_dim`` positive numbers."""
+    scale = tuple(float(v) for v in scale)
+    if len(scale) != action_dim or not all(v > 0 for v in scale):
+        raise ValueError(f"action_scale must be {action_dim} positive numbers (one per action dim), got {scale!r}")
+    return scale

@@ -74,3 +74,17 @@ def action_chunks(actions: np.ndarray, episode: np.ndarray, horizon: int) -> np.
         last[where] = where[-1]
     idx = np.minimum(idx, last[:, None])
     return actions[idx]
+
+
+def action_scale(actions: np.ndarray) -> tuple[float, ...]:
+    """Per action dim, the demos' largest magnitude (1.0 for a dim that never moves): the divisor that puts a
+    sample policy's targets in [-1, 1] whatever the controller's units (SIMPLER's WidowX takes metres, a few
+    centimetres a step; the tabletop controllers take [-1, 1] already). Diffusion and flow policies learn and
+    sample in those units and multiply back (Octo and openpi normalise actions by dataset statistics too)."""
+    peak = np.abs(np.asarray(actions, dtype=np.float64)).max(axis=0)
+    return tuple(float(v) if v > 1e-6 else 1.0 for v in peak)
+
+
+def scale_tensor(cfg) -> torch.Tensor:
+    """[action_dim]: a sample policy config's action scale (ones where it has none)."""
+    return torch.tensor(cfg.action_scale or (1.0,) * cfg.action_dim, dtype=torch.float32)

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 
 from workers.policies.base import load_net, write_checkpoint
-from workers.policies.data import load_demos, random_shift
+from workers.policies.data import action_scale, load_demos, random_shift
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,10 @@ def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None)
         raise ValueError(f"give either a model config or the choices {sorted(chosen)}, not both (the model config "
                          "sets them)")
     if not cfg.init:
-        return net_cls(model_cfg or config_cls(**shape_of(data, cfg), **chosen))
+        net_cfg = model_cfg or config_cls(**shape_of(data, cfg), **chosen)
+        if "action_scale" in fields and net_cfg.action_scale is None:  # sample families learn in [-1, 1]
+            net_cfg = dataclasses.replace(net_cfg, action_scale=action_scale(data["actions"]))
+        return net_cls(net_cfg)
     if model_cfg is not None:
         raise ValueError("give either a model config or a checkpoint to start from (init), not both")
     if encoder:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from workers.policies.cameras import check_cameras
+from workers.policies.cameras import check_action_scale, check_cameras
 
 PREDICTIONS = ("epsilon", "sample")
 
@@ -40,11 +40,16 @@ class DiffusionPolicyConfig:
     train_steps: int = 100
     sample_steps: int = 10
     prediction: str = "epsilon"  # epsilon | sample (see above)
+    # Per-dim divisor of the actions the network learns and samples (workers.policies.data.action_scale, set
+    # by `pcd train` from the demos); None: actions as the controller takes them (checkpoints from before it).
+    action_scale: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cameras", check_cameras(self.cameras))
+        if self.action_scale is not None:
+            object.__setattr__(self, "action_scale", check_action_scale(self.action_scale, self.action_dim))
         for name, value in asdict(self).items():
-            if name not in ("cameras", "encoder", "prediction") and value <= 0:
+            if name not in ("cameras", "encoder", "prediction", "action_scale") and value <= 0:
                 raise ValueError(f"DiffusionPolicyConfig.{name} must be > 0, got {value!r}")
         if self.encoder not in ("cnn", "vit"):
             raise ValueError(f"DiffusionPolicyConfig.encoder must be cnn or vit, got {self.encoder!r}")

@@ -11,7 +11,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from workers.policies.data import action_chunks
+from workers.policies.data import action_chunks, scale_tensor
 from workers.policies.diffusion.configuration import DiffusionPolicyConfig
 from workers.policies.encoders import attach_obs_encoder, attach_vit_encoder, encode_obs
 
@@ -45,6 +45,7 @@ class DiffusionPolicyNet(nn.Module):
             nn.Linear(flat + cfg.width + 64, 512), nn.GELU(), nn.Linear(512, 512), nn.GELU(),
             nn.Linear(512, 512), nn.GELU(), nn.Linear(512, flat))
         self.register_buffer("alphas_cumprod", cosine_alphas_cumprod(cfg.train_steps), persistent=False)
+        self.register_buffer("action_scale", scale_tensor(cfg), persistent=False)  # not saved: cfg holds it
 
     def encode(self, images, proprio, words) -> torch.Tensor:
         return encode_obs(self, images, proprio, words)
@@ -74,8 +75,8 @@ class DiffusionPolicyNet(nn.Module):
 
     def sample(self, context: torch.Tensor, noise: torch.Tensor, context_uncond: torch.Tensor | None = None,
                guidance: float = 1.0, guidance_start: int = 0) -> torch.Tensor:
-        """DDIM from ``noise`` [B, H, D]. With ``context_uncond``, from sampling step
-        ``guidance_start`` on, eps = eps_u + guidance * (eps_c - eps_u) (eps_u: the masked image)."""
+        """DDIM from ``noise`` [B, H, D] -> actions in the controller's units. With ``context_uncond``, from sampling
+        step ``guidance_start`` on, eps = eps_u + guidance * (eps_c - eps_u) (eps_u: the masked image)."""
         steps = torch.linspace(self.cfg.train_steps - 1, 0, self.cfg.sample_steps).round().long()
         x = noise
         for i, t in enumerate(steps):
@@ -88,12 +89,14 @@ class DiffusionPolicyNet(nn.Module):
             a_prev = self.alphas_cumprod[steps[i + 1]] if i + 1 < len(steps) else torch.tensor(1.0)
             x0 = ((x - (1 - a).sqrt() * eps) / a.sqrt()).clamp(-1.5, 1.5)
             x = a_prev.sqrt() * x0 + (1 - a_prev).sqrt() * eps
-        return x
+        return x * self.action_scale
 
     # -- training (workers/policies/train.py) -------------------------------------------------------
     def training_targets(self, data: dict) -> torch.Tensor:
-        """Each frame's next ``horizon`` expert actions [N, horizon, D] (padded with the episode's last)."""
-        return torch.from_numpy(action_chunks(data["actions"], data["episode"], self.cfg.horizon).astype(np.float32))
+        """Each frame's next ``horizon`` expert actions [N, horizon, D] (padded with the episode's last), in the
+        network's units (divided by ``cfg.action_scale``)."""
+        chunks = action_chunks(data["actions"], data["episode"], self.cfg.horizon).astype(np.float32)
+        return torch.from_numpy(chunks) / self.action_scale
 
     def training_loss(self, batch: dict, gen: torch.Generator, train_cfg) -> torch.Tensor:
         """Denoising score matching on the batch's chunks (noise levels and noise from ``gen``)."""

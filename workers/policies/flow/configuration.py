@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 
-from workers.policies.cameras import check_cameras
+from workers.policies.cameras import check_action_scale, check_cameras
 
 
 @dataclass(frozen=True)
@@ -28,11 +28,16 @@ class FlowPolicyConfig:
     head_dim: int = 32
     vision_layers: int = 2
     sample_steps: int = 10
+    # Per-dim divisor of the actions the network learns and samples (workers.policies.data.action_scale, set
+    # by `pcd train` from the demos); None: actions as the controller takes them (checkpoints from before it).
+    action_scale: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "cameras", check_cameras(self.cameras))
+        if self.action_scale is not None:
+            object.__setattr__(self, "action_scale", check_action_scale(self.action_scale, self.action_dim))
         for name, value in asdict(self).items():
-            if name != "cameras" and value <= 0:
+            if name not in ("cameras", "action_scale") and value <= 0:
                 raise ValueError(f"FlowPolicyConfig.{name} must be > 0, got {value!r}")
         if self.image_size % self.patch_size:
             raise ValueError(f"image_size {self.image_size} is not a multiple of patch_size {self.patch_size}")

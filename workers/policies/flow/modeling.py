@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from workers.policies.data import action_chunks
+from workers.policies.data import action_chunks, scale_tensor
 from workers.policies.flow.configuration import FlowPolicyConfig
 
 
@@ -26,6 +26,7 @@ class FlowPolicyNet(nn.Module):
 
         self.cfg = cfg
         self.pi0 = PI0ForConditionalGeneration(cfg.pi0_config())
+        self.register_buffer("action_scale", scale_tensor(cfg), persistent=False)  # not saved: cfg holds it
 
     def inputs(self, images: torch.Tensor, words: torch.Tensor) -> dict:
         """images uint8 [B, H, W, 3] (or [B, V, H, W, 3] for V views), words [B, L] -> π0 prefix inputs."""
@@ -65,7 +66,8 @@ class FlowPolicyNet(nn.Module):
 
     def sample(self, prefix, proprio, rows: torch.Tensor, noise: torch.Tensor, uncond_rows: torch.Tensor | None = None,
                guidance: float = 1.0, guidance_start: int = 0) -> torch.Tensor:
-        """Euler integration from t=1 (noise [R, H, D]) to t=0; noise r uses prefix row ``rows[r]``.
+        """Euler integration from t=1 (noise [R, H, D]) to t=0 -> actions in the controller's units; noise r uses
+        prefix row ``rows[r]``.
         With ``uncond_rows``, from step ``guidance_start`` on, v = v_u + guidance * (v_c - v_u)."""
         cache, mask = _select(prefix, rows)
         state = proprio[rows]
@@ -80,12 +82,14 @@ class FlowPolicyNet(nn.Module):
                 v_u = self._velocity(cache_u, mask_u, proprio[uncond_rows], x, t)
                 v = v_u + guidance * (v - v_u)
             x = x - v / steps
-        return x
+        return x * self.action_scale
 
     # -- training (workers/policies/train.py) -------------------------------------------------------
     def training_targets(self, data: dict) -> torch.Tensor:
-        """Each frame's next ``horizon`` expert actions [N, horizon, D] (padded with the episode's last)."""
-        return torch.from_numpy(action_chunks(data["actions"], data["episode"], self.cfg.horizon).astype(np.float32))
+        """Each frame's next ``horizon`` expert actions [N, horizon, D] (padded with the episode's last), in the
+        network's units (divided by ``cfg.action_scale``)."""
+        chunks = action_chunks(data["actions"], data["episode"], self.cfg.horizon).astype(np.float32)
+        return torch.from_numpy(chunks) / self.action_scale
 
     def training_loss(self, batch: dict, gen: torch.Generator, train_cfg) -> torch.Tensor:
         """π0's flow-matching loss on the batch's chunks (noise and flow times from ``gen``)."""
