@@ -32,7 +32,7 @@ def _pts(d) -> str:
     return f"{100 * d.diff:+.1f} [{100 * d.low:+.1f}, {100 * d.high:+.1f}]"
 
 
-def base_table(results, arm) -> list[str]:
+def base_table(results) -> list[str]:
     from orchestrator.report.stats import wilson
 
     cells: dict = defaultdict(list)
@@ -107,7 +107,7 @@ def main() -> None:
     store.close()
     arm = STUDIES.get("bridge").x_of
     print("Base success (any-step, Wilson 95%, seeds):\n")
-    print("\n".join(base_table(results, arm)))
+    print("\n".join(base_table(results)))
     print("\nPCD and the placebo against the base, training scenes, paired on seeds:\n")
     print("\n".join(pcd_table(results, arm)))
 
