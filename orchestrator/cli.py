@@ -152,7 +152,7 @@ def _cmd_train(args) -> int:
     out = args.out or f"checkpoints/{args.family}_pick_cube"
     cfg = TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed, threads=args.threads,
                       batch_size=args.batch_size, cameras=tuple(args.cameras.split(",")), init=args.init,
-                      encoder=args.encoder, prediction=args.prediction,
+                      encoder=args.encoder, prediction=args.prediction, vision_from=args.vision_from,
                       **({"lr": args.lr} if args.lr is not None else {}))
     summary = train(args.family, cfg)
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
@@ -258,6 +258,9 @@ def _add_train(sub) -> None:
     s.add_argument("--prediction", choices=("epsilon", "sample"),
                    help="the diffusion family's denoiser target: the noise (default) or the clean action chunk; "
                         "with --init, the checkpoint's weights retrained toward it")
+    s.add_argument("--vision-from", metavar="CHECKPOINT",
+                   help="copy this checkpoint's image encoder (any family with the same encoder) and freeze it; "
+                        "the rest trains from fresh weights")
     s.set_defaults(func=_cmd_train)
 
 

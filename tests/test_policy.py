@@ -231,6 +231,42 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
                             **{**base, "demos": demos("d16", 16)}))
 
 
+def test_a_fresh_policy_may_take_another_familys_image_encoder_frozen(tmp_path):
+    """`pcd train --vision-from` (#29): a diffusion policy starts with a token policy's CNN, copied
+    tensor for tensor, and training leaves it as it was (frozen) while the rest of the network moves; an
+    encoder of another shape, a checkpoint without one, or a fine-tune is refused by name. Synthetic
+    demos, random weights: this checks the code path, not learning."""
+    from dataclasses import replace
+
+    from safetensors.torch import load_file
+
+    from workers.policies.train import TrainConfig, train
+
+    base = dict(demos=str(synthetic_demos(tmp_path / "demos")), steps=3, batch_size=4, threads=1, log_every=1)
+    train("ar", TrainConfig(out=str(tmp_path / "ar"), **base), SMALL)
+    train("diffusion", TrainConfig(out=str(tmp_path / "fresh"), **base), SMALL_DIFF)
+    train("diffusion", TrainConfig(out=str(tmp_path / "d"), vision_from=str(tmp_path / "ar"), **base), SMALL_DIFF)
+    ar, fresh, d = (load_file(str(tmp_path / r / "model.safetensors")) for r in ("ar", "fresh", "d"))
+    cnn = [k for k in d if k.startswith("encoder.")]
+    assert cnn and all(torch.equal(d[k], ar[k]) for k in cnn)
+    assert not all(torch.equal(d[k], fresh[k]) for k in cnn)  # not the fresh run's own CNN
+    moved = [k for k in d if k.startswith("denoiser.") and not torch.equal(d[k], fresh[k])]
+    assert moved  # the rest trained (seeded like the fresh run, so only training can part them)
+    assert load_policy("diffusion", str(tmp_path / "d")) is not None
+
+    train("ar", TrainConfig(out=str(tmp_path / "wide"), **base), replace(SMALL, channels=16))
+    with pytest.raises(ValueError, match="encoder shapes differ"):
+        train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "wide"), **base), SMALL_DIFF)
+    train("diffusion", TrainConfig(out=str(tmp_path / "vit"), encoder="vit", **base))
+    for source, error in (("vit", "is not this network's"), ("nothing", "missing config.json")):
+        with pytest.raises(ValueError, match=error):
+            train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / source), **base),
+                  SMALL_DIFF)
+    with pytest.raises(ValueError, match="vision_from is for fresh weights"):
+        train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "ar"),
+                                       init=str(tmp_path / "d"), **base))
+
+
 def test_the_diffusion_family_takes_a_vit_encoder(tmp_path):
     """`pcd train --family diffusion --encoder vit` (#9, attempt 15): the checkpoint records the
     encoder, holds a SigLIP tower and no CNN, loads and samples, and its samples depend on the image;

@@ -42,6 +42,7 @@ class TrainConfig:
     init: str | None = None  # a checkpoint of the same family to fine-tune (None: fresh weights)
     encoder: str | None = None  # the diffusion family's image encoder, cnn | vit (None: the config's default)
     prediction: str | None = None  # the diffusion family's denoiser target, epsilon | sample (None: default / init's)
+    vision_from: str | None = None  # a checkpoint (any family) whose image encoder is copied in and frozen
 
 
 # family -> (module, config class, network class): the families `pcd train` trains
@@ -63,8 +64,12 @@ def train(family: str, cfg: TrainConfig, model_cfg=None) -> dict:
     """Train a ``family`` policy on ``cfg.demos`` and write its checkpoint to ``cfg.out``; ``model_cfg``: the
     network's config (default: the demos' shapes, or ``cfg.init``'s); returns the run's summary."""
     config_cls, net_cls = family_classes(family)
+    if cfg.vision_from and cfg.init:
+        raise ValueError("vision_from is for fresh weights; a fine-tune (init) keeps its own encoder")
     gen, data = start_training(cfg)
     net = build_net(cfg, data, family, config_cls, net_cls, model_cfg)
+    if cfg.vision_from:
+        transplant_vision(net, cfg.vision_from)
     net.train()
     targets = net.training_targets(data)
     images, proprio, words = data["images"], data["proprio"], data["words"]
@@ -78,6 +83,39 @@ def train(family: str, cfg: TrainConfig, model_cfg=None) -> dict:
     summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(targets), **result}
     write_checkpoint(cfg.out, family, net.cfg.to_dict(), net.state_dict(), summary)
     return summary
+
+
+VISION_PREFIXES = ("encoder.", "vision.", "patch_code.")  # the image encoder's keys (workers.policies.encoders)
+
+
+def transplant_vision(net: torch.nn.Module, checkpoint: str) -> int:
+    """Copy the image encoder of ``checkpoint`` (any family with the same encoder: every family attaches
+    it under the same names) into ``net`` and freeze it; the rest of ``net`` trains from fresh weights.
+    A vision encoder that already finds the objects, as a pretrained backbone does for Octo and pi0
+    (#29: the sample families trained from scratch on the Bridge scenes ignored the image). Returns the
+    number of tensors copied."""
+    import json
+    from pathlib import Path
+
+    from workers.policies.base import CONFIG_FILE, read_checkpoint
+
+    config = Path(checkpoint) / CONFIG_FILE
+    family = json.loads(config.read_text()).get("family") if config.is_file() else None
+    _, source = read_checkpoint(checkpoint, family)  # names the missing file when there is none
+    own = {k: v for k, v in net.state_dict().items() if k.startswith(VISION_PREFIXES)}
+    theirs = {k: v for k, v in source.items() if k.startswith(VISION_PREFIXES)}
+    if set(own) != set(theirs):
+        raise ValueError(f"vision_from {checkpoint}: its image encoder ({len(theirs)} tensors, e.g. "
+                         f"{sorted(theirs)[:2]}) is not this network's ({len(own)} tensors, e.g. {sorted(own)[:2]})")
+    wrong = [f"{k} {tuple(theirs[k].shape)} vs {tuple(v.shape)}" for k, v in own.items() if theirs[k].shape != v.shape]
+    if wrong:
+        raise ValueError(f"vision_from {checkpoint}: encoder shapes differ (checkpoint vs this network): "
+                         + "; ".join(wrong[:3]))
+    net.load_state_dict(theirs, strict=False)
+    for name, param in net.named_parameters():
+        if name.startswith(VISION_PREFIXES):
+            param.requires_grad_(False)
+    return len(theirs)
 
 
 def start_training(cfg) -> tuple[torch.Generator, dict]:
@@ -146,7 +184,7 @@ def fit(net: torch.nn.Module, cfg, num_items: int, batch_loss: Callable, gen: to
     """AdamW + one-cycle LR (constant below MIN_ONE_CYCLE_STEPS) over ``cfg.steps`` batches of
     ``cfg.batch_size`` random items; ``batch_loss(idx, gen)`` returns the scalar loss of those items.
     Returns loss and time."""
-    opt = torch.optim.AdamW(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    opt = torch.optim.AdamW([p for p in net.parameters() if p.requires_grad], lr=cfg.lr, weight_decay=cfg.weight_decay)
     if cfg.steps >= MIN_ONE_CYCLE_STEPS:
         sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg.lr, total_steps=cfg.steps,
                                                     pct_start=max(0.05, 2 / cfg.steps))
