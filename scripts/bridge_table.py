@@ -12,7 +12,10 @@ against the base's, and an exact sign test over the placements where they differ
 
     python scripts/bridge_table.py [--store results/bridge.sqlite]
 
-A partial run prints what it has: the sweep is episode-major, so every cell grows together.
+A partial run prints what it has: the sweep is episode-major, so every cell grows together. Only the trials of
+the checkpoints the study config names now count (their weights hash); a store also holding trials of an
+earlier checkpoint under the same policy name (#29: the sample policies were retrained) keeps them as a record,
+and ``--every-checkpoint`` lists them apart, each policy named with its weights hash.
 """
 
 from __future__ import annotations
@@ -94,10 +97,30 @@ def pcd_table(results, arm) -> list[str]:
     return rows
 
 
+def by_checkpoint(results, config: str, every: bool) -> list:
+    """The trials of the config's current checkpoints, or (``every``) all of them with each policy named
+    ``policy@hash``, so no cell mixes two checkpoints' trials."""
+    import dataclasses
+
+    import yaml
+
+    from orchestrator.grid import weights_sha
+
+    if every:
+        return [(dataclasses.replace(s, policy=f"{s.policy}@{s.policy_sha[:7]}"), r) for s, r in results]
+    policies = yaml.safe_load(Path(config).read_text())["policies"]
+    current = {name: weights_sha(str(ROOT / path)) for name, path in policies.items()}
+    return [(s, r) for s, r in results if current.get(s.policy) == s.policy_sha]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--store", default=str(ROOT / "results" / "bridge.sqlite"))
     ap.add_argument("--sweep", default="study_bridge")
+    ap.add_argument("--config", default=str(ROOT / "configs" / "studies" / "bridge.yaml"),
+                    help="the study config whose checkpoints count")
+    ap.add_argument("--every-checkpoint", action="store_true",
+                    help="every checkpoint's trials, each policy named with its weights hash")
     args = ap.parse_args()
     from orchestrator.store import ResultStore
     from orchestrator.studies import STUDIES
@@ -105,6 +128,7 @@ def main() -> None:
     store = ResultStore(args.store, readonly=True)
     results = store.results(args.sweep)
     store.close()
+    results = by_checkpoint(results, args.config, args.every_checkpoint)
     arm = STUDIES.get("bridge").x_of
     print("Base success (any-step, Wilson 95%, seeds):\n")
     print("\n".join(base_table(results)))

@@ -13,13 +13,16 @@ for task in "${TASKS[@]}"; do
   pcd record --task "$task" --episodes "${EPISODES:-330}" --workers "${WORKERS:-1}"
 done
 DEMOS=$(printf '.cache/demos/%s,' "${TASKS[@]}"); DEMOS=${DEMOS%,}
-train() {  # family steps
+train() {  # family steps [more pcd train options]
   [ -f "checkpoints/$1_bridge/model.safetensors" ] && return 0
   pcd train --family "$1" --demos "$DEMOS" --cameras 3rd_view_camera --out "checkpoints/$1_bridge" \
-    --steps "$2" --seed 0 --threads "${THREADS:-1}"
+    --steps "$2" --seed 0 --threads "${THREADS:-1}" "${@:3}"
 }
-if [ "${PARALLEL:-0}" = 1 ]; then  # the shipped checkpoints: all three at once on 2 cores, 42 min (ar the longest)
-  train flow 3000 & train ar 7000 & train diffusion 4000 & wait
+# The diffusion policy takes the token policy's image encoder, frozen (--vision-from): trained from scratch on
+# these scenes it ignored the image (docs/bridge.md), so it trains after ar.
+diffusion() { train diffusion 12000 --vision-from checkpoints/ar_bridge --threads 2; }  # as shipped: 2 threads, 14 min
+if [ "${PARALLEL:-0}" = 1 ]; then  # 2 cores: flow beside ar, then the diffusion policy
+  train flow 3000 & { train ar 7000 && diffusion; } & wait
 else
-  train flow 3000; train ar 7000; train diffusion 4000
+  train flow 3000; train ar 7000; diffusion
 fi

@@ -31,3 +31,5 @@ scales:
   # the PCD comparison first (the base, PCD and the placebo on the training scenes), into the study's store;
   # the full run then adds the shifted scenes' base
   training_scenes: {shifts: [train], store: results/bridge.sqlite}
+  # the same trials for two of the families (the flow policy's are run once it is retrained: docs/bridge.md)
+  training_scenes_ar_diffusion: {shifts: [train], policies: [ar_bridge, diffusion_bridge], store: results/bridge.sqlite}
