@@ -309,3 +309,24 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
     md = (tmp_path / "r" / "study_bridge.md").read_text()
     for arm in ("base bridge_dim", "PCD α=0.2", "PCD α=1 placebo"):
         assert arm in md, md
+
+    def table(*extra):
+        run = subprocess.run([sys.executable, "scripts/bridge_table.py", "--store", str(store), *extra], cwd=ROOT,
+                             env=env, capture_output=True, text=True, timeout=300)
+        assert run.returncode == 0, run.stderr[-3000:]
+        return run.stdout
+
+    out = table()  # scripts/bridge_table.py: the base per scene, each PCD arm paired with the base on its seed
+    assert "| bridge_carrot_plate | diffusion_bridge | " in out and "(1) | " in out
+    for arm in ("PCD α=0.2", "PCD α=1", "PCD α=1 placebo"):
+        assert f"| bridge_carrot_plate | diffusion_bridge | {arm} | 1 |" in out, out
+    # a trial of an earlier checkpoint under the same policy name counts only when asked for, named apart
+    db = sqlite3.connect(store)
+    tid, spec = db.execute("SELECT trial_id, spec FROM trials WHERE spec LIKE '%bridge_dim%'").fetchone()
+    db.execute("UPDATE trials SET spec=? WHERE trial_id=?", (json.dumps({**json.loads(spec), "policy_sha": "0" * 16}),
+                                                             tid))
+    db.commit()
+    db.close()
+    assert "bridge_dim" not in table()
+    every = table("--every-checkpoint")
+    assert "diffusion_bridge@0000000" in every and "bridge_dim" in every
