@@ -234,7 +234,8 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
 def test_a_fresh_policy_may_take_another_familys_image_encoder_frozen(tmp_path):
     """`pcd train --vision-from` (#29): a diffusion policy starts with a token policy's CNN, copied
     tensor for tensor, and training leaves it as it was (frozen) while the rest of the network moves; an
-    encoder of another shape, a checkpoint without one, or a fine-tune is refused by name. Synthetic
+    encoder of another shape, a checkpoint without one, a network without one (flow's π0) or a fine-tune is
+    refused by name. Synthetic
     demos, random weights: this checks the code path, not learning."""
     from dataclasses import replace
 
@@ -262,6 +263,9 @@ def test_a_fresh_policy_may_take_another_familys_image_encoder_frozen(tmp_path):
         with pytest.raises(ValueError, match=error):
             train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / source), **base),
                   SMALL_DIFF)
+    train("flow", TrainConfig(out=str(tmp_path / "flow"), **base), SMALL_FLOW)
+    with pytest.raises(ValueError, match="has no image encoder"):
+        train("flow", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "flow"), **base), SMALL_FLOW)
     with pytest.raises(ValueError, match="vision_from is for fresh weights"):
         train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "ar"),
                                        init=str(tmp_path / "d"), **base))

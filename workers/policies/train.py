@@ -14,14 +14,16 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
 
-from workers.policies.base import load_net, write_checkpoint
+from workers.policies.base import CONFIG_FILE, load_net, read_checkpoint, write_checkpoint
 from workers.policies.data import action_scale, load_demos, random_shift
 
 
@@ -91,19 +93,17 @@ VISION_PREFIXES = ("encoder.", "vision.", "patch_code.")  # the image encoder's 
 def transplant_vision(net: torch.nn.Module, checkpoint: str) -> int:
     """Copy the image encoder of ``checkpoint`` (any family with the same encoder: every family attaches
     it under the same names) into ``net`` and freeze it; the rest of ``net`` trains from fresh weights.
-    A vision encoder that already finds the objects, as a pretrained backbone does for Octo and pi0
+    A vision encoder that already finds the objects, as a pretrained vision tower does for π0 and OpenVLA
     (#29: the sample families trained from scratch on the Bridge scenes ignored the image). Returns the
     number of tensors copied."""
-    import json
-    from pathlib import Path
-
-    from workers.policies.base import CONFIG_FILE, read_checkpoint
-
     config = Path(checkpoint) / CONFIG_FILE
     family = json.loads(config.read_text()).get("family") if config.is_file() else None
     _, source = read_checkpoint(checkpoint, family)  # names the missing file when there is none
     own = {k: v for k, v in net.state_dict().items() if k.startswith(VISION_PREFIXES)}
     theirs = {k: v for k, v in source.items() if k.startswith(VISION_PREFIXES)}
+    if not own:  # the flow family's π0 keeps its SigLIP tower inside the transformers model
+        raise ValueError(f"vision_from {checkpoint}: this network ({type(net).__name__}) has no image encoder "
+                         f"under {', '.join(VISION_PREFIXES)} to take one")
     if set(own) != set(theirs):
         raise ValueError(f"vision_from {checkpoint}: its image encoder ({len(theirs)} tensors, e.g. "
                          f"{sorted(theirs)[:2]}) is not this network's ({len(own)} tensors, e.g. {sorted(own)[:2]})")
