@@ -104,12 +104,13 @@ def by_checkpoint(results, config: str, every: bool) -> list:
 
     import yaml
 
+    from orchestrator.config import is_remote
     from orchestrator.grid import weights_sha
 
     if every:
         return [(dataclasses.replace(s, policy=f"{s.policy}@{s.policy_sha[:7]}"), r) for s, r in results]
     policies = yaml.safe_load(Path(config).read_text())["policies"]
-    current = {name: weights_sha(str(ROOT / path)) for name, path in policies.items()}
+    current = {name: weights_sha(path if is_remote(path) else str(ROOT / path)) for name, path in policies.items()}
     return [(s, r) for s, r in results if current.get(s.policy) == s.policy_sha]
 
 

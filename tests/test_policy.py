@@ -259,7 +259,7 @@ def test_a_fresh_policy_may_take_another_familys_image_encoder_frozen(tmp_path):
     with pytest.raises(ValueError, match="encoder shapes differ"):
         train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "wide"), **base), SMALL_DIFF)
     train("diffusion", TrainConfig(out=str(tmp_path / "vit"), encoder="vit", **base))
-    for source, error in (("vit", "is not this network's"), ("nothing", "missing config.json")):
+    for source, error in (("vit", "is not this network.s"), ("nothing", "no checkpoint at")):
         with pytest.raises(ValueError, match=error):
             train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / source), **base),
                   SMALL_DIFF)

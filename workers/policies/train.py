@@ -14,16 +14,14 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
 
-from workers.policies.base import CONFIG_FILE, load_net, read_checkpoint, write_checkpoint
+from workers.policies.base import load_net, read_checkpoint, write_checkpoint
 from workers.policies.data import action_scale, load_demos, random_shift
 
 
@@ -96,9 +94,9 @@ def transplant_vision(net: torch.nn.Module, checkpoint: str) -> int:
     A vision encoder that already finds the objects, as a pretrained vision tower does for π0 and OpenVLA
     (#29: the sample families trained from scratch on the Bridge scenes ignored the image). Returns the
     number of tensors copied."""
-    config = Path(checkpoint) / CONFIG_FILE
-    family = json.loads(config.read_text()).get("family") if config.is_file() else None
-    _, source = read_checkpoint(checkpoint, family)  # names the missing file when there is none
+    from workers.policies import checkpoint_family  # the registry imports this module's package
+
+    _, source = read_checkpoint(checkpoint, checkpoint_family(checkpoint))  # either names a missing file
     own = {k: v for k, v in net.state_dict().items() if k.startswith(VISION_PREFIXES)}
     theirs = {k: v for k, v in source.items() if k.startswith(VISION_PREFIXES)}
     if not own:  # the flow family's π0 keeps its SigLIP tower inside the transformers model
