@@ -153,6 +153,7 @@ def _cmd_train(args) -> int:
     cfg = TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed, threads=args.threads,
                       batch_size=args.batch_size, cameras=tuple(args.cameras.split(",")), init=args.init,
                       encoder=args.encoder, prediction=args.prediction, vision_from=args.vision_from,
+                      distill_steps=args.distill_steps,
                       **({"lr": args.lr} if args.lr is not None else {}))
     summary = train(args.family, cfg)
     print(f"wrote {out}: {summary['episodes']} episodes, {summary['frames']} frames, "
@@ -260,7 +261,10 @@ def _add_train(sub) -> None:
                         "with --init, the checkpoint's weights retrained toward it")
     s.add_argument("--vision-from", metavar="CHECKPOINT",
                    help="copy this checkpoint's image encoder (any family with the same encoder) and freeze it; "
-                        "the rest trains from fresh weights")
+                        "the rest trains from fresh weights. Into the flow family's SigLIP tower the checkpoint's "
+                        "CNN is distilled first (--distill-steps), then frozen")
+    s.add_argument("--distill-steps", type=positive_int, default=2000,
+                   help="batches of distilling --vision-from's CNN into a SigLIP tower (default 2000)")
     s.set_defaults(func=_cmd_train)
 
 

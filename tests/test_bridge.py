@@ -256,7 +256,7 @@ from orchestrator.grid import expand
 from orchestrator.studies import STUDIES
 arm = STUDIES.get("bridge").x_of
 out = {}
-for scale in (None, "smoke", "training_scenes", "training_scenes_ar_diffusion"):
+for scale in (None, "smoke", "training_scenes", "training_scenes_ar_diffusion", "ar_diffusion"):
     cfg = load_config(sys.argv[1], scale=scale)
     specs = expand(cfg)
     out[scale or "full"] = {"study": cfg.study, "episodes": cfg.episodes, "trials": len(specs),
@@ -269,8 +269,8 @@ print(json.dumps(out))
 def test_the_bridge_study_validates_at_both_scales_with_every_arm():
     """The study (configs/studies/bridge.yaml): every task and family on the same seeds, the base on the training
     scenes and each Bridge shift, PCD with GT masks at alpha 0.2 and 1 and the placebo; the smoke scale keeps
-    every PCD arm and one shift; the run-order scales keep the training scenes' arms. (A fresh process:
-    ManiSkill fixes its asset folder when first imported.)"""
+    every PCD arm and one shift; the run-order scales keep the training scenes' arms (or every arm for two
+    families). (A fresh process: ManiSkill fixes its asset folder when first imported.)"""
     env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
     run = subprocess.run([sys.executable, "-c", STUDY_CHECK, str(BRIDGE_STUDY)], cwd=ROOT, env=env,
                          capture_output=True, text=True, timeout=300)
@@ -287,6 +287,7 @@ def test_the_bridge_study_validates_at_both_scales_with_every_arm():
     pcd_arms = {"base", "PCD α=0.2", "PCD α=1", "PCD α=1 placebo"}  # the run-order scales: training scenes only
     for scale, families in (("training_scenes", 3), ("training_scenes_ar_diffusion", 2)):
         assert set(out[scale]["arms"]) == pcd_arms and out[scale]["trials"] == 4 * 3 * families * 100, out[scale]
+    assert set(out["ar_diffusion"]["arms"]) == arms and out["ar_diffusion"]["trials"] == len(arms) * 3 * 2 * 100
 
 
 @needs_assets

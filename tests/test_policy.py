@@ -234,9 +234,8 @@ def test_training_can_start_from_a_checkpoint(tmp_path, family):
 def test_a_fresh_policy_may_take_another_familys_image_encoder_frozen(tmp_path):
     """`pcd train --vision-from` (#29): a diffusion policy starts with a token policy's CNN, copied
     tensor for tensor, and training leaves it as it was (frozen) while the rest of the network moves; an
-    encoder of another shape, a checkpoint without one, a network without one (flow's π0) or a fine-tune is
-    refused by name. Synthetic
-    demos, random weights: this checks the code path, not learning."""
+    encoder of another shape, a checkpoint without one or a fine-tune is refused by name. Synthetic demos,
+    random weights: this checks the code path, not learning."""
     from dataclasses import replace
 
     from safetensors.torch import load_file
@@ -263,12 +262,41 @@ def test_a_fresh_policy_may_take_another_familys_image_encoder_frozen(tmp_path):
         with pytest.raises(ValueError, match=error):
             train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / source), **base),
                   SMALL_DIFF)
-    train("flow", TrainConfig(out=str(tmp_path / "flow"), **base), SMALL_FLOW)
-    with pytest.raises(ValueError, match="has no image encoder"):
-        train("flow", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "flow"), **base), SMALL_FLOW)
     with pytest.raises(ValueError, match="vision_from is for fresh weights"):
         train("diffusion", TrainConfig(out=str(tmp_path / "x"), vision_from=str(tmp_path / "ar"),
                                        init=str(tmp_path / "d"), **base))
+
+
+def test_a_flow_policy_distils_another_policys_cnn_into_its_siglip_tower_then_freezes_it(tmp_path):
+    """`pcd train --family flow --vision-from` (#29): π0's SigLIP tower cannot take a CNN's weights, so it first
+    learns to give the CNN's keypoints (distill_steps batches), then stays frozen while the rest trains: runs of
+    3 and 6 training steps after the same distillation keep the same tower and differ elsewhere, the tower is not
+    a fresh run's, and the summary reports the distillation. A checkpoint without a CNN is refused by name.
+    Synthetic demos, random weights: this checks the code path, not learning."""
+    from safetensors.torch import load_file
+
+    from workers.policies.train import TrainConfig, train
+
+    base = dict(demos=str(synthetic_demos(tmp_path / "demos")), batch_size=4, threads=1, log_every=1)
+    train("ar", TrainConfig(out=str(tmp_path / "ar"), steps=3, **base), SMALL)
+    train("flow", TrainConfig(out=str(tmp_path / "fresh"), steps=3, **base), SMALL_FLOW)
+    runs = {}
+    for steps in (3, 6):
+        summary = train("flow", TrainConfig(out=str(tmp_path / f"f{steps}"), steps=steps, distill_steps=4,
+                                            vision_from=str(tmp_path / "ar"), **base), SMALL_FLOW)
+        assert summary["vision_distill"]["from"] == str(tmp_path / "ar")
+        assert np.isfinite(summary["vision_distill"]["explained_held_out"])
+        runs[steps] = load_file(str(tmp_path / f"f{steps}" / "model.safetensors"))
+    fresh = load_file(str(tmp_path / "fresh" / "model.safetensors"))
+    tower = [k for k in fresh if ".vision_tower." in k and ".head." not in k]
+    assert tower and all(torch.equal(runs[3][k], runs[6][k]) for k in tower)  # frozen after the distillation
+    assert not all(torch.equal(runs[3][k], fresh[k]) for k in tower)  # and distilled: not the fresh tower
+    rest = [k for k in fresh if ".vision_tower." not in k]
+    assert any(not torch.equal(runs[3][k], runs[6][k]) for k in rest)  # the rest trained on
+    assert load_policy("flow", str(tmp_path / "f3")) is not None
+    with pytest.raises(ValueError, match="is distilled from a CNN image encoder"):
+        train("flow", TrainConfig(out=str(tmp_path / "x"), steps=3, vision_from=str(tmp_path / "fresh"), **base),
+              SMALL_FLOW)
 
 
 def test_the_diffusion_family_takes_a_vit_encoder(tmp_path):

@@ -33,3 +33,5 @@ scales:
   training_scenes: {shifts: [train], store: results/bridge.sqlite}
   # the same trials for two of the families (the flow policy's are run once it is retrained: docs/bridge.md)
   training_scenes_ar_diffusion: {shifts: [train], policies: [ar_bridge, diffusion_bridge], store: results/bridge.sqlite}
+  # then their shifted scenes' base (every arm above for these two families)
+  ar_diffusion: {policies: [ar_bridge, diffusion_bridge], store: results/bridge.sqlite}

@@ -20,6 +20,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
+import torch.nn.functional as F
+from torch import nn
 
 from workers.policies.base import load_net, read_checkpoint, write_checkpoint
 from workers.policies.data import action_scale, load_demos, random_shift
@@ -43,6 +45,8 @@ class TrainConfig:
     encoder: str | None = None  # the diffusion family's image encoder, cnn | vit (None: the config's default)
     prediction: str | None = None  # the diffusion family's denoiser target, epsilon | sample (None: default / init's)
     vision_from: str | None = None  # a checkpoint (any family) whose image encoder is copied in and frozen
+    # into a SigLIP tower (flow's π0), vision_from's CNN is distilled instead, for this many steps (distill_vision)
+    distill_steps: int = 2000
 
 
 # family -> (module, config class, network class): the families `pcd train` trains
@@ -68,7 +72,10 @@ def train(family: str, cfg: TrainConfig, model_cfg=None) -> dict:
         raise ValueError("vision_from is for fresh weights; a fine-tune (init) keeps its own encoder")
     gen, data = start_training(cfg)
     net = build_net(cfg, data, family, config_cls, net_cls, model_cfg)
-    if cfg.vision_from:
+    vision = None
+    if cfg.vision_from and hasattr(net, "vision_tower"):  # a SigLIP tower: distil the CNN into it
+        vision = distill_vision(net, cfg, data["images"], gen)
+    elif cfg.vision_from:
         transplant_vision(net, cfg.vision_from)
     net.train()
     targets = net.training_targets(data)
@@ -80,7 +87,8 @@ def train(family: str, cfg: TrainConfig, model_cfg=None) -> dict:
         return net.training_loss(batch, gen, cfg)
 
     result = fit(net, cfg, len(targets), batch_loss, gen, family)
-    summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(targets), **result}
+    summary = {"train": asdict(cfg), "episodes": int(data["episodes"]), "frames": len(targets), **result,
+               **({"vision_distill": vision} if vision else {})}
     write_checkpoint(cfg.out, family, net.cfg.to_dict(), net.state_dict(), summary)
     return summary
 
@@ -99,7 +107,7 @@ def transplant_vision(net: torch.nn.Module, checkpoint: str) -> int:
     _, source = read_checkpoint(checkpoint, checkpoint_family(checkpoint))  # either names a missing file
     own = {k: v for k, v in net.state_dict().items() if k.startswith(VISION_PREFIXES)}
     theirs = {k: v for k, v in source.items() if k.startswith(VISION_PREFIXES)}
-    if not own:  # the flow family's π0 keeps its SigLIP tower inside the transformers model
+    if not own:  # (the flow family's π0 tower takes a distilled CNN instead: distill_vision)
         raise ValueError(f"vision_from {checkpoint}: this network ({type(net).__name__}) has no image encoder "
                          f"under {', '.join(VISION_PREFIXES)} to take one")
     if set(own) != set(theirs):
@@ -114,6 +122,61 @@ def transplant_vision(net: torch.nn.Module, checkpoint: str) -> int:
         if name.startswith(VISION_PREFIXES):
             param.requires_grad_(False)
     return len(theirs)
+
+
+def distill_vision(net: torch.nn.Module, cfg, images: torch.Tensor, gen: torch.Generator) -> dict:
+    """Teach ``net``'s SigLIP tower (``net.vision_tower()``, the flow family's π0) what ``cfg.vision_from``'s
+    CNN sees, then freeze it: a linear readout of the tower's patch tokens learns to give the CNN's
+    spatial-softmax keypoints (where things are) on the demo frames, for ``cfg.distill_steps`` batches; the
+    readout is dropped. The transplant's counterpart for a network whose tower cannot take the CNN's weights
+    (#29: the flow policy trained from scratch on the Bridge scenes ignored the image, as the diffusion policy
+    did before it took the CNN). Returns the distillation's loss and the share of the keypoints' variance it
+    explains on frames it never trained on (``HELD_OUT``, or a fifth of a smaller set)."""
+    from workers.policies import checkpoint_family  # the registry imports this module's package
+
+    family = checkpoint_family(cfg.vision_from)
+    teacher = load_net(cfg.vision_from, family, *family_classes(family)) if family in TRAINABLE else None
+    if teacher is None or not hasattr(teacher, "encoder"):
+        raise ValueError(f"vision_from {cfg.vision_from}: a SigLIP tower is distilled from a CNN image encoder "
+                         f"(the ar or diffusion family's `encoder.`); this checkpoint ({family}) has none")
+    encoder, tower = teacher.encoder.eval().requires_grad_(False), net.vision_tower()
+    frames = images.reshape(-1, *images.shape[-3:])  # every view's frames (a view): one tower for all views
+    if len(frames) < 2:
+        raise ValueError(f"distilling the image encoder needs 2 demo frames or more, got {len(frames)}")
+    held = torch.linspace(0, len(frames) - 1, min(HELD_OUT, len(frames) // 5 or 1)).long()  # over every task
+    train_idx = torch.from_numpy(np.setdiff1d(np.arange(len(frames)), held.numpy()))
+
+    def pixels(x):
+        return x.permute(0, 3, 1, 2).float() / 127.5 - 1.0
+
+    with torch.no_grad():
+        tokens = tower(pixel_values=pixels(frames[:1])).last_hidden_state.numel()
+    student = nn.ModuleDict({"tower": tower, "readout": nn.Linear(tokens, encoder(pixels(frames[:1])).shape[1])})
+
+    def predict(x):
+        return student["readout"](tower(pixel_values=pixels(x)).last_hidden_state.flatten(1))
+
+    def batch_loss(idx, gen):
+        x = random_shift(frames[train_idx[idx]], cfg.shift, gen)
+        with torch.no_grad():
+            target = encoder(pixels(x))
+        return F.mse_loss(predict(x), target)
+
+    tower.train()
+    result = fit(student, dataclasses.replace(cfg, steps=cfg.distill_steps), len(train_idx), batch_loss, gen,
+                 "vision distill")
+    tower.eval()
+    with torch.no_grad():
+        target = encoder(pixels(frames[held]))
+        explained = 1.0 - float(F.mse_loss(predict(frames[held]), target) / target.var(0).mean())
+    tower.requires_grad_(False)
+    print(f"[train vision distill] {explained:.1%} of {cfg.vision_from}'s keypoint variance explained on "
+          f"{len(held)} held-out frames; tower frozen", flush=True)
+    return {"from": cfg.vision_from, "loss": result["final_loss"], "explained_held_out": explained,
+            "seconds": result["train_seconds"]}
+
+
+HELD_OUT = 256  # demo frames, evenly spaced, kept out of the distillation to measure it
 
 
 def start_training(cfg) -> tuple[torch.Generator, dict]:

@@ -28,6 +28,11 @@ class FlowPolicyNet(nn.Module):
         self.pi0 = PI0ForConditionalGeneration(cfg.pi0_config())
         self.register_buffer("action_scale", scale_tensor(cfg), persistent=False)  # not saved: cfg holds it
 
+    def vision_tower(self) -> nn.Module:
+        """π0's SigLIP tower (PaliGemma's): pixel_values [N, 3, H, W] in [-1, 1] -> last_hidden_state
+        [N, tokens, hidden], the image tokens of the prefix (``pcd train --vision-from`` distils into it)."""
+        return self.pi0.model.vlm.vision_tower
+
     def inputs(self, images: torch.Tensor, words: torch.Tensor) -> dict:
         """images uint8 [B, H, W, 3] (or [B, V, H, W, 3] for V views), words [B, L] -> π0 prefix inputs."""
         if images.ndim == 4:
