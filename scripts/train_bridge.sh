@@ -18,11 +18,13 @@ train() {  # family steps [more pcd train options]
   pcd train --family "$1" --demos "$DEMOS" --cameras 3rd_view_camera --out "checkpoints/$1_bridge" \
     --steps "$2" --seed 0 --threads "${THREADS:-1}" "${@:3}"
 }
-# The diffusion policy takes the token policy's image encoder, frozen (--vision-from): trained from scratch on
-# these scenes it ignored the image (docs/bridge.md), so it trains after ar.
+# The diffusion and flow policies see through the token policy's image encoder, frozen (--vision-from): trained
+# from scratch on these scenes they ignored the image (docs/bridge.md), so they train after ar. The diffusion
+# policy copies the CNN; the flow policy's SigLIP tower first learns to give the CNN's keypoints (distilled).
 diffusion() { train diffusion 12000 --vision-from checkpoints/ar_bridge --threads 2; }  # as shipped: 2 threads, 14 min
-if [ "${PARALLEL:-0}" = 1 ]; then  # 2 cores: flow beside ar, then the diffusion policy
-  train flow 3000 & { train ar 7000 && diffusion; } & wait
+flow() { train flow 9000 --vision-from checkpoints/ar_bridge --distill-steps 2000 --threads 2; }  # as shipped: 29 min
+if [ "${PARALLEL:-0}" = 1 ]; then  # 2 cores: the token policy, then the other two side by side
+  train ar 7000 && { diffusion & flow & wait; }
 else
-  train flow 3000; train ar 7000; diffusion
+  train ar 7000; diffusion; flow
 fi
