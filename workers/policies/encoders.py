@@ -14,6 +14,12 @@ import torch
 from torch import nn
 
 
+def pixel_values(images: torch.Tensor) -> torch.Tensor:
+    """Camera frames [..., H, W, 3] (uint8 or float, 0..255) -> [..., 3, H, W] float in [-1, 1]: the one input
+    convention of every image encoder here (the CNN, the SigLIP towers, π0's prefix)."""
+    return images.movedim(-1, -3).float() / 127.5 - 1.0
+
+
 class SpatialSoftmax(nn.Module):
     """Expected (x, y) image coordinate of each feature map: a compact 'where is it' code."""
 
@@ -76,7 +82,7 @@ def encode_obs(net: nn.Module, images: torch.Tensor, proprio: torch.Tensor, word
     -> context [B, width]."""
     b = images.shape[0]
     flat = images.reshape(-1, *images.shape[-3:])  # [B * V, H, W, 3]
-    x = flat.permute(0, 3, 1, 2).float() / 127.5 - 1.0
+    x = pixel_values(flat)
     if hasattr(net, "vision"):  # attach_vit_encoder
         image = net.patch_code(net.vision(pixel_values=x).last_hidden_state).reshape(b, -1)
     else:

@@ -25,6 +25,7 @@ from torch import nn
 
 from workers.policies.base import load_net, read_checkpoint, write_checkpoint
 from workers.policies.data import action_scale, load_demos, random_shift
+from workers.policies.encoders import pixel_values
 
 
 @dataclass(frozen=True)
@@ -146,20 +147,17 @@ def distill_vision(net: torch.nn.Module, cfg, images: torch.Tensor, gen: torch.G
     held = torch.linspace(0, len(frames) - 1, min(HELD_OUT, len(frames) // 5 or 1)).long()  # over every task
     train_idx = torch.from_numpy(np.setdiff1d(np.arange(len(frames)), held.numpy()))
 
-    def pixels(x):
-        return x.permute(0, 3, 1, 2).float() / 127.5 - 1.0
-
     with torch.no_grad():
-        tokens = tower(pixel_values=pixels(frames[:1])).last_hidden_state.numel()
-    student = nn.ModuleDict({"tower": tower, "readout": nn.Linear(tokens, encoder(pixels(frames[:1])).shape[1])})
+        tokens = tower(pixel_values=pixel_values(frames[:1])).last_hidden_state.numel()
+    student = nn.ModuleDict({"tower": tower, "readout": nn.Linear(tokens, encoder(pixel_values(frames[:1])).shape[1])})
 
     def predict(x):
-        return student["readout"](tower(pixel_values=pixels(x)).last_hidden_state.flatten(1))
+        return student["readout"](tower(pixel_values=pixel_values(x)).last_hidden_state.flatten(1))
 
     def batch_loss(idx, gen):
         x = random_shift(frames[train_idx[idx]], cfg.shift, gen)
         with torch.no_grad():
-            target = encoder(pixels(x))
+            target = encoder(pixel_values(x))
         return F.mse_loss(predict(x), target)
 
     tower.train()
@@ -167,7 +165,7 @@ def distill_vision(net: torch.nn.Module, cfg, images: torch.Tensor, gen: torch.G
                  "vision distill")
     tower.eval()
     with torch.no_grad():
-        target = encoder(pixels(frames[held]))
+        target = encoder(pixel_values(frames[held]))
         explained = 1.0 - float(F.mse_loss(predict(frames[held]), target) / target.var(0).mean())
     tower.requires_grad_(False)
     print(f"[train vision distill] {explained:.1%} of {cfg.vision_from}'s keypoint variance explained on "

@@ -16,6 +16,7 @@ import torch
 from torch import nn
 
 from workers.policies.data import action_chunks, scale_tensor
+from workers.policies.encoders import pixel_values
 from workers.policies.flow.configuration import FlowPolicyConfig
 
 
@@ -38,7 +39,7 @@ class FlowPolicyNet(nn.Module):
         if images.ndim == 4:
             images = images[:, None]
         b, views = images.shape[:2]
-        pixels = images.permute(0, 1, 4, 2, 3).float() / 127.5 - 1.0
+        pixels = pixel_values(images)
         image_ids = torch.full((b, views * self.cfg.image_tokens), self.cfg.image_token_id, dtype=torch.long)
         input_ids = torch.cat([image_ids, words], dim=1)
         attention = torch.cat([torch.ones_like(image_ids), (words != 0).long()], dim=1)
