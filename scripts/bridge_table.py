@@ -10,7 +10,9 @@ Seed k is SIMPLER's episode k mod 24 (docs/bridge.md), so the seeds of one cell 
 The "placements" column is the repeat-proof check: per placement, the arm's success rate over its seeds
 against the base's, and an exact sign test over the placements where they differ (won / lost placements).
 
-    python scripts/bridge_table.py [--store results/bridge.sqlite]
+    python scripts/bridge_table.py [--store results/bridge.sqlite] [--summary]
+
+``--summary`` prints one row per task and policy instead (base; per arm the difference, Holm p, sign test).
 
 A partial run prints what it has: the sweep is episode-major, so every cell grows together. Only the trials of
 the checkpoints the study config names now count (their weights hash); a store also holding trials of an
@@ -70,7 +72,9 @@ def placement_sign_test(pairs: list[tuple[int, bool, bool]]) -> tuple[int, int, 
     return won, lost, (binomtest(won, won + lost).pvalue if won + lost else 1.0)
 
 
-def pcd_table(results, arm) -> list[str]:
+def pcd_cells(results, arm) -> list[dict]:
+    """One dict per (task, policy, arm) PCD cell, paired with the base on the seeds both finished: the paired
+    any-step and final-step differences, McNemar p, Holm p over every cell given, the placement sign test."""
     from orchestrator.report.stats import holm, mcnemar_p, paired_difference
 
     base = {(s.task, s.policy, s.seed): r for s, r in results if s.method == "base" and s.shift == "train"}
@@ -82,18 +86,53 @@ def pcd_table(results, arm) -> list[str]:
     keys = sorted(cells)
     any_pairs = {k: [(bool(b["success_any"]), bool(r["success_any"])) for _, b, r in cells[k]] for k in keys}
     ps = [mcnemar_p(any_pairs[k]) for k in keys]
-    rows = ["| task | policy | arm | pairs | success any-step (arm vs base) | paired diff, points [95% CI] | "
-            "lost / won | McNemar p | Holm p | placements won / lost (sign p) | final-step diff |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    out = []
     for k, p, p_holm in zip(keys, ps, holm(ps), strict=True):
         pairs = any_pairs[k]
         d = paired_difference(pairs)
-        f = paired_difference([(bool(b["success_final"]), bool(r["success_final"])) for _, b, r in cells[k]])
         won, lost, sign_p = placement_sign_test([(seed, x, y) for (seed, _, _), (x, y) in zip(cells[k], pairs,
                                                                                             strict=True)])
-        rate, base_rate = sum(y for _, y in pairs) / d.n, sum(x for x, _ in pairs) / d.n
-        rows.append(f"| {k[0]} | {k[1]} | {k[2]} | {d.n} | {100 * rate:.0f}% vs {100 * base_rate:.0f}% | {_pts(d)} "
-                    f"| {d.b} / {d.c} | {p:.2g} | {p_holm:.2g} | {won} / {lost} ({sign_p:.2g}) | {_pts(f)} |")
+        out.append(dict(task=k[0], policy=k[1], arm=k[2], diff=d, p=p, holm=p_holm, won=won, lost=lost,
+                        sign_p=sign_p, rate=sum(y for _, y in pairs) / d.n, base_rate=sum(x for x, _ in pairs) / d.n,
+                        final=paired_difference([(bool(b["success_final"]), bool(r["success_final"]))
+                                                 for _, b, r in cells[k]])))
+    return out
+
+
+def pcd_table(results, arm) -> list[str]:
+    rows = ["| task | policy | arm | pairs | success any-step (arm vs base) | paired diff, points [95% CI] | "
+            "lost / won | McNemar p | Holm p | placements won / lost (sign p) | final-step diff |",
+            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for c in pcd_cells(results, arm):
+        d = c["diff"]
+        rows.append(f"| {c['task']} | {c['policy']} | {c['arm']} | {d.n} | {100 * c['rate']:.0f}% vs "
+                    f"{100 * c['base_rate']:.0f}% | {_pts(d)} | {d.b} / {d.c} | {c['p']:.2g} | {c['holm']:.2g} "
+                    f"| {c['won']} / {c['lost']} ({c['sign_p']:.2g}) | {_pts(c['final'])} |")
+    return rows
+
+
+def summary_table(results, arm) -> list[str]:
+    """One row per task and policy: the base on the training scenes, then each arm's paired difference with its
+    Holm p (over every PCD cell of the table) and the placement sign test: the closing note's table."""
+    from orchestrator.report.stats import wilson
+
+    cells = pcd_cells(results, arm)
+    arms = sorted({c["arm"] for c in cells})
+    by_key = {(c["task"], c["policy"], c["arm"]): c for c in cells}
+    base: dict = defaultdict(list)
+    for s, r in results:
+        if s.method == "base" and s.shift == "train":
+            base[(s.task, s.policy)].append(bool(r["success_any"]))
+    rows = [f"| task | policy | base (seeds) | {' | '.join(arms)} |", "| --- | --- | --- |" + " --- |" * len(arms)]
+    for task, policy in sorted(base, key=lambda k: (k[1], k[0])):
+        got = base[(task, policy)]
+        w = wilson(sum(got), len(got))
+        out = [f"{100 * w.rate:.0f}% [{100 * w.low:.0f}, {100 * w.high:.0f}] ({len(got)})"]
+        for a in arms:
+            c = by_key.get((task, policy, a))
+            out.append(f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
+                       f"({c['sign_p']:.2g}); {c['diff'].n} pairs" if c else "-")
+        rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
     return rows
 
 
@@ -122,6 +161,8 @@ def main() -> None:
                     help="the study config whose checkpoints count")
     ap.add_argument("--every-checkpoint", action="store_true",
                     help="every checkpoint's trials, each policy named with its weights hash")
+    ap.add_argument("--summary", action="store_true",
+                    help="one row per task and policy: base, then each arm's difference, Holm p and sign test")
     args = ap.parse_args()
     from orchestrator.store import ResultStore
     from orchestrator.studies import STUDIES
@@ -131,6 +172,9 @@ def main() -> None:
     store.close()
     results = by_checkpoint(results, args.config, args.every_checkpoint)
     arm = STUDIES.get("bridge").x_of
+    if args.summary:
+        print("\n".join(summary_table(results, arm)))
+        return
     print("Base success (any-step, Wilson 95%, seeds):\n")
     print("\n".join(base_table(results)))
     print("\nPCD and the placebo against the base, training scenes, paired on seeds:\n")
