@@ -24,7 +24,11 @@ train() {  # family steps [more pcd train options]
 diffusion() { train diffusion 12000 --vision-from checkpoints/ar_bridge --threads 2; }  # as shipped: 2 threads, 14 min
 flow() { train flow 9000 --vision-from checkpoints/ar_bridge --distill-steps 2000 --threads 2; }  # as shipped: 29 min
 if [ "${PARALLEL:-0}" = 1 ]; then  # 2 cores: the token policy, then the other two side by side
-  train ar 7000 && { diffusion & flow & wait; }
+  train ar 7000
+  diffusion & d=$!
+  flow & f=$!
+  rc=0; wait "$d" || rc=$?; wait "$f" || rc=$?  # both finish; either failing fails the script
+  exit "$rc"
 else
   train ar 7000; diffusion; flow
 fi
