@@ -37,9 +37,16 @@ def _pts(d) -> str:
     return f"{100 * d.diff:+.1f} [{100 * d.low:+.1f}, {100 * d.high:+.1f}]"
 
 
-def base_table(results) -> list[str]:
+def _rate(got: list[bool]) -> str:
     from orchestrator.report.stats import wilson
 
+    if not got:
+        return "-"
+    w = wilson(sum(got), len(got))
+    return f"{100 * w.rate:.0f}% [{100 * w.low:.0f}, {100 * w.high:.0f}] ({len(got)})"
+
+
+def base_table(results) -> list[str]:
     cells: dict = defaultdict(list)
     for s, r in results:
         if s.method == "base":
@@ -47,12 +54,7 @@ def base_table(results) -> list[str]:
     shifts = sorted({k[2] for k in cells}, key=lambda x: (x != "train", x))
     rows = [f"| task | policy | {' | '.join(shifts)} |", "| --- | --- |" + " --- |" * len(shifts)]
     for task, policy in sorted({k[:2] for k in cells}):
-        out = []
-        for shift in shifts:
-            got = cells.get((task, policy, shift), [])
-            rate = wilson(sum(got), len(got)) if got else None
-            out.append(f"{100 * rate.rate:.0f}% [{100 * rate.low:.0f}, {100 * rate.high:.0f}] ({len(got)})"
-                       if rate else "-")
+        out = [_rate(cells.get((task, policy, shift), [])) for shift in shifts]
         rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
     return rows
 
@@ -114,8 +116,6 @@ def pcd_table(results, arm) -> list[str]:
 def summary_table(results, arm) -> list[str]:
     """One row per task and policy: the base on the training scenes, then each arm's paired difference with its
     Holm p (over every PCD cell of the table) and the placement sign test: the closing note's table."""
-    from orchestrator.report.stats import wilson
-
     cells = pcd_cells(results, arm)
     arms = sorted({c["arm"] for c in cells})
     by_key = {(c["task"], c["policy"], c["arm"]): c for c in cells}
@@ -125,9 +125,7 @@ def summary_table(results, arm) -> list[str]:
             base[(s.task, s.policy)].append(bool(r["success_any"]))
     rows = [f"| task | policy | base (seeds) | {' | '.join(arms)} |", "| --- | --- | --- |" + " --- |" * len(arms)]
     for task, policy in sorted(base, key=lambda k: (k[1], k[0])):
-        got = base[(task, policy)]
-        w = wilson(sum(got), len(got))
-        out = [f"{100 * w.rate:.0f}% [{100 * w.low:.0f}, {100 * w.high:.0f}] ({len(got)})"]
+        out = [_rate(base[(task, policy)])]
         for a in arms:
             c = by_key.get((task, policy, a))
             out.append(f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
