@@ -11,6 +11,8 @@ Usage: python benchmarks/orchestrator_overhead.py [--stub 10000]
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import tempfile
 import time
 from pathlib import Path
@@ -66,12 +68,41 @@ def bench_stub(n: int, tmp: Path) -> None:
     print(f"  per trial (schedule + store): {1e3 * (t4 - t3) / len(specs):.2f} ms")
 
 
+def bench_ids(n: int, repeats: int = 3) -> None:
+    """Trial ids of an n-trial grid, TrialSpec.to_json's shallow field read against the dataclasses.asdict
+    serialisation it replaced (session 25), alternating, best of ``repeats``; the two must give the same ids."""
+    from dataclasses import asdict
+
+    from orchestrator.spec import OPTIONAL
+
+    def via_asdict(s) -> str:
+        out = {k: v for k, v in asdict(s).items() if not (k in OPTIONAL and v is None)}
+        return hashlib.sha256(json.dumps(out, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:16]
+
+    specs = expand(sweep_config(n // 2, "unused.sqlite"))
+    assert [s.trial_id for s in specs] == [via_asdict(s) for s in specs]
+    best = {"shallow (now)": float("inf"), "asdict (before)": float("inf")}
+    for _ in range(repeats):
+        for name, ids in (("shallow (now)", lambda: [s.trial_id for s in specs]),
+                          ("asdict (before)", lambda: [via_asdict(s) for s in specs])):
+            t = time.perf_counter()
+            ids()
+            best[name] = min(best[name], time.perf_counter() - t)
+    print(f"trial ids of {len(specs)} specs, best of {repeats}:")
+    for name, dt in best.items():
+        print(f"  {name:18s} {dt:7.3f} s")
+    print(f"  ratio asdict / shallow: {best['asdict (before)'] / best['shallow (now)']:.1f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--stub", type=int, default=10_000)
+    ap.add_argument("--ids-only", action="store_true", help="only the trial-id serialisation, no Ray")
     args = ap.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        bench_stub(args.stub, Path(tmp))
+    bench_ids(args.stub)
+    if not args.ids_only:
+        with tempfile.TemporaryDirectory() as tmp:
+            bench_stub(args.stub, Path(tmp))
 
 
 if __name__ == "__main__":

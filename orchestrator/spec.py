@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 
 METHODS = ("base", "pcd", "cfg")
 DECODER_PRESETS = ("default", "reference")
@@ -69,7 +69,10 @@ class TrialSpec:
         return f"{self.policy} (synthetic control)" if self.family in CONTROL_FAMILIES else self.policy
 
     def to_json(self) -> str:
-        out = {k: v for k, v in asdict(self).items() if not (k in OPTIONAL and v is None)}
+        # A shallow field read, not dataclasses.asdict: every field is a number, a string, None or a tuple of
+        # ints, so the JSON (and the id) is the same, and asdict's recursive deep copy was most of the cost
+        # of expanding a large grid (a sweep, --dry-run and the store's registration each hash every trial).
+        out = {k: v for k in _FIELDS if not ((v := getattr(self, k)) is None and k in OPTIONAL)}
         return json.dumps(out, sort_keys=True, separators=(",", ":"))
 
     @classmethod
@@ -95,6 +98,9 @@ class TrialSpec:
     @property
     def uses_masker(self) -> bool:
         return self.method in ("pcd", "cfg")
+
+
+_FIELDS = tuple(f.name for f in fields(TrialSpec))
 
 
 def decoder_knobs(c) -> str:

@@ -58,6 +58,24 @@ def test_trial_ids_are_content_hashes():
     assert TrialSpec.from_json(spec().to_json()) == spec()
 
 
+def test_trial_ids_never_change_so_every_stored_trial_resumes():
+    """A trial's id is a hash of its JSON: if the serialisation changed, a resumed sweep would rerun every
+    stored trial under a new id. Pinned on two specs, and every trial in the committed results stores (real
+    studies) must serialise back to its stored JSON and id."""
+    assert spec().trial_id == "c8a835afc6daa9d0"
+    knobs = spec(pcd_steps=(0, 30), plausibility=0.1, preset_version=2, decoder_preset="reference")
+    assert knobs.trial_id == "99945e3c1d71c1cf" and '"pcd_steps":[0,30]' in knobs.to_json()
+    assert '"keep_threshold"' not in knobs.to_json()  # an unset knob stays out of the JSON
+    stores = sorted((ROOT / "results").glob("*.sqlite"))
+    assert stores
+    for path in stores:
+        rows = sqlite3.connect(f"file:{path}?mode=ro", uri=True).execute("SELECT trial_id, spec FROM trials").fetchall()
+        assert rows, path.name
+        for trial_id, text in rows:
+            got = TrialSpec.from_json(text)
+            assert (got.to_json(), got.trial_id) == (text, trial_id), (path.name, trial_id)
+
+
 def test_grid_collapses_base_and_pairs_seeds(tmp_path):
     specs = expand(load_config(write(tmp_path, GOOD)))
     base = [s for s in specs if s.method == "base"]
