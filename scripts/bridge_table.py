@@ -4,7 +4,9 @@
    Wilson 95% interval, seeds finished);
 2. PCD with GT masks (alpha 0.2, 1) and the placebo mask against the base on the training scenes, paired on
    the seeds both finished: paired difference with Newcombe's 95% interval, pairs lost / won, exact McNemar
-   p, Holm over the study's PCD cells; final-step difference beside it.
+   p, Holm over the study's PCD cells; final-step difference beside it;
+3. each shifted scene's base against the training scenes' base, paired on seeds the same way (Holm over the
+   shift cells, a family of its own).
 
 Seed k is SIMPLER's episode k mod 24 (docs/bridge.md), so the seeds of one cell repeat its 24 placements.
 The "placements" column is the repeat-proof check: per placement, the arm's success rate over its seeds
@@ -12,7 +14,8 @@ against the base's, and an exact sign test over the placements where they differ
 
     python scripts/bridge_table.py [--store results/bridge.sqlite] [--summary]
 
-``--summary`` prints one row per task and policy instead (base; per arm the difference, Holm p, sign test).
+``--summary`` prints one row per task and policy instead (base; per arm the difference, Holm p, sign test; then
+per shift the base's success and its difference from the training scenes).
 
 A partial run prints what it has: the sweep is episode-major, so every cell grows together. Only the trials of
 the checkpoints the study config names now count (their weights hash); a store also holding trials of an
@@ -77,14 +80,25 @@ def placement_sign_test(pairs: list[tuple[int, bool, bool]]) -> tuple[int, int, 
 def pcd_cells(results, arm) -> list[dict]:
     """One dict per (task, policy, arm) PCD cell, paired with the base on the seeds both finished: the paired
     any-step and final-step differences, McNemar p, Holm p over every cell given, the placement sign test."""
+    return paired_cells(results, lambda s: arm(s) if s.method == "pcd" else None)
+
+
+def shift_cells(results) -> list[dict]:
+    """pcd_cells' comparison for the scenes: each shifted scene's base against the training scenes' base."""
+    return paired_cells(results, lambda s: s.shift if s.method == "base" and s.shift != "train" else None)
+
+
+def paired_cells(results, label) -> list[dict]:
+    """Every trial that ``label`` names (``label(spec)``: the cell's name, or None for a trial outside the
+    comparison) paired with the training scenes' base of its task, policy and seed; one dict per cell."""
     from orchestrator.report.stats import holm, mcnemar_p, paired_difference
 
     base = {(s.task, s.policy, s.seed): r for s, r in results if s.method == "base" and s.shift == "train"}
     cells: dict = defaultdict(list)
     for s, r in results:
-        b = base.get((s.task, s.policy, s.seed))
-        if s.method == "pcd" and b is not None:
-            cells[(s.task, s.policy, arm(s))].append((s.seed, b, r))
+        b, name = base.get((s.task, s.policy, s.seed)), label(s)
+        if name is not None and b is not None:
+            cells[(s.task, s.policy, name)].append((s.seed, b, r))
     keys = sorted(cells)
     any_pairs = {k: [(bool(b["success_any"]), bool(r["success_any"])) for _, b, r in cells[k]] for k in keys}
     ps = [mcnemar_p(any_pairs[k]) for k in keys]
@@ -101,11 +115,11 @@ def pcd_cells(results, arm) -> list[dict]:
     return out
 
 
-def pcd_table(results, arm) -> list[str]:
-    rows = ["| task | policy | arm | pairs | success any-step (arm vs base) | paired diff, points [95% CI] | "
+def pcd_table(cells: list[dict], what: str = "arm", base: str = "base") -> list[str]:
+    rows = [f"| task | policy | {what} | pairs | success any-step ({what} vs {base}) | paired diff, points [95% CI] | "
             "lost / won | McNemar p | Holm p | placements won / lost (sign p) | final-step diff |",
             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for c in pcd_cells(results, arm):
+    for c in cells:
         d = c["diff"]
         rows.append(f"| {c['task']} | {c['policy']} | {c['arm']} | {d.n} | {100 * c['rate']:.0f}% vs "
                     f"{100 * c['base_rate']:.0f}% | {_pts(d)} | {d.b} / {d.c} | {c['p']:.2g} | {c['holm']:.2g} "
@@ -130,6 +144,26 @@ def summary_table(results, arm) -> list[str]:
             c = by_key.get((task, policy, a))
             out.append(f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
                        f"({c['sign_p']:.2g}); {c['diff'].n} pairs" if c else "-")
+        rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
+    return rows
+
+
+def shift_summary_table(results) -> list[str]:
+    """One row per task and policy: the training scenes' base, then per shift its base success and its paired
+    difference from the training scenes (Holm over the shift cells)."""
+    cells = {(c["task"], c["policy"], c["arm"]): c for c in shift_cells(results)}
+    shifts = sorted({k[2] for k in cells})
+    train: dict = defaultdict(list)
+    for s, r in results:
+        if s.method == "base" and s.shift == "train":
+            train[(s.task, s.policy)].append(bool(r["success_any"]))
+    rows = [f"| task | policy | train (seeds) | {' | '.join(shifts)} |", "| --- | --- | --- |" + " --- |" * len(shifts)]
+    for task, policy in sorted(train, key=lambda k: (k[1], k[0])):
+        out = [_rate(train[(task, policy)])]
+        for shift in shifts:
+            c = cells.get((task, policy, shift))
+            out.append(f"{100 * c['rate']:.0f}%: {_pts(c['diff'])}; Holm p {c['holm']:.2g}; {c['diff'].n} pairs"
+                       if c else "-")
         rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
     return rows
 
@@ -172,11 +206,15 @@ def main() -> None:
     arm = STUDIES.get("bridge").x_of
     if args.summary:
         print("\n".join(summary_table(results, arm)))
+        print("\nThe shifted scenes' base against the training scenes' (success; paired difference, points):\n")
+        print("\n".join(shift_summary_table(results)))
         return
     print("Base success (any-step, Wilson 95%, seeds):\n")
     print("\n".join(base_table(results)))
     print("\nPCD and the placebo against the base, training scenes, paired on seeds:\n")
-    print("\n".join(pcd_table(results, arm)))
+    print("\n".join(pcd_table(pcd_cells(results, arm))))
+    print("\nEach shifted scene's base against the training scenes' base, paired on seeds (Holm over these cells):\n")
+    print("\n".join(pcd_table(shift_cells(results), what="scene", base="train")))
 
 
 if __name__ == "__main__":

@@ -325,10 +325,13 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
     assert "| bridge_carrot_plate | diffusion_bridge | " in out and "(1) | " in out
     for arm in ("PCD α=0.2", "PCD α=1", "PCD α=1 placebo"):
         assert f"| bridge_carrot_plate | diffusion_bridge | {arm} | 1 |" in out, out
+    shifted = out.split("Each shifted scene's base against the training scenes' base")[1]  # paired on the seed too
+    assert "| bridge_carrot_plate | diffusion_bridge | bridge_dim | 1 |" in shifted and "PCD" not in shifted, out
     summary = table("--summary")  # one row per task and policy: base, then each arm's paired difference
     assert "| base (seeds) | PCD α=0.2 | PCD α=1 | PCD α=1 placebo |" in summary, summary
     row = next(line for line in summary.splitlines() if line.startswith("| bridge_carrot_plate | diffusion_bridge |"))
     assert row.count("Holm p") == 3 and row.count("; 1 pairs") == 3, row
+    assert "| task | policy | train (seeds) | bridge_dim |" in summary, summary
     # a trial of an earlier checkpoint under the same policy name counts only when asked for, named apart
     db = sqlite3.connect(store)
     tid, spec = db.execute("SELECT trial_id, spec FROM trials WHERE spec LIKE '%bridge_dim%'").fetchone()
