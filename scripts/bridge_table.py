@@ -130,40 +130,32 @@ def pcd_table(cells: list[dict], what: str = "arm", base: str = "base") -> list[
 def summary_table(results, arm) -> list[str]:
     """One row per task and policy: the base on the training scenes, then each arm's paired difference with its
     Holm p (over every PCD cell of the table) and the placement sign test: the closing note's table."""
-    cells = pcd_cells(results, arm)
-    arms = sorted({c["arm"] for c in cells})
-    by_key = {(c["task"], c["policy"], c["arm"]): c for c in cells}
-    base: dict = defaultdict(list)
-    for s, r in results:
-        if s.method == "base" and s.shift == "train":
-            base[(s.task, s.policy)].append(bool(r["success_any"]))
-    rows = [f"| task | policy | base (seeds) | {' | '.join(arms)} |", "| --- | --- | --- |" + " --- |" * len(arms)]
-    for task, policy in sorted(base, key=lambda k: (k[1], k[0])):
-        out = [_rate(base[(task, policy)])]
-        for a in arms:
-            c = by_key.get((task, policy, a))
-            out.append(f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
-                       f"({c['sign_p']:.2g}); {c['diff'].n} pairs" if c else "-")
-        rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
-    return rows
+    return _summary(results, pcd_cells(results, arm), "base (seeds)",
+                    lambda c: f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
+                              f"({c['sign_p']:.2g}); {c['diff'].n} pairs")
 
 
 def shift_summary_table(results) -> list[str]:
     """One row per task and policy: the training scenes' base, then per shift its base success and its paired
     difference from the training scenes (Holm over the shift cells)."""
-    cells = {(c["task"], c["policy"], c["arm"]): c for c in shift_cells(results)}
-    shifts = sorted({k[2] for k in cells})
-    train: dict = defaultdict(list)
+    return _summary(results, shift_cells(results), "train (seeds)",
+                    lambda c: f"{100 * c['rate']:.0f}%: {_pts(c['diff'])}; Holm p {c['holm']:.2g}; {c['diff'].n} pairs")
+
+
+def _summary(results, cells: list[dict], first: str, text) -> list[str]:
+    """The training scenes' base per task and policy, then one column per cell name (``text(cell)`` in it)."""
+    by_key = {(c["task"], c["policy"], c["arm"]): c for c in cells}
+    names = sorted({c["arm"] for c in cells})
+    base: dict = defaultdict(list)
     for s, r in results:
         if s.method == "base" and s.shift == "train":
-            train[(s.task, s.policy)].append(bool(r["success_any"]))
-    rows = [f"| task | policy | train (seeds) | {' | '.join(shifts)} |", "| --- | --- | --- |" + " --- |" * len(shifts)]
-    for task, policy in sorted(train, key=lambda k: (k[1], k[0])):
-        out = [_rate(train[(task, policy)])]
-        for shift in shifts:
-            c = cells.get((task, policy, shift))
-            out.append(f"{100 * c['rate']:.0f}%: {_pts(c['diff'])}; Holm p {c['holm']:.2g}; {c['diff'].n} pairs"
-                       if c else "-")
+            base[(s.task, s.policy)].append(bool(r["success_any"]))
+    rows = [f"| task | policy | {first} | {' | '.join(names)} |", "| --- | --- | --- |" + " --- |" * len(names)]
+    for task, policy in sorted(base, key=lambda k: (k[1], k[0])):
+        out = [_rate(base[(task, policy)])]
+        for name in names:
+            c = by_key.get((task, policy, name))
+            out.append(text(c) if c else "-")
         rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
     return rows
 
