@@ -115,7 +115,7 @@ def paired_cells(results, label) -> list[dict]:
     return out
 
 
-def pcd_table(cells: list[dict], what: str = "arm", base: str = "base") -> list[str]:
+def paired_table(cells: list[dict], what: str = "arm", base: str = "base") -> list[str]:
     rows = [f"| task | policy | {what} | pairs | success any-step ({what} vs {base}) | paired diff, points [95% CI] | "
             "lost / won | McNemar p | Holm p | placements won / lost (sign p) | final-step diff |",
             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -204,9 +204,9 @@ def main() -> None:
     print("Base success (any-step, Wilson 95%, seeds):\n")
     print("\n".join(base_table(results)))
     print("\nPCD and the placebo against the base, training scenes, paired on seeds:\n")
-    print("\n".join(pcd_table(pcd_cells(results, arm))))
+    print("\n".join(paired_table(pcd_cells(results, arm))))
     print("\nEach shifted scene's base against the training scenes' base, paired on seeds (Holm over these cells):\n")
-    print("\n".join(pcd_table(shift_cells(results), what="scene", base="train")))
+    print("\n".join(paired_table(shift_cells(results), what="scene", base="train")))
 
 
 if __name__ == "__main__":

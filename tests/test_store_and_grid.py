@@ -1,5 +1,6 @@
 """Specs, grid expansion, config validation and the exactly-once store."""
 
+import contextlib
 import sqlite3
 import textwrap
 
@@ -69,7 +70,8 @@ def test_trial_ids_never_change_so_every_stored_trial_resumes():
     stores = sorted((ROOT / "results").glob("*.sqlite"))
     assert stores
     for path in stores:
-        rows = sqlite3.connect(f"file:{path}?mode=ro", uri=True).execute("SELECT trial_id, spec FROM trials").fetchall()
+        with contextlib.closing(sqlite3.connect(f"file:{path}?mode=ro", uri=True)) as db:
+            rows = db.execute("SELECT trial_id, spec FROM trials").fetchall()
         assert rows, path.name
         for trial_id, text in rows:
             got = TrialSpec.from_json(text)
