@@ -86,7 +86,7 @@ class Dashboard:
 
         store = self._store()
         try:
-            counts = dict(store.counts())
+            counts, outside = dict(store.counts(current=True)), dict(store.outside())
             sweeps = store.sweeps()
             if sweeps:
                 studies = []
@@ -100,7 +100,8 @@ class Dashboard:
                 studies = [{k: d[k] for k in keys} for d in report_data(self.store_path)]
         finally:
             store.close()
-        return {"store": self.store_path.name, "counts": counts, "total": sum(counts.values()), "studies": studies}
+        return {"store": self.store_path.name, "counts": counts, "total": sum(counts.values()), "studies": studies,
+                "outside": outside}
 
     def study(self, name: str) -> dict:
         from orchestrator.report.data import report_data, study_data
@@ -151,7 +152,7 @@ class Dashboard:
         store = self._store()
         try:
             out = []
-            for spec, res in store.results():
+            for spec, res in store.results(current=True):
                 cell = " / ".join([spec.task, spec.shift, spec.policy_label, spec.method, setting(spec)])
                 out.append({"trial_id": spec.trial_id, "task": spec.task, "shift": spec.shift,
                             "policy": spec.policy_label, "method": spec.method, "alpha": spec.alpha,

@@ -56,10 +56,16 @@ class TrialSpec:
 
     @property
     def cell(self) -> tuple:
-        """What a table row groups by: everything but the episode and its seed."""
-        return (self.task, self.shift, self.policy_label, self.method, self.alpha, self.cfg_weight, self.cfg_start,
-                self.annotator, self.tracker, self.inpainter, self.beta, self.strategy, self.decoder_preset,
-                *(getattr(self, a) for a in OPTIONAL))
+        """What a table row groups by: everything but the episode and its seed. The weights' hash is part of
+        it, so two checkpoints shipped under one policy name are never pooled."""
+        return (self.task, self.shift, self.policy_label, self.policy_sha, self.method, self.alpha, self.cfg_weight,
+                self.cfg_start, self.annotator, self.tracker, self.inpainter, self.beta, self.strategy,
+                self.decoder_preset, *(getattr(self, a) for a in OPTIONAL))
+
+    @property
+    def pairing(self) -> tuple:
+        """The base trial this one pairs with has the same pairing: task, scene, weights and seed."""
+        return (self.task, self.shift, self.policy, self.policy_sha, self.seed)
 
     @property
     def policy_label(self) -> str:

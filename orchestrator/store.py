@@ -256,12 +256,14 @@ class ResultStore:
             names |= {r[0] for r in self.db.execute("SELECT DISTINCT sweep FROM sweep_trials")}
         return sorted(names)
 
-    def _member(self, sweep: str | None) -> tuple[str, tuple]:
+    def _member(self, sweep: str | None, current: bool = False) -> tuple[str, tuple]:
         """The one membership rule: a sweep's trials are its sweep_trials rows (``register`` and
         ``record_sweep`` write them), wherever a trial was first registered. Stores written before
-        sweep_trials existed fall back to the sweep that registered each trial."""
+        sweep_trials existed fall back to the sweep that registered each trial. ``sweep=None`` is the whole
+        store, or with ``current`` the trials some sweep's config holds now (see ``outside``)."""
         if sweep is None:
-            return "", ()
+            held = current and self._recorded()
+            return (" AND trial_id IN (SELECT trial_id FROM sweep_trials)", ()) if held else ("", ())
         try:
             recorded = self.db.execute("SELECT 1 FROM sweep_trials WHERE sweep=? LIMIT 1", (sweep,)).fetchone()
         except sqlite3.OperationalError:
@@ -336,15 +338,33 @@ class ResultStore:
         wanted = None if trial_ids is None else set(trial_ids)
         return {r["trial_id"]: r for r in rows if wanted is None or r["trial_id"] in wanted}
 
-    def counts(self, sweep: str | None = None) -> Counter:
-        """Trials by status: the store's, or one sweep's members'."""
-        where, args = self._member(sweep)
+    def _recorded(self) -> bool:
+        """Whether this store records sweep membership (stores from before sweep_trials do not)."""
+        try:
+            return self.db.execute("SELECT 1 FROM sweep_trials LIMIT 1").fetchone() is not None
+        except sqlite3.OperationalError:
+            return False
+
+    def counts(self, sweep: str | None = None, *, current: bool = False) -> Counter:
+        """Trials by status: the store's (``current``: those some sweep holds now), or one sweep's members'."""
+        where, args = self._member(sweep, current)
         q = "SELECT status, COUNT(*) FROM trials WHERE 1=1" + where + " GROUP BY status"
         return Counter(dict(self.db.execute(q, args).fetchall()))
 
-    def results(self, sweep: str | None = None) -> list[tuple[TrialSpec, dict]]:
-        """Finished trials: the store's, or one sweep's members' (wherever they were first run)."""
-        where, args = self._member(sweep)
+    def outside(self) -> Counter:
+        """Trials by status that no sweep's config holds any more: registered under an earlier version of a
+        config (a replaced checkpoint, a dropped arm). They are kept, never rerun unless a config asks for
+        them again, and left out of the store-wide views (``current=True``)."""
+        if not self._recorded():
+            return Counter()
+        q = ("SELECT status, COUNT(*) FROM trials WHERE trial_id NOT IN (SELECT trial_id FROM sweep_trials) "
+             "GROUP BY status")
+        return Counter(dict(self.db.execute(q).fetchall()))
+
+    def results(self, sweep: str | None = None, *, current: bool = False) -> list[tuple[TrialSpec, dict]]:
+        """Finished trials: the store's (``current``: those some sweep holds now), or one sweep's members'
+        (wherever they were first run)."""
+        where, args = self._member(sweep, current)
         q = "SELECT spec, result FROM trials WHERE status='ok'" + where + " ORDER BY trial_id"
         return [(TrialSpec.from_json(s), json.loads(r)) for s, r in self.db.execute(q, args)]
 

@@ -291,10 +291,21 @@ def exit_status(store: ResultStore, trial_ids: list[str], interrupted: bool) -> 
 
 
 def status_report(path: str | Path) -> str:
+    """The store's progress and table, over the trials some sweep's config holds now; trials no config holds
+    any more (a replaced checkpoint's, a dropped arm's) are counted on a line of their own, not tabled."""
     store = ResultStore(path, readonly=True)
-    counts = store.counts()
-    total = sum(counts.values())
-    lines = [f"{path}: {total} trials: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))]
-    lines.append(format_table(summarise(store.results())))
-    store.close()
+    try:
+        counts, outside = store.counts(current=True), store.outside()
+        lines = [f"{path}: {sum(counts.values())} trials: " + _by_status(counts)]
+        if outside:
+            lines.append(f"  and {sum(outside.values())} that no sweep's config holds any more (an earlier version "
+                         "of a config: a replaced checkpoint, a dropped arm), kept, not tabled: "
+                         + _by_status(outside))
+        lines.append(format_table(summarise(store.results(current=True))))
+    finally:
+        store.close()
     return "\n".join(lines)
+
+
+def _by_status(counts) -> str:
+    return ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))

@@ -34,10 +34,10 @@ def _arm_pairs(results) -> dict[str, dict[str, list[tuple[bool, bool]]]]:
     from orchestrator.studies import STUDIES
 
     arm = STUDIES.get("preregistered").x_of
-    base = {(s.task, s.shift, s.policy, s.seed): r for s, r in results if s.method == "base"}
+    base = {s.pairing: r for s, r in results if s.method == "base"}
     out: dict = defaultdict(lambda: defaultdict(list))
     for s, r in results:
-        b = base.get((s.task, s.shift, s.policy, s.seed))
+        b = base.get(s.pairing)
         if s.method != "base" and b is not None:
             for metric in ("success_any", "success_final"):
                 out[arm(s)][metric].append((bool(b[metric]), bool(r[metric])))

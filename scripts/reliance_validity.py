@@ -47,12 +47,12 @@ def outcomes(stores: list[str]):
         for c in cue_cost(results):
             if c["pairs"] >= MIN_PAIRS:
                 costs[c["task"], c["policy"], c["broken"]] = -c["diff"]  # points lost when the cue breaks
-        base = {(s.task, s.shift, s.policy, s.seed): bool(r["success_any"]) for s, r in results if s.method == "base"}
+        base = {s.pairing: bool(r["success_any"]) for s, r in results if s.method == "base"}
         pairs = defaultdict(list)
         for s, r in results:
             if (s.method == "pcd" and s.alpha == 1.0 and s.annotator == "gt" and s.beta == 0
                     and s.strategy == "all" and decoder_knobs(s) == "-"):
-                b = base.get((s.task, s.shift, s.policy, s.seed))
+                b = base.get(s.pairing)
                 if b is not None:
                     pairs[s.task, s.policy, s.shift].append((b, bool(r["success_any"])))
         for key, p in pairs.items():

@@ -188,6 +188,35 @@ def test_a_study_kind_this_version_does_not_know_is_tabled_not_a_500(tmp_path):
         stop()
 
 
+def test_trials_no_sweep_holds_any_more_are_counted_apart_not_as_unfinished(browser, tmp_path):
+    """A config that dropped trials (a replaced checkpoint, an arm taken out) leaves them in the store: the
+    overview's progress is over what the sweeps hold now, and the dropped ones get a line of their own."""
+    import json
+
+    from orchestrator.store import ResultStore
+
+    path = tmp_path / "dropped.sqlite"
+    build(path)
+    store = ResultStore(path)
+    for sw in store.sweeps():
+        ids = [r[0] for r in store.db.execute("SELECT trial_id FROM sweep_trials WHERE sweep=? ORDER BY trial_id",
+                                              (sw["name"],))]
+        store.record_sweep(sw["name"], sw["study"], json.dumps(sw["config"]), ids[3:])
+    held, outside = store.counts(current=True), store.outside()
+    store.close()
+    assert sum(outside.values()) > 0 and sum(held.values()) + sum(outside.values()) == 31
+    url, stop = serve_in_thread(path)
+    try:
+        page, errors = open_page(browser, url + "/#/", "#/")
+        progress, apart = page.inner_text("#total-progress"), page.inner_text("#outside")
+        pending, total = held.get("pending", 0), sum(held.values())
+        assert f"{held['ok']} ok, 0 failed, 0 running, {pending} pending of {total}" in progress
+        assert f"and {sum(outside.values())} trials that no sweep's config holds any more" in apart
+        assert errors == []
+    finally:
+        stop()
+
+
 def test_no_file_outside_the_artifact_folder(fixture):
     url, trial = fixture["url"], fixture["frames_trial"]
     assert _get(url, f"/artifacts/{trial}.npz") == 200

@@ -308,3 +308,44 @@ def test_a_dry_run_piped_into_head_ends_without_a_traceback():
     cmd = f"{sys.executable} -m orchestrator.cli sweep configs/studies/decoder.yaml --dry-run | head -n 0"
     run = subprocess.run(cmd, shell=True, cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert run.stderr == "", run.stderr
+
+
+def test_a_replaced_checkpoint_is_never_pooled_paired_or_shown_as_unfinished(tmp_path):
+    """A study whose checkpoint was replaced keeps the old weights' trials, outside every sweep: the
+    store-wide views (status, the pooled page) leave them out and count them apart, and where both
+    weights' trials are tabled together they are two cells, each paired only with its own base."""
+    from orchestrator.report.cells import pooled_by_alpha, summarise
+    from orchestrator.sweep import status_report
+    from tests.fixture_store import result
+
+    def arms(sha, pcd_wins):
+        return ([spec(policy_sha=sha, method="base", annotator=None, tracker=None, inpainter=None, strategy=None,
+                      seed=k, episode=k) for k in range(4)],
+                [spec(policy_sha=sha, seed=k, episode=k) for k in range(4)], pcd_wins)
+
+    store = ResultStore(tmp_path / "s.sqlite")
+    old_base, old_pcd, _ = arms("old", True)
+    store.register("study", old_base + old_pcd)
+    for s in old_base[:2] + old_pcd[:2]:  # the old weights: base fails, PCD succeeds, on seeds 0 and 1
+        store.finish(s.trial_id, result(s.method == "pcd"))
+    new_base, new_pcd, _ = arms("new", False)
+    store.register("study", new_base + new_pcd)
+    store.record_sweep("study", None, "{}", [s.trial_id for s in new_base + new_pcd])  # the config as it is now
+    for s in new_base + new_pcd:  # the new weights: base succeeds, PCD fails, everywhere
+        store.finish(s.trial_id, result(s.method == "base"))
+
+    assert store.counts(current=True) == {"ok": 8} and store.outside() == {"ok": 4, "pending": 4}
+    assert len(store.results(current=True)) == 8 and len(store.results()) == 12
+    text = status_report(tmp_path / "s.sqlite")
+    assert "s.sqlite: 8 trials: ok 8\n" in text and "and 8 that no sweep's config holds" in text
+    assert "ok 4, pending 4" in text and "@" not in text  # one checkpoint tabled, so no label needs its hash
+    (pooled,) = pooled_by_alpha(store.results(current=True))
+    assert (pooled["pairs"], pooled["diff"]) == (4, -1.0)
+
+    rows = summarise(store.results())  # both weights' trials: two cells a method, never pooled
+    by = {(r["policy_label"], r["method"]): r for r in rows}
+    assert set(by) == {("p @old", "base"), ("p @old", "pcd"), ("p @new", "base"), ("p @new", "pcd")}
+    assert by["p @new", "pcd"]["any_step"]["n"] == 4 and by["p @old", "pcd"]["any_step"]["n"] == 2
+    (pooled_all,) = pooled_by_alpha(store.results())
+    assert (pooled_all["pairs"], pooled_all["b"], pooled_all["c"]) == (6, 4, 2)  # old: 2 won; new: 4 lost
+    store.close()

@@ -56,7 +56,12 @@ async function overview() {
   const rows = s.studies.map((st) => el("tr", {},
     el("td", {}, el("a", { href: "#/study/" + encodeURIComponent(st.name) }, st.name)),
     el("td", {}, st.study), el("td", {}, st.title), el("td", {}, progressBar(st.counts, st.total))));
-  view(el("h2", {}, "Sweep progress"), el("p", { id: "total-progress" }, progressBar(s.counts, s.total)),
+  const outside = Object.entries(s.outside || {});
+  const left = outside.length ? el("p", { id: "outside", class: "muted" },
+    `and ${outside.reduce((n, [, v]) => n + v, 0)} trials that no sweep's config holds any more (an earlier ` +
+    "version of a config: a replaced checkpoint, a dropped arm): kept, left out of every view; " +
+    outside.map(([k, v]) => `${v} ${k}`).join(", ")) : "";
+  view(el("h2", {}, "Sweep progress"), el("p", { id: "total-progress" }, progressBar(s.counts, s.total)), left,
     el("h2", {}, "Studies"),
     el("table", { id: "studies" }, el("tr", {}, ...["sweep", "study", "title", "progress"].map((h) => el("th", {}, h))),
       ...rows),

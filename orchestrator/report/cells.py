@@ -70,13 +70,18 @@ def summarise(results, study: Study | None = None, saliency: dict[str, float] | 
     base_by_seed: dict[tuple, dict[int, dict]] = defaultdict(dict)
     for spec, res in results:
         if spec.method == "base":
-            base_by_seed[spec.task, spec.shift, spec.policy][spec.seed] = res
+            base_by_seed[spec.pairing[:-1]][spec.seed] = res
+    shas: dict[str, set] = defaultdict(set)
+    for spec, _ in results:
+        shas[spec.policy].add(spec.policy_sha)
     rows = []
     for _, members in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
         spec = members[0][0]
         row = _cell_row(study, members, saliency or {})
+        if len(shas[spec.policy]) > 1:  # two checkpoints under one name: the label says which
+            row["policy_label"] += f" @{spec.policy_sha[:8]}"
         row["predicted"] = study.predict(spec, config or {}) if study.predict else None
-        row.update(_against_base(row, members, base_by_seed.get((spec.task, spec.shift, spec.policy), {})))
+        row.update(_against_base(row, members, base_by_seed.get(spec.pairing[:-1], {})))
         rows.append(row)
     _adjust(rows)
     return rows
@@ -154,13 +159,13 @@ def pooled_by_alpha(results) -> list[dict]:
     pairs. The main setting only, GT annotation and beta = 0 (other annotations and beta are studies of their
     own); cells share policies and seeds, so the pairs are not independent across cells: a summary, not a
     test of one cell."""
-    base = {(s.task, s.shift, s.policy, s.seed): r for s, r in results if s.method == "base"}
+    base = {s.pairing: r for s, r in results if s.method == "base"}
     pooled: dict[float, list] = defaultdict(list)
     cells: dict[float, set] = defaultdict(set)
     for spec, res in results:
         if spec.method != "pcd" or spec.annotator != "gt" or spec.beta != 0:
             continue
-        b = base.get((spec.task, spec.shift, spec.policy, spec.seed))
+        b = base.get(spec.pairing)
         if b is not None:
             pooled[spec.alpha].append((bool(b["success_any"]), bool(res["success_any"])))
             cells[spec.alpha].add(spec.cell)
@@ -182,14 +187,14 @@ def cue_cost(results) -> list[dict]:
     """What breaking the cue costs the base policy: its episodes on a training scene paired by seed with
     the same seeds on that scene's cue-broken twin (broken - training, Newcombe's paired 95% interval,
     exact McNemar p; b: pairs won on the training scene only, c: on the broken scene only)."""
-    base = {(s.task, s.policy, s.shift, s.seed): r for s, r in results if s.method == "base"}
-    scenes = sorted({(task, policy, shift) for task, policy, shift, _ in base})
+    base = {((s.task, s.policy, s.policy_sha), s.shift, s.seed): r for s, r in results if s.method == "base"}
+    scenes = sorted({(who, shift) for who, shift, _ in base})
     out = []
-    for task, policy, shift in scenes:
+    for who, shift in scenes:
+        task, policy, _ = who
         broken = broken_scene(shift)
-        pairs = [(bool(r["success_any"]), bool(base[task, policy, broken, seed]["success_any"]))
-                 for (t, p, s, seed), r in base.items()
-                 if (t, p, s) == (task, policy, shift) and (task, policy, broken, seed) in base]
+        pairs = [(bool(r["success_any"]), bool(base[who, broken, seed]["success_any"]))
+                 for (w, s, seed), r in base.items() if (w, s) == (who, shift) and (who, broken, seed) in base]
         if not pairs:
             continue
         d = paired_difference(pairs)
@@ -209,10 +214,10 @@ def episode_seconds(res: dict) -> float:
 def reading(results: list[tuple]) -> str:
     """One line under a sweep's table: each PCD / CFG cell against the base on the seeds they share
     (any-step success, episodes won and lost, exact McNemar p), and what that many pairs can tell."""
-    base = {(s.task, s.shift, s.policy, s.seed): r["success_any"] for s, r in results if s.method == "base"}
+    base = {s.pairing: r["success_any"] for s, r in results if s.method == "base"}
     cells: dict[tuple, list[tuple[bool, bool]]] = defaultdict(list)
     for s, r in results:
-        key = (s.task, s.shift, s.policy, s.seed)
+        key = s.pairing
         if s.method != "base" and key in base:
             cells[s.cell].append((bool(base[key]), bool(r["success_any"])))
     if not cells:

@@ -15,7 +15,7 @@ from orchestrator.studies import STUDIES, study_kind, sweep_title
 def pooled_data(store_path: str | Path) -> list[dict]:
     store = ResultStore(store_path, readonly=True)
     try:
-        return pooled_by_alpha(store.results())
+        return pooled_by_alpha(store.results(current=True))
     finally:
         store.close()
 
