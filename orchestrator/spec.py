@@ -68,6 +68,11 @@ class TrialSpec:
         return (self.task, self.shift, self.policy, self.policy_sha, self.seed)
 
     @property
+    def weights_tag(self) -> str:
+        """How a table tells apart two checkpoints shipped under one policy name: ``@`` and the weights' hash."""
+        return f"@{self.policy_sha[:8]}"
+
+    @property
     def policy_label(self) -> str:
         """The policy as tables show it: the synthetic control (#26) says what it is."""
         from workers.policies import CONTROL_FAMILIES

@@ -162,7 +162,7 @@ def _summary(results, cells: list[dict], first: str, text) -> list[str]:
 
 def by_checkpoint(results, config: str, every: bool) -> list:
     """The trials of the config's current checkpoints, or (``every``) all of them with each policy named
-    ``policy@hash``, so no cell mixes two checkpoints' trials."""
+    ``policy @hash``, so no cell mixes two checkpoints' trials."""
     import dataclasses
 
     import yaml
@@ -171,7 +171,7 @@ def by_checkpoint(results, config: str, every: bool) -> list:
     from orchestrator.grid import weights_sha
 
     if every:
-        return [(dataclasses.replace(s, policy=f"{s.policy}@{s.policy_sha[:7]}"), r) for s, r in results]
+        return [(dataclasses.replace(s, policy=f"{s.policy} {s.weights_tag}"), r) for s, r in results]
     policies = yaml.safe_load(Path(config).read_text())["policies"]
     current = {name: weights_sha(path if is_remote(path) else str(ROOT / path)) for name, path in policies.items()}
     return [(s, r) for s, r in results if current.get(s.policy) == s.policy_sha]
@@ -192,7 +192,8 @@ def main() -> None:
     from orchestrator.studies import STUDIES
 
     store = ResultStore(args.store, readonly=True)
-    results = store.results(args.sweep)
+    # the sweep's members are the trials of its config as it is now; an earlier checkpoint's are only in the store
+    results = store.results() if args.every_checkpoint else store.results(args.sweep)
     store.close()
     results = by_checkpoint(results, args.config, args.every_checkpoint)
     arm = STUDIES.get("bridge").x_of

@@ -341,4 +341,4 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
     db.close()
     assert "bridge_dim" not in table()
     every = table("--every-checkpoint")
-    assert "diffusion_bridge@0000000" in every and "bridge_dim" in every
+    assert "diffusion_bridge @00000000" in every and "bridge_dim" in every

@@ -318,17 +318,17 @@ def test_a_replaced_checkpoint_is_never_pooled_paired_or_shown_as_unfinished(tmp
     from orchestrator.sweep import status_report
     from tests.fixture_store import result
 
-    def arms(sha, pcd_wins):
+    def arms(sha):
         return ([spec(policy_sha=sha, method="base", annotator=None, tracker=None, inpainter=None, strategy=None,
                       seed=k, episode=k) for k in range(4)],
-                [spec(policy_sha=sha, seed=k, episode=k) for k in range(4)], pcd_wins)
+                [spec(policy_sha=sha, seed=k, episode=k) for k in range(4)])
 
     store = ResultStore(tmp_path / "s.sqlite")
-    old_base, old_pcd, _ = arms("old", True)
+    old_base, old_pcd = arms("old")
     store.register("study", old_base + old_pcd)
     for s in old_base[:2] + old_pcd[:2]:  # the old weights: base fails, PCD succeeds, on seeds 0 and 1
         store.finish(s.trial_id, result(s.method == "pcd"))
-    new_base, new_pcd, _ = arms("new", False)
+    new_base, new_pcd = arms("new")
     store.register("study", new_base + new_pcd)
     store.record_sweep("study", None, "{}", [s.trial_id for s in new_base + new_pcd])  # the config as it is now
     for s in new_base + new_pcd:  # the new weights: base succeeds, PCD fails, everywhere

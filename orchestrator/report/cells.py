@@ -79,7 +79,7 @@ def summarise(results, study: Study | None = None, saliency: dict[str, float] | 
         spec = members[0][0]
         row = _cell_row(study, members, saliency or {})
         if len(shas[spec.policy]) > 1:  # two checkpoints under one name: the label says which
-            row["policy_label"] += f" @{spec.policy_sha[:8]}"
+            row["policy_label"] += f" {spec.weights_tag}"
         row["predicted"] = study.predict(spec, config or {}) if study.predict else None
         row.update(_against_base(row, members, base_by_seed.get(spec.pairing[:-1], {})))
         rows.append(row)
