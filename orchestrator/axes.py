@@ -109,6 +109,9 @@ AXIS_CHECKS: dict[str, Callable] = {
 }
 
 
+MEMBERS = ("tasks", "policies")  # Grid fields that are not axes: which of the config's tasks and policies it holds
+
+
 def _list(default) -> Field:
     return Field(default_factory=lambda: [default], min_length=1)
 
@@ -138,8 +141,12 @@ class Grid(BaseModel):
     contrast_dims: list[str | list[int] | None] = _list(None)
     pcd_steps: list[tuple[int, int] | None] = _list(None)
     gripper_phase: list[str | None] = _list(None)
+    # MEMBERS: a sub-grid may hold only some of the config's tasks and policies (None: all of them), so a study
+    # can run a different scene list per (task, policy) pair (configs/preregistered/bridge_shift.yaml).
+    tasks: list[str] | None = Field(default=None, min_length=1)
+    policies: list[str] | None = Field(default=None, min_length=1)
 
-    @field_validator("*")
+    @field_validator(*AXIS_CHECKS)
     @classmethod
     def _check_values(cls, v, info: ValidationInfo):
         check = AXIS_CHECKS[info.field_name]

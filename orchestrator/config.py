@@ -154,6 +154,16 @@ class SweepConfig(BaseModel):
         return self
 
     @model_validator(mode="after")
+    def _subgrid_members(self):
+        for i, g in enumerate(self.grids):
+            for axis, known in (("tasks", self.tasks), ("policies", self.policies)):
+                extra = [x for x in getattr(g, axis) or [] if x not in known]
+                if extra:
+                    raise ValueError(f"subgrids[{i}].{axis} names {extra}, which the config's {axis} do not hold "
+                                     f"(it has: {', '.join(known)})")
+        return self
+
+    @model_validator(mode="after")
     def _one_grid_form(self):
         if self.grid is not None and self.subgrids is not None:
             raise ValueError("give either 'grid' or 'subgrids', not both")
@@ -202,6 +212,11 @@ class SweepConfig(BaseModel):
             if not n or any(not 0 <= i < n for i in sc.subgrids):
                 raise ValueError(f"scale {scale!r} picks subgrids {sc.subgrids}, but the config has {n} (0-based)")
             update["subgrids"] = [self.subgrids[i].model_dump() for i in sc.subgrids]
+        if self.subgrids and (sc.tasks is not None or sc.policies is not None):  # sub-grids keep what is left
+            update["subgrids"] = _narrowed(update.get("subgrids") or [g.model_dump() for g in self.subgrids],
+                                           update.get("tasks", self.tasks), update.get("policies", self.policies))
+            if not update["subgrids"]:
+                raise ValueError(f"scale {scale!r} leaves no sub-grid with any of its tasks and policies")
         if sc.shifts is not None:
             key = "subgrids" if self.subgrids else "grid"
             kept = [{**g, "shift": [s for s in g["shift"] if s in sc.shifts]}
@@ -236,6 +251,17 @@ class SweepConfig(BaseModel):
                                        "policies": {k: fix(v) for k, v in self.policies.items()}})
 
 
+def _narrowed(grids: list[dict], tasks: list[str], policies) -> list[dict]:
+    """Sub-grids with their own task and policy lists cut to the scale's; those left with none are dropped."""
+    out = []
+    for g in grids:
+        g = {**g, **{axis: [x for x in g[axis] if x in keep]
+                     for axis, keep in (("tasks", tasks), ("policies", policies)) if g.get(axis) is not None}}
+        if all(g.get(axis) is None or g[axis] for axis in ("tasks", "policies")):
+            out.append(g)
+    return out
+
+
 MAX_TRIALS = 1_000_000  # per sweep: expanding more takes minutes and gigabytes before the first trial runs
 
 
@@ -252,7 +278,7 @@ def trial_bound(cfg: SweepConfig) -> int:
         masking, decoder = n(g, *MASKING_AXES), n(g, *DECODER_AXES)
         variants = {"base": 1, "pcd": len(g.alpha) * masking * decoder * len(g.decoder_preset),
                     "cfg": n(g, "cfg_weight", "cfg_start") * masking}
-        total += (len(cfg.tasks) * len(cfg.policies) * len(g.shift) * len(g.num_samples)
+        total += (len(g.tasks or cfg.tasks) * len(g.policies or cfg.policies) * len(g.shift) * len(g.num_samples)
                   * sum(variants.get(m, 1) for m in g.method))
     return total * cfg.episodes
 

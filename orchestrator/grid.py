@@ -79,8 +79,10 @@ def _decoder_variants(g: Grid, method: str, sampled: bool) -> list[dict]:
 
 
 def _expand_grid(cfg: SweepConfig, g: Grid):
+    tasks = [t for t in cfg.tasks if g.tasks is None or t in g.tasks]
+    policies = [(k, v) for k, v in cfg.policies.items() if g.policies is None or k in g.policies]
     for task, shift, (policy, ckpt), method, preset in itertools.product(
-            cfg.tasks, g.shift, cfg.policies.items(), g.method, g.decoder_preset):
+            tasks, g.shift, policies, g.method, g.decoder_preset):
         family = cfg.family(policy)
         sampled = family not in TOKEN_FAMILIES
         preset = preset if method == "pcd" else "default"

@@ -11,13 +11,14 @@ import json
 from dataclasses import dataclass, fields
 
 METHODS = ("base", "pcd", "cfg")
-DECODER_PRESETS = ("default", "reference")
+DECODER_PRESETS = ("default", "reference", "exact")
 # The decoder knobs a grid may sweep (None: the preset's own value). They enter a trial's JSON, and so its
 # id, only when set, so trials stored before these axes existed keep their ids.
 DECODER_AXES = ("plausibility", "keep_threshold", "bandwidth_factor", "contrast_dims", "pcd_steps", "gripper_phase")
 # Bumped when a preset's arithmetic changes, so trials run under the old arithmetic are never merged with
-# new ones: 2 = the corrected reference (independent token decodes, Octo ddof 0, π0's own preset).
-PRESET_VERSION = {"reference": 2}
+# new ones: 2 = the corrected reference (independent token decodes, Octo ddof 0, π0's own preset); exact (the
+# paper's formula, no epsilon floor) starts at 1.
+PRESET_VERSION = {"reference": 2, "exact": 1}
 MASKING_AXES = ("annotator", "tracker", "inpainter", "beta", "strategy")  # what a masked arm multiplies
 OPTIONAL = (*DECODER_AXES, "preset_version")
 

@@ -155,6 +155,11 @@ _register("bridge", Study("SIMPLER Bridge (WidowX, real photo): base on the trai
                           "masks and the placebo", _bridge_arm, "arm", series=("task", "policy")))
 
 
+_register("bridge_shift", Study("PCD under SIMPLER's Bridge scene shifts (configs/preregistered/bridge_shift.md): "
+                                "base, PCD and its placebo on each shifted scene, paired on seeds", _pcd_arm, "arm",
+                                series=("task", "shift", "policy")))
+
+
 _register("preregistered", Study("The pre-registered test (configs/preregistered/README.md): base vs PCD on "
                                  "cue-broken scenes, paired, Holm over the arms", _preregistered_arm, "arm",
                                  series=("task", "policy")))

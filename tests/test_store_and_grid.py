@@ -107,9 +107,27 @@ def test_bad_configs_name_the_file_field_and_value(tmp_path, old, new, field, wo
 
 
 def test_every_grid_axis_has_one_value_check():
-    from orchestrator.axes import AXIS_CHECKS, Grid
+    from orchestrator.axes import AXIS_CHECKS, MEMBERS, Grid
 
-    assert set(AXIS_CHECKS) == set(Grid.model_fields)
+    assert set(AXIS_CHECKS) | set(MEMBERS) == set(Grid.model_fields)
+    assert not set(AXIS_CHECKS) & set(MEMBERS)
+
+
+def test_a_subgrid_holds_only_the_tasks_and_policies_it_names(tmp_path):
+    """#43: one scene list per (task, policy) pair; a name the config does not hold is a config error, and a
+    scale that narrows the config's tasks keeps only the sub-grids left with some."""
+    two = GOOD.replace("tasks: [pick_cube]", "tasks: [move_near, stack_cube]").replace(
+        "grid: {method: [base, pcd], alpha: [0.5, 1.0]}",
+        "subgrids:\n  - {tasks: [move_near], method: [base], shift: [train, cue_broken]}\n"
+        "  - {tasks: [stack_cube], method: [base], shift: [train]}\n"
+        "scales: {one: {tasks: [stack_cube]}}")
+    assert "subgrids" in two
+    cfg = load_config(write(tmp_path, two))
+    scenes = sorted({(s.task, s.shift) for s in expand(cfg)})
+    assert scenes == [("move_near", "cue_broken"), ("move_near", "train"), ("stack_cube", "train")]
+    assert sorted({(s.task, s.shift) for s in expand(cfg.at_scale("one"))}) == [("stack_cube", "train")]
+    with pytest.raises(ConfigError, match=r"subgrids\[1\]\.tasks names \['pick_cube'\]"):
+        load_config(write(tmp_path, two.replace("{tasks: [stack_cube], method", "{tasks: [pick_cube], method")))
 
 
 def test_missing_checkpoint_and_unknown_keys_are_rejected(tmp_path):

@@ -15,6 +15,8 @@ from orchestrator.studies import STUDIES
 from tests.conftest import ROOT
 
 BRIDGE = ROOT / "configs" / "studies" / "bridge.yaml"  # needs the Bridge assets: tests/test_bridge.py runs it
+# as does the Bridge shift study's (#43)
+BRIDGE_KINDS = {"bridge", "bridge_shift"}
 CONFIGS = [*sorted(p for p in (ROOT / "configs" / "studies").glob("*.yaml") if p != BRIDGE),
            ROOT / "configs" / "preregistered" / "test_primary.yaml"]
 
@@ -26,7 +28,7 @@ def test_every_study_kind_has_a_config_that_validates_at_both_scales():
         kinds.add(full.study)
         assert smoke.episodes < full.episodes or smoke.episodes == 1, path.name
         assert Path(smoke.store).name.endswith("-smoke.sqlite") and smoke.study == full.study
-    assert kinds == set(STUDIES.names()) - {"bridge"}
+    assert kinds == set(STUDIES.names()) - BRIDGE_KINDS
 
 
 @pytest.mark.e2e

@@ -40,6 +40,18 @@ class EpisodeResult:
     changed_dims: int = 0  # summed over steps: action dims where PCD's pick differed from the base's (token or sample)
     pcd_fallback: float | None = None  # share of steps where a default-preset safeguard decided (None: no masker)
     policy_rss_mb: float = 0.0  # peak resident memory the policy reported (replica process), if it does
+    # The mechanism (docs/configs.md, "What a trial stores"); None where the simulator or the agent cannot say:
+    pcd_fallback_by: dict[str, int] | None = None  # steps whose pick a safeguard decided, by which safeguard
+    first_grasp_step: int | None = None  # the first step after which the task's source object was grasped
+    held_at_end: bool | None = None  # grasped after the last step
+    closest_gripper_m: float | None = None  # the closest the gripper (TCP) came to the source object, metres
+    final_target_m: float | None = None  # source object to its target after the last step, metres
+    # |PCD action - the same step's base action| over every step of the episode (a step where PCD did not act
+    # counts 0): the translation dims' Euclidean norm and the gripper's, in action units; PCD trials only
+    pcd_dev_translation_mean: float | None = None
+    pcd_dev_translation_p90: float | None = None
+    pcd_dev_gripper_mean: float | None = None
+    pcd_dev_gripper_p90: float | None = None
     frames: dict | None = None  # with keep_frames: camera -> {"original", "gt_mask", "mask", "masked"} [T, ...],
     #                             plus "proprio" [T, P] and "action" [T, D]
     trace: list[dict] | None = None  # with keep_trace: one dict per step
@@ -78,6 +90,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     if frames is not None:
         frames.instruction = sim.instruction
     trace: list[dict] | None = [] if spec.keep_trace else None
+    mechanism = _Mechanism(getattr(sim, "progress", None))
     for t in range(sim.max_steps):
         if heartbeat is not None:
             heartbeat()
@@ -94,6 +107,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             timer.add("queue_ms", info["queue_ms"])
         changed += info.get("changed_dims", 0)
         fallbacks += bool(info.get("pcd_fallback", 0))
+        mechanism.decided(action, info, use_masker)
         rss = max(rss, info.get("policy_rss_mb", 0.0))
         t2 = time.perf_counter()
         obs, success, done = sim.step(np.asarray(action))
@@ -103,6 +117,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             timer.add(key, ms)
         if "transport_ms" in info:  # behind a policy replica: the round trip less the replica's own time
             timer.add("transport_ms", info["transport_ms"])
+        mechanism.stepped(t)
         if trace is not None:
             trace.append(_trace_row(t, action, success, res, info, env_ms, masked is not None))
         steps = t + 1
@@ -114,7 +129,60 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
                          steps=steps, mask_failures=failures, timings_ms=timer.means(steps),
                          changed_dims=changed, policy_rss_mb=rss, trace=trace,
                          pcd_fallback=fallbacks / max(steps, 1) if use_masker else None,
-                         frames=frames.arrays() if frames is not None else None)
+                         frames=frames.arrays() if frames is not None else None, **mechanism.fields())
+
+
+class _Mechanism:
+    """What an episode did with the task's objects (the simulator's ``progress()``: grasped, gripper to source,
+    source to target, after each step) and how far PCD moved each step's action from that step's base action
+    (``info["base_action"]``), plus which safeguard decided a PCD pick (``info["fallback_reason"]``)."""
+
+    def __init__(self, progress):
+        self.progress = progress
+        self.first_grasp: int | None = None
+        self.held: bool | None = None
+        self.closest: float | None = None
+        self.final_target: float | None = None
+        self.translation: list[float] = []
+        self.gripper: list[float] = []
+        self.with_base = True
+        self.by_reason: dict[str, int] | None = None
+
+    def decided(self, action, info: dict, use_masker: bool) -> None:
+        if use_masker:
+            self.by_reason = self.by_reason if self.by_reason is not None else {}
+            why = info.get("fallback_reason")
+            if why is not None:
+                self.by_reason[why] = self.by_reason.get(why, 0) + 1
+        if not use_masker:
+            return
+        base = info.get("base_action")
+        if base is None:  # an agent that does not report its base action (CFG, an old remote agent)
+            self.with_base = False
+            return
+        d = np.asarray(action, dtype=np.float64) - np.asarray(base, dtype=np.float64)
+        self.translation.append(float(np.linalg.norm(d[:3])))
+        self.gripper.append(float(abs(d[-1])))
+
+    def stepped(self, t: int) -> None:
+        if self.progress is None:
+            return
+        p = self.progress()
+        if p["grasped"] and self.first_grasp is None:
+            self.first_grasp = t
+        self.held = bool(p["grasped"])
+        gap = float(p["gripper_to_source"])
+        self.closest = gap if self.closest is None else min(self.closest, gap)
+        self.final_target = None if p.get("source_to_target") is None else float(p["source_to_target"])
+
+    def fields(self) -> dict:
+        out = {"pcd_fallback_by": self.by_reason, "first_grasp_step": self.first_grasp, "held_at_end": self.held,
+               "closest_gripper_m": self.closest, "final_target_m": self.final_target}
+        if self.by_reason is not None and self.with_base and self.translation:  # a masked arm with paired bases
+            tr, gr = np.asarray(self.translation), np.asarray(self.gripper)
+            out.update(pcd_dev_translation_mean=float(tr.mean()), pcd_dev_translation_p90=float(np.quantile(tr, 0.9)),
+                       pcd_dev_gripper_mean=float(gr.mean()), pcd_dev_gripper_p90=float(np.quantile(gr, 0.9)))
+        return out
 
 
 def _mask(masker, obs, window: PCDWindow | None, timer: _Timer):

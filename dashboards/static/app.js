@@ -216,8 +216,39 @@ async function study(name) {
     el("p", { class: "muted" }, "Success: share of episodes, Wilson 95% intervals; gain: relative to the base cell " +
       "(same task, scene, policy); paired diff: method - base in points on the seeds they share, Newcombe's paired " +
       "95% interval, (b-/c+) the pairs lost / won; p: exact McNemar test on those seeds, and Holm-adjusted over " +
-      "the study's cells."), ...cueCost(data.cue_cost || []));
+      "the study's cells."), ...cueCost(data.cue_cost || []), ...mechanismTable(data.rows));
   render();
+}
+
+function mechanismTable(rows) {
+  // What each cell's episodes did with the task's objects (report.cells.mechanism, #43); cells whose trials
+  // were stored before these fields existed have none and are left out.
+  const have = rows.filter((r) => r.mechanism);
+  if (!have.length) return [];
+  const num = (v, scale = 1, digits = 1) => (v == null ? "-" : (scale * v).toFixed(digits));
+  const heads = ["task", "scene", "policy", "arm", "trials", "grasped", "first grasp (step)", "held at end",
+    "closest gripper-object (cm)", "final object-target (cm)", "|PCD - base| translation: mean / p90",
+    "|PCD - base| gripper: mean / p90", "safeguards (steps)"];
+  return [el("h3", {}, "What the episodes did with the task's objects"),
+    el("div", { class: "table-scroll" }, el("table", { id: "mechanism" },
+      el("tr", {}, ...heads.map((h) => el("th", {}, h))),
+      ...have.map((r) => {
+        const m = r.mechanism;
+        const by = m.fallback_by == null ? "-" :
+          Object.entries(m.fallback_by).map(([k, v]) => `${k} ${(100 * v).toFixed(1)}%`).join(", ") || "none";
+        return el("tr", {}, el("td", {}, r.task), el("td", {}, r.shift), el("td", {}, r.policy),
+          el("td", {}, label(r.x)), el("td", { class: "num" }, m.trials),
+          el("td", { class: "num" }, num(m.grasped, 100, 0) + "%"), el("td", { class: "num" }, num(m.first_grasp_step)),
+          el("td", { class: "num" }, num(m.held_at_end, 100, 0) + "%"),
+          el("td", { class: "num" }, num(m.closest_gripper_m, 100)), el("td", { class: "num" }, num(m.final_target_m, 100)),
+          el("td", { class: "num" }, `${num(m.dev_translation_mean, 1, 4)} / ${num(m.dev_translation_p90, 1, 4)}`),
+          el("td", { class: "num" }, `${num(m.dev_gripper_mean, 1, 3)} / ${num(m.dev_gripper_p90, 1, 3)}`),
+          el("td", {}, by));
+      }))),
+    el("p", { class: "muted" }, "grasped: share of episodes that grasped the source object; distances: means over " +
+      "the episodes; |PCD - base|: per episode the mean and 90th percentile over its steps of the executed " +
+      "action's distance from the same step's base action, averaged; safeguards: share of steps a decoder " +
+      "safeguard decided, by safeguard.")];
 }
 
 function cueCost(rows) {

@@ -25,6 +25,39 @@ def fallback_rate(rows: list[dict]) -> float | None:
     return sum(r["pcd_fallback"] * r["steps"] for r in have) / max(sum(r["steps"] for r in have), 1)
 
 
+def mechanism(rows: list[dict]) -> dict | None:
+    """What a cell's episodes did with the task's objects, from the fields every trial stores since #43
+    (workers.rollout.EpisodeResult); None where no trial has them (trials stored before). ``trials``: how many
+    have them. Shares are of those trials; distances are means in metres; the PCD deviations are means over the
+    trials of each trial's mean and 90th percentile (action units; PCD trials only); ``fallback_by``: the share
+    of steps whose pick each safeguard decided."""
+    have = [r for r in rows if r.get("closest_gripper_m") is not None]
+    if not have:
+        return None
+    grasped = [r["first_grasp_step"] for r in have if r.get("first_grasp_step") is not None]
+    targets = [r["final_target_m"] for r in have if r.get("final_target_m") is not None]
+
+    def mean(key: str) -> float | None:
+        vals = [r[key] for r in have if r.get(key) is not None]
+        return sum(vals) / len(vals) if vals else None
+
+    steps = sum(r["steps"] for r in have)
+    by: dict[str, float] = defaultdict(float)
+    for r in have:
+        for reason, n in (r.get("pcd_fallback_by") or {}).items():
+            by[reason] += n / max(steps, 1)
+    return {"trials": len(have), "grasped": len(grasped) / len(have),
+            "first_grasp_step": sum(grasped) / len(grasped) if grasped else None,
+            "held_at_end": sum(bool(r.get("held_at_end")) for r in have) / len(have),
+            "closest_gripper_m": mean("closest_gripper_m"),
+            "final_target_m": sum(targets) / len(targets) if targets else None,
+            "dev_translation_mean": mean("pcd_dev_translation_mean"),
+            "dev_translation_p90": mean("pcd_dev_translation_p90"),
+            "dev_gripper_mean": mean("pcd_dev_gripper_mean"), "dev_gripper_p90": mean("pcd_dev_gripper_p90"),
+            "fallback_by": dict(sorted(by.items())) if any(r.get("pcd_fallback_by") is not None for r in have)
+            else None}
+
+
 BUDGET = ("render", "physics", "policy", "mask", "transport", "queue")
 
 
@@ -103,6 +136,7 @@ def _cell_row(study: Study, members: list, saliency: dict[str, float]) -> dict:
     row["final_step"] = _rate(sum(r["success_final"] for r in res), n)
     row["mask_failure_rate"] = sum(r["mask_failures"] for r in res) / max(steps, 1)
     row["pcd_fallback"] = fallback_rate(res)
+    row["mechanism"] = mechanism(res)
     row["policy_ms"] = _per_step_mean(res, "policy_ms")
     row["step_ms"] = sum(_per_step_mean(res, k) for k in ("policy_ms", "mask_ms", "env_ms"))
     row["budget_ms"] = step_budget(res)

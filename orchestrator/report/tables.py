@@ -143,7 +143,50 @@ def markdown(data: dict) -> str:
                "workers." if data.get("episodes") else "") + "\n"
             + ("\n**What breaking the cue costs the base policy** (the same seeds on the training scene and on its "
                "cue-broken twin):\n\n" + tabulate(cue_cost_rows(data["cue_cost"]), CUE_COST_HEADERS,
-                                                     tablefmt="github") + "\n" if data.get("cue_cost") else ""))
+                                                     tablefmt="github") + "\n" if data.get("cue_cost") else "")
+            + mechanism_markdown(data))
+
+
+MECHANISM_HEADERS = ["task", "scene", "policy", "method", "x", "trials", "grasped", "first grasp (step)",
+                     "held at end", "closest gripper-object (cm)", "final object-target (cm)",
+                     "|PCD - base| translation: mean / p90", "|PCD - base| gripper: mean / p90", "safeguards (steps)"]
+
+
+def _num(v: float | None, scale: float = 1.0, fmt: str = ".1f") -> str:
+    return "-" if v is None else f"{scale * v:{fmt}}"
+
+
+def mechanism_rows(rows: list[dict]) -> list[list[str]]:
+    """One line per cell whose trials store the mechanism fields (cells.mechanism)."""
+    out = []
+    for r in rows:
+        m = r.get("mechanism")
+        if m is None:
+            continue
+        by = m["fallback_by"]
+        safeguards = "-" if by is None else ", ".join(f"{k} {100 * v:.1f}%" for k, v in by.items()) or "none"
+        out.append([r["task"], scene(r), r["policy"], r["method"], label(r["x"]), str(m["trials"]),
+                    f"{100 * m['grasped']:.0f}%", _num(m["first_grasp_step"]), f"{100 * m['held_at_end']:.0f}%",
+                    _num(m["closest_gripper_m"], 100), _num(m["final_target_m"], 100),
+                    f"{_num(m['dev_translation_mean'], 1, '.4f')} / {_num(m['dev_translation_p90'], 1, '.4f')}",
+                    f"{_num(m['dev_gripper_mean'], 1, '.3f')} / {_num(m['dev_gripper_p90'], 1, '.3f')}", safeguards])
+    return out
+
+
+def mechanism_markdown(data: dict) -> str:
+    from tabulate import tabulate
+
+    rows = mechanism_rows(data["rows"])
+    if not rows:
+        return ""
+    return ("\n**What the episodes did with the task's objects** (the trials that store it, #43): grasped: share of "
+            "episodes that grasped the source object, first grasp: its mean step; held at end: still grasped after "
+            "the last step; distances: means over the episodes (closest the gripper came to the source object, and "
+            "the source object's distance to its target at the end); |PCD - base|: per episode the mean and 90th "
+            "percentile over its steps of the executed action's distance from the same step's base action "
+            "(translation dims' norm, and the gripper), averaged over episodes; safeguards: share of steps whose "
+            "pick a decoder safeguard decided, by safeguard.\n\n"
+            + tabulate(rows, MECHANISM_HEADERS, tablefmt="github") + "\n")
 
 
 def latex(data: dict) -> str:

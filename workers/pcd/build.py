@@ -21,7 +21,8 @@ def build_decoder(family: str, method: str = "pcd", alpha: float = 1.0, preset: 
                   token: bool | None = None, plausibility: float | None = None, keep_threshold: float | None = None,
                   bandwidth_factor: float | None = None, contrast_dims=None):
     """Token contrast for token policies, sample decoding for the rest. ``preset="reference"`` is each
-    family's own arithmetic: tokens -> OpenVLA's, diffusion -> Octo's, flow -> π0's. A knob left None is
+    family's own arithmetic: tokens -> OpenVLA's, diffusion -> Octo's, flow -> π0's; ``preset="exact"`` the
+    paper's formula with no epsilon floor (workers.pcd.config). A knob left None is
     the preset's value; ``token`` (default: the family's contract) overrides the family's."""
     from workers.pcd.config import KDEConfig, TokenContrastConfig, contrast_dims_of
     from workers.pcd.sample_agent import SampleDecoding
@@ -29,15 +30,17 @@ def build_decoder(family: str, method: str = "pcd", alpha: float = 1.0, preset: 
 
     alpha = contrast_alpha(method, alpha)
     reference = preset == "reference"
+    exact = preset == "exact"
     dims = {} if contrast_dims is None else {"contrast_dims": contrast_dims_of(contrast_dims)}
     is_token = (family in TOKEN_FAMILIES) if token is None else token
     if is_token:
-        cfg = TokenContrastConfig.reference(alpha=alpha) if reference else TokenContrastConfig(alpha=alpha)
+        # exact, for tokens, is the reference decode: it has no floor, and raw scores pick what log-softmax does
+        cfg = TokenContrastConfig.reference(alpha=alpha) if reference or exact else TokenContrastConfig(alpha=alpha)
         return replace(cfg, **dims, **({} if plausibility is None else {"plausibility": plausibility}))
     if reference:
         kde = (KDEConfig.reference_pi0 if family == "flow" else KDEConfig.reference_octo)(alpha=alpha)
     else:
-        kde = KDEConfig(alpha=alpha)
+        kde = KDEConfig.exact(alpha=alpha) if exact else KDEConfig(alpha=alpha)
     knobs = {k: v for k, v in (("keep_threshold", keep_threshold), ("bandwidth_factor", bandwidth_factor))
              if v is not None}
     return SampleDecoding(kde=replace(kde, **dims, **knobs), num_samples=num_samples, seed=seed,

@@ -8,6 +8,12 @@
 - KDE-PM for π0 (the torch path): std with ddof = 1, bandwidth factor 1.0, keep 0.5, α = 0.2 (the
   authors' π0 samples are bfloat16: ``sample_dtype="bfloat16"`` rounds ours the same way).
 
+The ``exact`` preset is the paper's formula as written, p* ∝ p^(1+α) / p_masked^α, in log space with no
+epsilon floor: for sample policies the default preset's KDE without its floor on p_masked (log p_masked
+computed stably, so it never underflows; the bandwidth floor for zero-variance samples stays, and is counted),
+for token policies the reference decode (two independent greedy decodes: log-softmax and raw scores pick
+the same token, and it has no floor).
+
 The default presets add what the reference lacks: log-space arithmetic, an epsilon floor, a bandwidth
 floor for zero-variance samples, a fallback to the base action when the masked pass is not finite, and
 near-ties that go to the base's pick. Each of those safeguards is counted whenever it changes a decision
@@ -96,7 +102,8 @@ class KDEConfig:
     ``keep_threshold``: zero p* wherever p < keep_threshold * max p (plausibility).
     ``sample_dtype="bfloat16"`` rounds the samples to bfloat16 before the KDE (π0 parity runs).
     ``safe``: log-space densities, h floored at ``min_bandwidth``, log p_masked floored at
-    log(eps). With ``safe=False`` the reference arithmetic runs as-is (inf/NaN possible).
+    log(eps) unless ``floor_masked`` is False (the ``exact`` preset). With ``safe=False`` the reference
+    arithmetic runs as-is (inf/NaN possible).
     """
 
     alpha: float = 1.0
@@ -108,6 +115,7 @@ class KDEConfig:
     safe: bool = True
     eps: float = 1e-12
     min_bandwidth: float = 1e-6
+    floor_masked: bool = True  # the epsilon floor on p_masked (safe only); False: the ``exact`` preset
 
     def __post_init__(self) -> None:
         _check_common(self.alpha, self.contrast_dims)
@@ -121,6 +129,11 @@ class KDEConfig:
             raise ValueError(f"sample_dtype must be None or one of {SAMPLE_DTYPES}, got {self.sample_dtype!r}")
         if not (self.eps > 0 and self.min_bandwidth > 0):
             raise ValueError("eps and min_bandwidth must be > 0")
+
+    @classmethod
+    def exact(cls, alpha: float = 1.0) -> KDEConfig:
+        """The paper's formula in log space, with no epsilon floor on p_masked (the default preset otherwise)."""
+        return cls(alpha=alpha, floor_masked=False)
 
     @classmethod
     def reference_octo(cls, alpha: float = 1.0) -> KDEConfig:

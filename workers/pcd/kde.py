@@ -21,6 +21,12 @@ from workers.pcd.config import KDEConfig
 from workers.pcd.kde_default import Decision, row_bandwidths, self_log_kde
 
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
+# What changed a contrasted pick, as ``KDEDecision.reason`` (and a trial's ``pcd_fallback_by``) names it:
+# - bandwidth_floor: a zero-variance sample set's bandwidth floored at min_bandwidth (the pick is compared with
+#   the one with neither floor, so where both floors acted it is counted here);
+# - eps_floor: the epsilon floor on p_masked (the default preset; never the exact one);
+# - masked_nonfinite: the masked pass gave non-finite samples, so the base pick was used.
+FALLBACK_REASONS = ("bandwidth_floor", "eps_floor", "masked_nonfinite")
 
 
 def round_bfloat16(x: np.ndarray) -> np.ndarray:
@@ -61,7 +67,8 @@ def _pick(x: np.ndarray, score: np.ndarray) -> np.ndarray:
 class KDEDecision:
     action: np.ndarray  # [T, D]: contrasted dims from p*, the others from p
     base: np.ndarray  # [T, D]: the KDE mode pick of the original samples alone (what alpha = 0 returns)
-    fallback: bool  # a safeguard changed the contrasted pick (default preset only)
+    fallback: bool  # a safeguard changed the contrasted pick (default and exact presets only)
+    reason: str | None = None  # which one: one of FALLBACK_REASONS, None where none did
 
 
 def _prepare(x, cfg: KDEConfig) -> np.ndarray:
@@ -106,7 +113,7 @@ def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDec
             raise ValueError("policy samples are not finite")
         if not np.isfinite(x_masked).all():
             base = base_action(x, cfg)  # a broken masked forward never steers the action
-            return KDEDecision(base, base, True)
+            return KDEDecision(base, base, True, "masked_nonfinite")
     return _safe(x, x_masked, cfg)
 
 
@@ -134,15 +141,16 @@ def _reference(x, x_masked, cfg):
 
 def _safe(x, x_masked, cfg):
     fast = Decision(x, x_masked, cfg.alpha, cfg.bandwidth_factor, cfg.keep_threshold, cfg.std_ddof,
-                    tuple(cfg.contrast_dims), cfg.eps, cfg.min_bandwidth)
-    fallback = False
+                    tuple(cfg.contrast_dims), cfg.eps if cfg.floor_masked else None, cfg.min_bandwidth)
+    reason = None
     if fast.bandwidth_floored:  # compare with the pick that has neither floor (NaN/inf where h = 0)
         unguarded = _unguarded(x, x_masked, bandwidth(x, cfg.bandwidth_factor, cfg.std_ddof),
                                bandwidth(x_masked, cfg.bandwidth_factor, cfg.std_ddof), cfg)
-        fallback = not np.array_equal(_combine(cfg, unguarded, fast.base), fast.action)
-    elif fast.eps_floored:  # the epsilon floor acted somewhere: would the pick differ without it?
-        fallback = not np.array_equal(fast.unfloored_action(), fast.action)
-    return KDEDecision(fast.action, fast.base, fallback)
+        if not np.array_equal(_combine(cfg, unguarded, fast.base), fast.action):
+            reason = "bandwidth_floor"
+    elif fast.eps_floored and not np.array_equal(fast.unfloored_action(), fast.action):
+        reason = "eps_floor"  # the epsilon floor acted somewhere, and the pick differs without it
+    return KDEDecision(fast.action, fast.base, reason is not None, reason)
 
 
 def _unguarded(x, x_masked, h, h_m, cfg):

@@ -87,10 +87,12 @@ def stable_cross_log_kde(xt: np.ndarray, mt: np.ndarray, hm: np.ndarray) -> np.n
 
 class Decision:
     """Base and contrasted picks from one KDE of the original samples. x, x_masked: [N, T, D] finite.
-    ``floor_acted``: a bandwidth or the epsilon floor may have changed the pick (the caller checks)."""
+    ``bandwidth_floored`` / ``eps_floored``: a floor may have changed the pick (the caller checks).
+    ``eps=None``: no epsilon floor (the ``exact`` preset): log p_masked is computed stably, so it never
+    underflows, and p* is the paper's formula in log space wherever the bandwidths are positive."""
 
     def __init__(self, x: np.ndarray, x_masked: np.ndarray, alpha: float, factor: float, keep: float,
-                 ddof: int, dims: tuple[int, ...], eps: float, min_bandwidth: float):
+                 ddof: int, dims: tuple[int, ...], eps: float | None, min_bandwidth: float):
         n, t, d = x.shape
         m, e = x_masked.shape[0], t * d
         both = np.concatenate([x.reshape(n, e), x_masked.reshape(m, e)]).T.copy()  # [E, N + M]
@@ -102,8 +104,12 @@ class Decision:
         h = np.fmax(h_raw, min_bandwidth)  # fmax: a NaN bandwidth becomes the floor too
         contrasted = contrasted_rows(dims, t, d)
         self.logp = logp = self_log_kde(xt, h[:, 0])
-        self.logp_m = logp_m = cross_log_kde(xt, mt, h[:, 1])
-        floor = math.log(eps)
+        if eps is None:
+            self.logp_m = logp_m = stable_cross_log_kde(xt, mt, h[:, 1])
+            floor = -math.inf
+        else:
+            self.logp_m = logp_m = cross_log_kde(xt, mt, h[:, 1])
+            floor = math.log(eps)
         dropped = logp < logp.max(axis=1, keepdims=True) + math.log(keep) if keep > 0 else np.zeros_like(logp, bool)
         self.keep = ~dropped
         star = np.maximum(logp_m, floor)  # log p* = (1 + a) log p - a log p_m = log p + a (log p - log p_m)

@@ -7,7 +7,9 @@ Per step: N samples for the original and N for the masked image in ONE call (a b
 image encoded once), KDE-PM over them, and the first action of the chosen chunk is executed.
 With ``masked_obs=None`` or alpha = 0 it is the base policy (the KDE mode of its own N samples).
 ``info["changed_dims"]``: the action dims where PCD's pick differs from that base pick of the same
-samples (0 for the base and for CFG, which has no paired base samples).
+samples (0 for the base and for CFG, which has no paired base samples); ``info["base_action"]``: that base
+pick (the KDE mode of the original samples); ``info["fallback_reason"]``: which safeguard changed the pick
+(workers.pcd.kde.FALLBACK_REASONS), None where none did.
 """
 
 from __future__ import annotations
@@ -69,21 +71,28 @@ class PCDSampleAgent:
         # just that step gives the same action as decoding the whole chunk (at a fraction of the cost).
         chunks = {i: base_action(x[:, :EXECUTED], requests[i][3].kde) for i, x in guided.items()}
         changed = dict.fromkeys(range(len(requests)), 0)
-        fallback = dict.fromkeys(range(len(requests)), 0)
+        reason: dict[int, str | None] = dict.fromkeys(range(len(requests)))
+        bases: dict[int, np.ndarray] = {}  # CFG has no base pick of the same samples
         for (i, req), x in zip(sampled, samples, strict=True):
             kde = requests[i][3].kde
             if len(req.obs_batch) == 2:  # PCD: which dims of the executed action the contrast moved
                 decision = decide(x[0][:, :EXECUTED], x[1][:, :EXECUTED], kde)
-                chunks[i], fallback[i] = decision.action, int(decision.fallback)
+                chunks[i], bases[i], reason[i] = decision.action, decision.base, decision.reason
                 changed[i] = int((decision.action[0] != decision.base[0]).sum())
             else:
-                chunks[i] = base_action(x[0][:, :EXECUTED], kde)
+                chunks[i] = bases[i] = base_action(x[0][:, :EXECUTED], kde)
         ms = 1e3 * (time.perf_counter() - t0)
-        return [(np.clip(chunks[i][0], -1.0, 1.0).astype(np.float32),
-                 {"policy_ms": ms, "changed_dims": changed[i], "pcd_fallback": fallback[i]})
+        return [(_clipped(chunks[i]), {"policy_ms": ms, "changed_dims": changed[i],
+                                       "pcd_fallback": int(bool(reason[i])), "fallback_reason": reason[i],
+                                       "base_action": _clipped(bases[i]) if i in bases else None})
                 for i in range(len(requests))]
 
     def _sample_many(self, requests: list[SampleRequest]) -> list[np.ndarray]:
         if hasattr(self.policy, "sample_many"):
             return self.policy.sample_many(requests)
         return [self.policy.sample_actions(r.obs_batch, r.instruction, r.n, r.seed) for r in requests]
+
+
+def _clipped(chunk: np.ndarray) -> np.ndarray:
+    """The executed action of a decoded chunk: its first step, clipped to the action box."""
+    return np.clip(chunk[0], -1.0, 1.0).astype(np.float32)

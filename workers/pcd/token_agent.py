@@ -5,6 +5,10 @@ Use it in your own control loop (a real robot's, say):
     agent = PCDTokenAgent(policy)                       # policy: encode-once session + tokens_to_action
     cfg = TokenContrastConfig(alpha=0.8)
     action, info = agent.act(obs, masked_obs, instruction, cfg)   # masked_obs=None -> base action
+
+``info``: ``changed_dims`` (dims whose token PCD changed), ``pcd_fallback`` (1 where a safeguard decided a
+token) and ``fallback_reason`` (which: workers.pcd.tokens.FALLBACK_REASONS), ``base_action`` (the greedy
+decode of the original image alone, the same step's base action), ``policy_ms``.
 """
 
 from __future__ import annotations
@@ -42,9 +46,14 @@ class PCDTokenAgent:
             results = [decode_lockstep([d], self.policy.session(b, r[2]))[0]
                        for d, b, r in zip(decodes, batches, requests, strict=True)]
         ms = 1e3 * (time.perf_counter() - t0)
-        return [(self.policy.tokens_to_action(tokens),
-                 {"changed_dims": int((tokens != base).sum()), "pcd_fallback": int(fallbacks > 0), "policy_ms": ms})
-                for tokens, base, fallbacks in results]
+        out = []
+        for tokens, base, reasons in results:
+            action = self.policy.tokens_to_action(tokens)
+            base_action = action if np.array_equal(tokens, base) else self.policy.tokens_to_action(base)
+            out.append((action, {"changed_dims": int((tokens != base).sum()), "pcd_fallback": int(bool(reasons)),
+                                 "fallback_reason": reasons[0] if reasons else None, "base_action": base_action,
+                                 "policy_ms": ms}))
+        return out
 
 
 def _contrasts(masked_obs, cfg) -> bool:

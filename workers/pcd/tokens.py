@@ -62,15 +62,26 @@ def pick_token(scores: np.ndarray, base_logits: np.ndarray, rtol: float = 1e-9) 
     return int(np.argmax(np.where(near, np.asarray(base_logits, dtype=np.float64), -np.inf)))
 
 
-def choose_token(logits: np.ndarray, logits_masked: np.ndarray | None, dim: int,
-                 cfg: TokenContrastConfig) -> tuple[int, bool]:
-    """The token for one dim, and whether a safeguard decided it: a masked pass that is not finite
-    (the contrast is undefined there, so the base token is used) or a near-tie sent to the base's pick."""
+# What decided a token instead of the contrast (a trial's ``pcd_fallback_by`` counts steps by it)
+FALLBACK_REASONS = ("masked_nonfinite", "near_tie")
+
+
+def choose_token_why(logits: np.ndarray, logits_masked: np.ndarray | None, dim: int,
+                     cfg: TokenContrastConfig) -> tuple[int, str | None]:
+    """The token for one dim, and which safeguard decided it (None: the contrast did): ``masked_nonfinite``
+    (the contrast is undefined there, so the base token is used) or ``near_tie`` (sent to the base's pick)."""
     scores, fell_back = contrast_scores(logits, logits_masked, dim, cfg)
     if not cfg.safe:
-        return int(np.argmax(scores)), False
+        return int(np.argmax(scores)), None
     token = pick_token(scores, logits)
-    return token, bool(fell_back or token != int(np.argmax(scores)))
+    return token, "masked_nonfinite" if fell_back else "near_tie" if token != int(np.argmax(scores)) else None
+
+
+def choose_token(logits: np.ndarray, logits_masked: np.ndarray | None, dim: int,
+                 cfg: TokenContrastConfig) -> tuple[int, bool]:
+    """The token for one dim, and whether a safeguard decided it (``choose_token_why`` says which)."""
+    token, why = choose_token_why(logits, logits_masked, dim, cfg)
+    return token, why is not None
 
 
 def decode_tokens(logits: np.ndarray, logits_masked: np.ndarray | None,
@@ -99,7 +110,7 @@ def decode_steps(num_dims: int, cfg: TokenContrastConfig, with_masked: bool):
     chosen: list[int] = []
     greedy: list[int] = []  # the original decode's own argmax tokens
     masked_own: list[int] = []
-    fallbacks = 0
+    reasons: list[str] = []
     for d in range(num_dims):
         if with_masked:
             orig_prefix = greedy if cfg.prefix == "independent" else chosen
@@ -110,10 +121,11 @@ def decode_steps(num_dims: int, cfg: TokenContrastConfig, with_masked: bool):
         else:
             orig, masked = (yield np.array([chosen], dtype=np.int64).reshape(1, d))[0], None
         greedy.append(int(np.argmax(orig)))
-        token, fell_back = choose_token(orig, masked, d, cfg)
+        token, why = choose_token_why(orig, masked, d, cfg)
         chosen.append(token)
-        fallbacks += fell_back
-    return np.array(chosen, dtype=np.int64), np.array(greedy, dtype=np.int64), fallbacks
+        if why is not None:
+            reasons.append(why)
+    return np.array(chosen, dtype=np.int64), np.array(greedy, dtype=np.int64), reasons
 
 
 def decode_autoregressive(next_logits: NextLogits, num_dims: int, cfg: TokenContrastConfig,

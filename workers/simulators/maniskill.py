@@ -114,8 +114,7 @@ class ManiSkillSimulator:
 
     def _observation(self, raw) -> Observation:
         sensors = raw["sensor_data"]
-        agent = self.unwrapped.agent
-        tcp = _np((agent.tcp if hasattr(agent, "tcp") else agent.robot.links_map["ee_gripper_link"]).pose.p)[0]
+        tcp = _np(self._tcp().pose.p)[0]
         qpos = _np(raw["agent"]["qpos"])[0]
         proprio = np.concatenate([tcp, [qpos[-2] + qpos[-1]], [self._t / self.max_steps]]).astype(np.float32)
         return Observation(
@@ -126,6 +125,23 @@ class ManiSkillSimulator:
             object_ids=self._object_ids,
             robot_ids=self._robot_ids,
         )
+
+    def _tcp(self):
+        agent = self.unwrapped.agent
+        return agent.tcp if hasattr(agent, "tcp") else agent.robot.links_map["ee_gripper_link"]
+
+    def progress(self) -> dict:
+        """Where the episode stands with the task's objects, now: whether the source object (the task's first
+        noun) is grasped (the robot's own ``is_grasping``, as the envs' success checks use it), the gripper's
+        (TCP's) distance to it, and its distance to the target object (the second noun; None for a one-object
+        task), in metres between the actors' origins. Read by the rollout after every step."""
+        env = self.unwrapped
+        actors = [env.scene.actors[name] for name in self.task.objects.values()]
+        source = _np(actors[0].pose.p)[0]
+        grasped = bool(_np(env.agent.is_grasping(actors[0])).reshape(-1)[0])
+        return {"grasped": grasped, "gripper_to_source": float(np.linalg.norm(_np(self._tcp().pose.p)[0] - source)),
+                "source_to_target": float(np.linalg.norm(_np(actors[1].pose.p)[0] - source)) if len(actors) > 1
+                else None}
 
     def reset(self, seed: int) -> Observation:
         self._t = 0
