@@ -342,3 +342,67 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
     assert "bridge_dim" not in table()
     every = table("--every-checkpoint")
     assert "diffusion_bridge @00000000" in every and "bridge_dim" in every
+
+
+SHIFT_STUDY = ROOT / "configs" / "preregistered" / "bridge_shift.yaml"
+
+
+def test_the_shift_studys_cells_are_what_the_committed_rule_selects_from_the_store():
+    """#43: configs/preregistered/bridge_shift.yaml is what `scripts/bridge_shift_cells.py --write` writes from
+    results/bridge.sqlite's base by the pre-registered rule (no hand edits): 28 of the 45 shift cells."""
+    import yaml
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from bridge_shift_cells import base_rates, select, study_config
+    from bridge_table import by_checkpoint
+
+    from orchestrator.store import ResultStore
+
+    store = ResultStore(ROOT / "results" / "bridge.sqlite", readonly=True)
+    results = by_checkpoint(store.results("study_bridge"), str(BRIDGE_STUDY), every=False)
+    store.close()
+    cells = select(base_rates(results))
+    assert len(cells) == 45 and sum(c["selected"] for c in cells) == 28
+    for c in cells:  # the rule, on the base alone
+        assert c["selected"] == (c["rate"] >= 0.1 and c["train"] - c["rate"] >= 0.1 - 1e-12)
+    policies = yaml.safe_load(BRIDGE_STUDY.read_text())["policies"]
+    assert yaml.safe_load(SHIFT_STUDY.read_text()) == study_config(cells, policies)
+
+
+@needs_assets
+@pytest.mark.sim
+@pytest.mark.ray
+@pytest.mark.e2e
+def test_the_shift_study_runs_at_smoke_scale_and_stores_the_mechanism(tmp_path):
+    """#43's smoke scale: the base, PCD (exact, alpha 0.2) and its placebo on one shifted scene; every trial
+    stores the mechanism fields (PCD trials their deviation from the base too), `pcd report` tables them, and
+    scripts/bridge_shift_table.py reads the store."""
+    import sqlite3
+
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    store = tmp_path / "shift.sqlite"
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(SHIFT_STUDY), "--scale", "smoke",
+                          "--store", str(store), "--no-wandb"], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
+    rows = [(json.loads(s), json.loads(r)) for s, r in
+            sqlite3.connect(store).execute("SELECT spec, result FROM trials WHERE status='ok'")]
+    assert len(rows) == 3 and {s["shift"] for s, _ in rows} == {"bridge_bright"}
+    assert {(s["method"], s["decoder_preset"]) for s, _ in rows} == {("base", "default"), ("pcd", "exact")}
+    for spec, res in rows:
+        assert res["closest_gripper_m"] > 0 and res["final_target_m"] > 0 and "first_grasp_step" in res
+        assert isinstance(res["held_at_end"], bool)
+        pcd = spec["method"] == "pcd"
+        assert (res["pcd_dev_translation_mean"] is not None) == pcd and (res["pcd_fallback_by"] is not None) == pcd
+        if pcd:
+            assert res["pcd_dev_translation_p90"] >= res["pcd_dev_translation_mean"] >= 0
+    out = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(store), "--out", str(tmp_path / "r")],
+                         cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    md = (tmp_path / "r" / "bridge_shift.md").read_text()
+    assert "What the episodes did with the task's objects" in md and "PCD α=0.2 exact placebo" in md, md
+    table = subprocess.run([sys.executable, "scripts/bridge_shift_table.py", "--store", str(store), "--mechanism"],
+                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=300)
+    assert table.returncode == 0, table.stderr[-3000:]
+    assert "INTERIM" in table.stdout and "| PCD α=0.2 exact | 1 | 1 | 1 |" in table.stdout, table.stdout
+    assert "| bridge_carrot_plate | ar_bridge | bridge_bright | base | 1 |" in table.stdout, table.stdout

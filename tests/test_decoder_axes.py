@@ -156,6 +156,48 @@ def test_rollout_passes_the_masked_image_only_inside_the_window():
     assert rollout(_Sim(), _Agent(), None, EpisodeSpec(seed=0, decoder=None)).pcd_fallback is None
 
 
+class _ProgressSim(_Sim):
+    """Grasps the source at step 2, drops it at step 4; the gripper closes in on it, then the target nears."""
+
+    def progress(self):
+        return {"grasped": 2 <= self.t - 1 < 4, "gripper_to_source": abs(3 - self.t) * 0.01,
+                "source_to_target": 0.3 - 0.05 * self.t}
+
+
+class _DeviatingAgent:
+    """PCD moves the translation by (0.03, 0.04, 0) at odd steps; the base action is reported beside it."""
+
+    def act(self, obs, masked, instruction, decoder):
+        base = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+        moved = masked is not None and obs.step % 2 == 1
+        action = base + (np.array([0.03, 0.04, 0, 0, 0, 0, -2.0]) if moved else 0.0)
+        return action, {"base_action": base, "pcd_fallback": int(obs.step == 4),
+                        "fallback_reason": "eps_floor" if obs.step == 4 else None}
+
+
+def test_rollout_stores_the_mechanism_grasp_distances_and_pcd_deviation():
+    """#43: every trial stores the first grasp, whether the object is held at the end, the closest approach,
+    the final object-target distance, and for PCD trials |PCD - base| per step (mean, p90) and which
+    safeguard decided; a base trial has no deviation and no safeguards."""
+    from workers.maskers import Track2Mask
+    from workers.rollout import EpisodeSpec, rollout
+
+    res = rollout(_ProgressSim(), _DeviatingAgent(), Track2Mask(Track2MaskConfig()), EpisodeSpec(seed=0, decoder=None))
+    stored = res.to_dict()
+    assert stored["first_grasp_step"] == 2 and stored["held_at_end"] is False
+    assert stored["closest_gripper_m"] == pytest.approx(0.0) and stored["final_target_m"] == pytest.approx(0.0)
+    # steps 1, 3, 5 of 6 moved by 0.05 (translation) and 2.0 (gripper)
+    assert stored["pcd_dev_translation_mean"] == pytest.approx(0.025)
+    assert stored["pcd_dev_translation_p90"] == pytest.approx(0.05)
+    assert stored["pcd_dev_gripper_mean"] == pytest.approx(1.0)
+    assert stored["pcd_fallback_by"] == {"eps_floor": 1}
+    base = rollout(_ProgressSim(), _DeviatingAgent(), None, EpisodeSpec(seed=0, decoder=None)).to_dict()
+    assert base["first_grasp_step"] == 2 and base["pcd_dev_translation_mean"] is None
+    assert base["pcd_fallback_by"] is None
+    # a simulator that cannot say leaves the object fields empty, never made up
+    assert rollout(_Sim(), _DeviatingAgent(), None, EpisodeSpec(seed=0, decoder=None)).closest_gripper_m is None
+
+
 def test_placebo_mask_has_the_objects_shape_and_avoids_objects_and_robot():
     frames = [toy_obs(), toy_obs(shift=1)]
     gt = run(Track2MaskConfig(), frames)

@@ -270,3 +270,63 @@ def test_contrast_dims_select_which_dims_are_contrasted():
     base = base_action(x, KDEConfig())
     np.testing.assert_array_equal(xy[:, :2], full[:, :2])
     np.testing.assert_array_equal(xy[:, 2:], base[:, 2:])
+
+
+@pytest.mark.parametrize("masked_std", [0.05, 0.01])
+def test_the_exact_preset_is_the_formula_with_no_epsilon_floor(masked_std):
+    """#43: where the default preset's floor on p_masked decides the pick (``reason`` eps_floor), ``exact``
+    returns the floor-free log-space formula itself, and counts nothing."""
+    from workers.pcd.kde import decide
+
+    rng = np.random.default_rng(5)
+    floored = 0
+    for _ in range(20):
+        x, xm = rng.normal(0.5, 0.2, (24, 1, 7)), rng.normal(0.0, masked_std, (24, 1, 7))
+        default, exact = decide(x, xm, KDEConfig(alpha=1.0)), decide(x, xm, KDEConfig.exact(alpha=1.0))
+        np.testing.assert_array_equal(exact.action, log_space_pcd(x, xm, 1.0, 2.0, 0.5))
+        assert not exact.fallback and exact.reason is None
+        assert default.reason == ("eps_floor" if default.fallback else None)
+        floored += default.fallback
+        np.testing.assert_array_equal(exact.base, default.base)
+    assert floored >= 5
+
+
+def test_each_safeguard_is_named_when_it_decides():
+    from workers.pcd.kde import FALLBACK_REASONS, decide
+
+    rng = np.random.default_rng(6)
+    x, xm = rng.normal(size=(24, 1, 7)), rng.normal(size=(24, 1, 7))
+    xm[0, 0, 0] = np.nan
+    assert decide(x, xm, KDEConfig.exact()).reason == "masked_nonfinite"
+    flat = x.copy()
+    flat[:, 0, 0] = 0.25  # zero variance in dim 0: the bandwidth floor decides, in both presets
+    far = rng.normal(3.0, 1.0, (24, 1, 7))
+    reasons = {decide(flat, far, cfg).reason for cfg in (KDEConfig(), KDEConfig.exact())}
+    assert reasons <= set(FALLBACK_REASONS) | {None}
+
+
+def test_the_agents_report_the_same_steps_base_action_and_the_safeguard():
+    """The rollout measures |PCD - base| from ``info["base_action"]``: the base pick of the very samples PCD
+    contrasted (alpha 0 on the same call gives it), and ``fallback_reason`` names the safeguard."""
+    from types import SimpleNamespace
+
+    from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+
+    agent = PCDSampleAgent(_TwoClusterPolicy())
+    orig, masked = SimpleNamespace(step=0, name="original"), SimpleNamespace(step=0, name="masked")
+    base, _ = agent.act(orig, None, "", SampleDecoding(kde=KDEConfig(alpha=0.0), num_samples=12))
+    for kde, reasons in ((KDEConfig(alpha=1.0), {None, "eps_floor"}), (KDEConfig.exact(alpha=1.0), {None})):
+        pcd, info = agent.act(orig, masked, "", SampleDecoding(kde=kde, num_samples=12))
+        np.testing.assert_array_equal(info["base_action"], base)
+        assert not np.array_equal(pcd, base) and info["fallback_reason"] in reasons
+        assert info["pcd_fallback"] == (info["fallback_reason"] is not None)
+
+
+def test_the_exact_preset_is_built_for_every_family():
+    from workers.pcd.build import build_decoder
+    from workers.pcd.config import TokenContrastConfig
+
+    assert build_decoder("diffusion", "pcd", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
+    assert build_decoder("flow", "pcd", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
+    # tokens: the authors' decode, which has no floor
+    assert build_decoder("ar", "pcd", 0.2, "exact") == TokenContrastConfig.reference(alpha=0.2)

@@ -204,6 +204,17 @@ def test_safeguards_that_decide_are_counted():
     assert choose_token(logits, np.array([np.nan, 0, 0]), 6, cfg) == (1, False)  # the gripper is never contrasted
 
 
+def test_the_safeguard_that_decided_a_token_is_named():
+    from workers.pcd.tokens import choose_token_why
+
+    cfg = TokenContrastConfig(alpha=1.0)
+    logits = np.array([0.0, 1.0, 0.5])
+    assert choose_token_why(logits, np.array([0.0, 1.2, 0.0]), 0, cfg) == (2, None)
+    assert choose_token_why(logits, np.array([np.nan, 0, 0]), 0, cfg) == (1, "masked_nonfinite")
+    # the reference decode (and so the exact preset) has no safeguard to name
+    assert choose_token_why(logits, np.array([np.nan, 0, 0]), 0, TokenContrastConfig.reference(1.0))[1] is None
+
+
 @given(arrays(np.float64, (D, BINS, BINS), elements=st.floats(-10, 10)))
 def test_autoregressive_alpha_zero_equals_a_plain_greedy_decode(t_orig):
     toy = ToyAR(t_orig, t_orig)
