@@ -91,6 +91,7 @@ def shift_cells(results) -> list[dict]:
 def paired_cells(results, label) -> list[dict]:
     """Every trial that ``label`` names (``label(spec)``: the cell's name, or None for a trial outside the
     comparison) paired with the training scenes' base of its task, policy and seed; one dict per cell."""
+    from orchestrator.report.cells import fallback_rate
     from orchestrator.report.stats import holm, mcnemar_p, paired_difference
 
     base = {(s.task, s.policy, s.seed): r for s, r in results if s.method == "base" and s.shift == "train"}
@@ -110,6 +111,7 @@ def paired_cells(results, label) -> list[dict]:
                                                                                             strict=True)])
         out.append(dict(task=k[0], policy=k[1], arm=k[2], diff=d, p=p, holm=p_holm, won=won, lost=lost,
                         sign_p=sign_p, rate=sum(y for _, y in pairs) / d.n, base_rate=sum(x for x, _ in pairs) / d.n,
+                        fallback=fallback_rate([r for _, _, r in cells[k]]),
                         final=paired_difference([(bool(b["success_final"]), bool(r["success_final"]))
                                                  for _, b, r in cells[k]])))
     return out
@@ -129,10 +131,16 @@ def paired_table(cells: list[dict], what: str = "arm", base: str = "base") -> li
 
 def summary_table(results, arm) -> list[str]:
     """One row per task and policy: the base on the training scenes, then each arm's paired difference with its
-    Holm p (over every PCD cell of the table) and the placement sign test: the closing note's table."""
+    Holm p (over every PCD cell of the table), the placement sign test, and the share of its steps a
+    default-preset safeguard decided (pcd_fallback): the closing note's table."""
     return _summary(results, pcd_cells(results, arm), "base (seeds)",
                     lambda c: f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
-                              f"({c['sign_p']:.2g}); {c['diff'].n} pairs")
+                              f"({c['sign_p']:.2g}); {c['diff'].n} pairs; safeguards {_fallback(c['fallback'])}")
+
+
+def _fallback(rate: float | None) -> str:
+    """The share of a PCD cell's steps whose pick a default-preset safeguard decided (pcd_fallback)."""
+    return "-" if rate is None else f"{100 * rate:.1f}%"
 
 
 def shift_summary_table(results) -> list[str]:
