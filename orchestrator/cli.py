@@ -1,6 +1,7 @@
 """The `pcd` command line: record, train, sweep, status, report.
 
-Exit codes: 0 ok, 1 some trials failed, 2 bad input (config, paths, names), 130 interrupted.
+Exit codes: 0 ok, 1 some trials failed, 2 bad input (config, paths, names), 130 interrupted (Ctrl-C),
+143 terminated (SIGTERM).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def _cmd_sweep(args) -> int:
     """Every config is loaded and checked before any trial runs; several run one after another in one Ray
     session (workers, envs and loaded policies carry over), and the exit status is the worst of them."""
     from orchestrator.config import load_config
-    from orchestrator.sweep import RaySession, dry_run, run_sweep
+    from orchestrator.sweep import INTERRUPTED, RaySession, dry_run, run_sweep
 
     cfgs = [_overridden(load_config(path, scale=args.scale), args) for path in args.config]
     if args.dry_run:
@@ -54,7 +55,7 @@ def _cmd_sweep(args) -> int:
     try:
         for cfg, full in zip(cfgs, declared, strict=True):
             status = max(status, run_sweep(cfg, declared=full, session=session, wait=args.wait))
-            if status == 130:
+            if status in INTERRUPTED.values():
                 break
     finally:
         session.close()

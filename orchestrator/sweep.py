@@ -166,16 +166,34 @@ def start_services(cfg: SweepConfig):
     return policies, masker, make_worker, configure
 
 
+INTERRUPTED = {2: 130, 15: 143}  # the exit status of a sweep stopped by SIGINT (Ctrl-C) or SIGTERM: 128 + signal
+
+
+_LAST_SIGNAL: dict[str, int] = {}  # the stop signal the handlers saw (ray.get re-raises a plain KeyboardInterrupt)
+
+
+class Stopped(KeyboardInterrupt):
+    """SIGTERM, the signal `timeout`, `docker stop`, systemd and cluster schedulers stop a job with: handled
+    like Ctrl-C (stop taking trials, keep the finished ones), and the sweep exits 143."""
+
+
 def _stop_on_signals() -> None:
     """Ctrl-C and SIGTERM both stop the sweep cleanly (KeyboardInterrupt), also when a shell started
-    the driver in the background with SIGINT ignored."""
+    the driver in the background with SIGINT ignored. Called again after ray.init, which installs its own
+    SIGTERM handler (a stack dump and exit 1). Which signal it was is kept in ``_LAST_SIGNAL``: an
+    exception raised inside ``ray.get`` reaches the caller as a plain KeyboardInterrupt."""
     import signal
 
+    def terminate(signum, frame):
+        _LAST_SIGNAL["signum"] = signum
+        raise Stopped
+
     def interrupt(signum, frame):
+        _LAST_SIGNAL["signum"] = signum
         raise KeyboardInterrupt
 
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, interrupt)
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGTERM, terminate)
 
 
 def _import_in_background(module: str) -> None:
@@ -230,9 +248,11 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
     session = session or RaySession([cfg])
     if todo:
         started = time.time()
+        _LAST_SIGNAL.clear()
         _stop_on_signals()
         _import_in_background("scipy.stats")  # the table's intervals; overlaps ray.init's waits
         session.start()
+        _stop_on_signals()  # ray.init replaced the SIGTERM handler
         progress = Progress(len(todo), out)
         tracker = Tracker(cfg.tracking.wandb, cfg.tracking.project, cfg.name, cfg.model_dump(),
                           Path(cfg.store).parent)
@@ -254,14 +274,17 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
             sched.run(todo, keep_workers=not own)
             session.workers = [] if own else sched.idle
         except KeyboardInterrupt:
-            print("\ninterrupted: finished trials are stored; run the same command to resume", file=out)
-            status = 130
+            signum = _LAST_SIGNAL.get("signum", 2)
+            print(f"\n{'terminated (SIGTERM)' if signum == 15 else 'interrupted'}: finished trials are "
+                  "stored; run the same command to resume", file=out)
+            status = INTERRUPTED[signum]
         finally:
             progress.close()
-            if own or status == 130:
+            if own or status in INTERRUPTED.values():
                 session.close()
-        print(f"ran {len(todo)} trials in {time.time() - started:.0f}s", file=out)
-    status = exit_status(store, list(specs), interrupted=status == 130)
+        ran = progress.counts["ok"] + progress.counts["failed"]
+        print(f"ran {ran} of {len(todo)} trials in {time.time() - started:.0f}s", file=out)
+    status = exit_status(store, list(specs), interrupted=status in INTERRUPTED.values(), stop_status=status)
     cells = _print_outcome(store, cfg.name, specs, out)
     if todo:
         tracker.finish(cells)
@@ -281,12 +304,13 @@ def _print_outcome(store: ResultStore, name: str, specs: dict[str, TrialSpec], o
     return cells
 
 
-def exit_status(store: ResultStore, trial_ids: list[str], interrupted: bool) -> int:
-    """The README's exit-code table: 130 when interrupted (finished trials kept, the same command resumes),
-    1 when any of the sweep's trials failed, in this run or an earlier one (a resumed sweep does not rerun
-    a trial whose retries are spent, but it has still failed), else 0. Bad input (2) never gets this far."""
+def exit_status(store: ResultStore, trial_ids: list[str], interrupted: bool, stop_status: int = 130) -> int:
+    """The README's exit-code table: 130 when interrupted (Ctrl-C) and 143 when terminated (SIGTERM):
+    ``stop_status``; finished trials kept, the same command resumes. 1 when any of the sweep's trials failed,
+    in this run or an earlier one (a resumed sweep does not rerun a trial whose retries are spent, but it has
+    still failed), else 0. Bad input (2) never gets this far."""
     if interrupted:
-        return 130
+        return stop_status
     return 1 if store.failed(trial_ids) else 0
 
 

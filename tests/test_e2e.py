@@ -36,7 +36,7 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     first = pcd("sweep", str(cfg))
     assert first.returncode == 0, first.stderr[-3000:]
     assert "4 new, 0 already finished, 4 to run" in first.stdout
-    table = first.stdout.split("ran 4 trials")[1].split("\n", 1)[1]
+    table = first.stdout.split("ran 4 of 4 trials")[1].split("\n", 1)[1]
     header = [c.strip() for c in table.splitlines()[0].split("|")]
     rows = [line for line in table.splitlines() if line.startswith("| pick_cube")]
     assert [r.split("|")[header.index("method")].strip() for r in rows] == ["base", "pcd"]
@@ -103,7 +103,7 @@ def test_several_configs_run_in_one_ray_session_on_the_same_workers(tmp_path):
 
     res = pcd("sweep", *map(str, paths))
     assert res.returncode == 0, res.stderr[-3000:]
-    assert res.stdout.count("ran 1 trials") == 2
+    assert res.stdout.count("ran 1 of 1 trials") == 2
     pids = {}
     for name, store in stores.items():
         rows = sqlite3.connect(store).execute("SELECT status, result FROM trials").fetchall()

@@ -171,6 +171,25 @@ def test_removing_a_node_mid_sweep(baseline, tmp_path):
 
 
 @pytest.mark.e2e
+def test_sigterm_stops_like_ctrl_c_exits_143_and_the_same_command_resumes(baseline, tmp_path):
+    """#44: `timeout`, `docker stop`, systemd and cluster schedulers stop a job with SIGTERM. ray.init installs
+    its own handler (a stack dump, exit 1); the sweep's own must win: exit 143, no traceback, trials kept."""
+    store, cmd = sweep_command(tmp_path)
+    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_first_result(store)
+    driver.send_signal(signal.SIGTERM)
+    out, err = driver.communicate(timeout=120)
+    assert driver.returncode == 143, (out[-2000:], err[-3000:])
+    assert "terminated (SIGTERM)" in out and "Traceback" not in err and "SIGTERM received" not in err, err[-3000:]
+    done = sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
+    assert 1 <= done < 4 and f"ran {done} of 4 trials" in out, out
+    resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0 and f"{done} already finished" in resumed.stdout
+    got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
+    assert got == baseline
+
+
+@pytest.mark.e2e
 def test_ctrl_c_stops_cleanly_and_the_same_command_resumes(baseline, tmp_path):
     store, cmd = sweep_command(tmp_path)
     driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)

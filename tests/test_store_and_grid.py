@@ -245,6 +245,7 @@ def test_the_exit_code_table_0_1_and_130(tmp_path):
     assert exit_status(store, ids, interrupted=False) == 1
     assert exit_status(store, [a.trial_id], interrupted=False) == 0
     assert exit_status(store, ids, interrupted=True) == 130
+    assert exit_status(store, ids, interrupted=True, stop_status=143) == 143  # SIGTERM
     store.fail(a.trial_id, "late", final=True)  # a finished trial stays finished
     assert exit_status(store, [a.trial_id], interrupted=False) == 0
 
