@@ -42,9 +42,13 @@ def _cmd_sweep(args) -> int:
     """Every config is loaded and checked before any trial runs; several run one after another in one Ray
     session (workers, envs and loaded policies carry over), and the exit status is the worst of them."""
     from orchestrator.config import load_config
-    from orchestrator.sweep import INTERRUPTED, RaySession, dry_run, run_sweep
+    from orchestrator.sweep import INTERRUPTED, RaySession, dry_run, run_sweep, simulator_cap
 
     cfgs = [_overridden(load_config(path, scale=args.scale), args) for path in args.config]
+    checked = [simulator_cap(cfg, args.oversubscribe) for cfg in cfgs]
+    cfgs = [cfg for cfg, _ in checked]
+    for line in dict.fromkeys(line for _, line in checked if line):
+        print(line, file=sys.stderr if not args.dry_run else sys.stdout)
     if args.dry_run:
         print("\n\n".join(dry_run(cfg) for cfg in cfgs))
         return 0
@@ -290,6 +294,8 @@ def _add_runs(sub) -> None:
     s.add_argument("--no-wandb", action="store_true", help="log nothing to Weights & Biases")
     s.add_argument("--scale", help="a study's named size, e.g. smoke (configs/studies/*.yaml: scales)")
     s.add_argument("--simulators", type=positive_int, help="override resources.simulators (trial ids do not change)")
+    s.add_argument("--oversubscribe", action="store_true",
+                   help="run resources.simulators workers even where this machine's cores or memory hold fewer")
     s.add_argument("--wait", action="store_true",
                    help="if another driver is writing the store, wait for it to finish (default: exit 2)")
     s.set_defaults(func=_cmd_sweep)

@@ -27,6 +27,37 @@ def dry_run(cfg: SweepConfig, sample: int = 5) -> str:
     return "\n".join(lines)
 
 
+SIMULATOR_GB = 1.0  # one simulator worker's resident memory (BENCHMARKS.md: 0.86-1.19 GB at SIMPLER's camera)
+RESERVED_GB = 2.0  # the driver, Ray's own processes and the policy replicas
+
+
+def machine_capacity() -> tuple[int, float]:
+    """This machine's cores and available memory in GB."""
+    import psutil
+
+    return os.cpu_count() or 1, psutil.virtual_memory().available / 1e9
+
+
+def simulator_cap(cfg: SweepConfig, oversubscribe: bool = False) -> tuple[SweepConfig, str | None]:
+    """``resources.simulators`` checked against what runs them. A local run (no RAY_ADDRESS) is capped at the
+    workers this machine's cores (``simulator_cpus`` each) and available memory (SIMULATOR_GB each, less
+    RESERVED_GB) hold, unless ``oversubscribe``; a cluster's count is checked when Ray is up (init_ray).
+    Returns the config to run and the one line that says what was done (None: nothing to say)."""
+    asked = cfg.resources.simulators
+    if os.environ.get("RAY_ADDRESS"):
+        return cfg, None
+    cores, mem = machine_capacity()
+    fits = max(1, min(int(cores // cfg.resources.simulator_cpus), int((mem - RESERVED_GB) // SIMULATOR_GB)))
+    if asked <= fits:
+        return cfg, None
+    why = f"{cores} cores, {mem:.1f} GB available: room for {fits} simulator worker(s) at " \
+          f"{cfg.resources.simulator_cpus:g} CPU and ~{SIMULATOR_GB:g} GB each"
+    if oversubscribe:
+        return cfg, f"resources.simulators: {asked} kept (--oversubscribe), on {why}"
+    capped = cfg.model_copy(update={"resources": cfg.resources.model_copy(update={"simulators": fits})})
+    return capped, f"resources.simulators: {asked} capped at {fits} ({why}; --oversubscribe runs {asked})"
+
+
 def policy_in_replica(cfg: SweepConfig, checkpoint: str) -> bool:
     """See ``resources.policy_placement``: a remote (ws://) policy is already a server, so it never needs a
     replica; "auto" keeps local checkpoints in the simulator workers on a local run."""
@@ -67,10 +98,13 @@ def init_ray(*cfgs: SweepConfig) -> None:
     needed = max(cpus_needed(c) for c in cfgs)
     if os.environ.get("RAY_ADDRESS"):  # inside `ray job submit` or pointed at a cluster
         ray.init(address=os.environ["RAY_ADDRESS"], log_to_driver=False)
-        total = ray.cluster_resources().get("CPU", 0)
-        if total < needed:
-            print(f"warning: the sweep's actors ask for {needed:g} CPUs, the cluster has {total:g} now; "
-                  f"simulator workers wait until an autoscaler adds nodes", file=sys.stderr)
+        resources = ray.cluster_resources()
+        total, mem = resources.get("CPU", 0), resources.get("memory", 0) / 1e9
+        sims = max(c.resources.simulators for c in cfgs)
+        if total < needed or (mem and mem < sims * SIMULATOR_GB):
+            print(f"warning: the sweep's actors ask for {needed:g} CPUs and {sims} simulator worker(s) need "
+                  f"~{sims * SIMULATOR_GB:g} GB; the cluster has {total:g} CPUs and {mem:.1f} GB now: simulator "
+                  "workers wait until an autoscaler adds nodes", file=sys.stderr)
         return
     # Ray's CPUs are logical. Locally, give it at least what the actors ask for (each runs one thread):
     # several policy replicas on a 2-core machine then share the cores instead of leaving a simulator

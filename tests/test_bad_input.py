@@ -186,3 +186,33 @@ def test_a_second_driver_on_a_store_exits_2_naming_the_first(capsys, tmp_path):
     assert waiter.is_alive()  # still waiting on the holder
     waiter.join(timeout=20)
     assert not waiter.is_alive() and child.wait() == 0 and len(got) == 1 and got[0] >= 1.0
+
+
+def _sweep_yaml(tmp_path, simulators: int):
+    path = tmp_path / "many.yaml"
+    path.write_text(f"name: many\nstore: {tmp_path}/m.sqlite\ntasks: [pick_cube]\npolicies: {{ar: {CHECKPOINT}}}\n"
+                    f"grid: {{method: [base]}}\nepisodes: 2\nresources: {{simulators: {simulators}}}\n")
+    return path
+
+
+def test_a_local_simulator_count_is_capped_at_the_machine_unless_oversubscribed(capsys, tmp_path, monkeypatch):
+    """#44.2: `simulators: 64` on 2 cores would start 64 workers of ~0.9 GB; a local run is capped at what the
+    cores and memory hold, with one line saying so, and the dry-run says the same; --oversubscribe keeps it."""
+    from orchestrator import sweep
+
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    monkeypatch.setattr(sweep, "machine_capacity", lambda: (2, 24.0))
+    cfg = load_config(_sweep_yaml(tmp_path, 64))
+    capped, line = sweep.simulator_cap(cfg)
+    assert capped.resources.simulators == 2 and "64 capped at 2" in line and "2 cores" in line
+    kept, line = sweep.simulator_cap(cfg, oversubscribe=True)
+    assert kept.resources.simulators == 64 and "--oversubscribe" in line
+    monkeypatch.setattr(sweep, "machine_capacity", lambda: (16, 5.5))  # memory binds: (5.5 - 2) // 1 = 3
+    assert sweep.simulator_cap(cfg)[0].resources.simulators == 3
+    assert sweep.simulator_cap(load_config(_sweep_yaml(tmp_path, 2)))[1] is None  # fits: nothing to say
+    monkeypatch.setattr(sweep, "machine_capacity", lambda: (2, 24.0))
+    assert main(["sweep", str(_sweep_yaml(tmp_path, 64)), "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert "resources.simulators: 64 capped at 2" in out
+    assert main(["sweep", str(_sweep_yaml(tmp_path, 64)), "--dry-run", "--oversubscribe"]) == 0
+    assert "64 kept (--oversubscribe)" in capsys.readouterr().out
