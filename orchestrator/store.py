@@ -25,6 +25,7 @@ import os
 import re
 import sqlite3
 import time
+import urllib.parse
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
@@ -82,45 +83,86 @@ class StoreBusyError(RuntimeError):
     """Another driver is writing this store (it holds ``<store>.lock``)."""
 
 
-_HELD: dict[str, list[int]] = {}  # resolved store path -> [lock fd, depth] held by this process
+_HELD: dict[str, list[int]] = {}  # store file identity ("device-inode") -> [lock fd, depth] held by this process
 
 
 @contextlib.contextmanager
 def store_lock(path: str | Path, wait: bool = False, out=None) -> Iterator[None]:
-    """One driver per store: ``<store>.lock``, flock'ed for as long as the block runs (the kernel drops it
-    when the process dies, so a killed driver leaves no stale lock). Another driver on the same store gets
+    """One driver per store: ``<store>.lock`` beside it (it names the holder), and a lock on the store file's
+    identity (``identity_lock_dir()/<device>-<inode>.lock``, so a hard-linked copy of the store under another
+    name is the same store), both flock'ed for as long as the block runs (the kernel drops them when the
+    process dies, so a killed driver leaves no stale lock). Another driver on the same store gets
     StoreBusyError naming the holder's PID, or with ``wait`` blocks until it is free. Re-entrant within a
     process (several sweeps of one `pcd sweep` call on one store)."""
     key = str(Path(path).resolve())
-    if key in _HELD:
-        _HELD[key][1] += 1
-        try:
-            yield
-        finally:
-            _HELD[key][1] -= 1
-        return
-    Path(key).parent.mkdir(parents=True, exist_ok=True)
-    fd = os.open(key + ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    fds: list[int] = []
     try:
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "a process"
-            if not wait:
-                raise StoreBusyError(f"results store {path} is being written by another driver ({holder}); "
-                                     "let it finish, stop it, or rerun with --wait") from None
-            if out is not None:
-                print(f"waiting for {holder} to finish with {path} ...", file=out, flush=True)
-            fcntl.flock(fd, fcntl.LOCK_EX)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid {os.getpid()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}".encode(), 0)
-        _HELD[key] = [fd, 1]
+            Path(key).parent.mkdir(parents=True, exist_ok=True)
+            fds.append(os.open(key + ".lock", os.O_RDWR | os.O_CREAT, 0o644))
+            os.close(os.open(key, os.O_RDWR | os.O_CREAT, 0o644))  # the store's inode, before anyone can link it
+        except OSError as err:  # a read-only folder, a parent that is a file: the store could not be written
+            raise StoreError(f"results store {path}: cannot write beside it ({err.filename or key}: "
+                             f"{err.strerror}); give the sweep a store in a folder this user can write to "
+                             "(--store)") from err
+        st = os.stat(key)
+        ident = f"{st.st_dev}-{st.st_ino}"
+        if ident in _HELD:
+            _HELD[ident][1] += 1
+            try:
+                yield
+            finally:
+                _HELD[ident][1] -= 1
+            return
+        folder = identity_lock_dir()
+        folder.mkdir(parents=True, exist_ok=True)
+        fds.append(os.open(folder / f"{ident}.lock", os.O_RDWR | os.O_CREAT, 0o644))
+        for fd in fds:  # the path's lock first; each lock's file names its holder
+            _take(fd, path, wait, out)
+        for fd in fds:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}".encode(), 0)
+        _HELD[ident] = [fds[0], 1]
         try:
             yield
         finally:
-            del _HELD[key]
+            del _HELD[ident]
     finally:
-        os.close(fd)  # closing the descriptor releases the flock
+        for fd in fds:
+            os.close(fd)  # closing a descriptor releases its flock
+
+
+def identity_lock_dir() -> Path:
+    """Where the per-file-identity driver locks live (one folder per machine and user)."""
+    import tempfile
+
+    return Path(os.environ.get("XDG_RUNTIME_DIR") or tempfile.gettempdir()) / f"pcd-store-locks-{os.getuid()}"
+
+
+def _take(fd: int, path, wait: bool, out) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "a process"
+        if not wait:
+            raise StoreBusyError(f"results store {path} is being written by another driver ({holder}); "
+                                 "let it finish, stop it, or rerun with --wait") from None
+        if out is not None:
+            print(f"waiting for {holder} to finish with {path} ...", file=out, flush=True)
+        fcntl.flock(fd, fcntl.LOCK_EX)
+
+
+def _reader_uri(path: Path) -> str:
+    """How a reader opens a store without writing beside it. A store in rollback-journal mode (what a writer
+    leaves, and every committed store) opens read-only as it is. One in WAL mode needs its ``-shm`` file:
+    where the store or its folder cannot be written (no writer can be at work there), it opens immutable,
+    which reads the file as it stands; otherwise read-only, beside a writer that may be running."""
+    with open(path, "rb") as f:
+        wal = f.read(20)[18:19] == b"\x02"  # the header's write version: 2 is WAL
+    quoted = urllib.parse.quote(str(path.resolve()))
+    if wal and not (os.access(path, os.W_OK) and os.access(path.parent, os.W_OK)):
+        return f"file:{quoted}?immutable=1"
+    return f"file:{quoted}?mode=ro"
 
 
 class ResultStore:
@@ -143,7 +185,7 @@ class ResultStore:
             raise FileNotFoundError(f"no results store at {self.path}")
         if self.path.stat().st_size == 0:
             raise StoreError(f"results store {self.path} is an empty file, not a results store")
-        self.db = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30)
+        self.db = sqlite3.connect(_reader_uri(self.path), uri=True, timeout=30)
         tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         if "trials" not in tables:
             self.db.close()
@@ -190,6 +232,13 @@ class ResultStore:
             "(nothing running on it), then rerun the same command to resume.")
 
     def close(self) -> None:
+        """A writer leaves the store in rollback-journal mode, its WAL folded in: one self-contained file that
+        readers open without writing beside it (a committed store, a read-only folder). Where another
+        connection still has it open, it stays in WAL mode and that one's close does this."""
+        if self._identity is not None:
+            with contextlib.suppress(sqlite3.Error):
+                self.db.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+                self.db.execute("PRAGMA journal_mode=DELETE")
         self.db.close()
 
     def register(self, sweep: str, specs: list[TrialSpec]) -> int:

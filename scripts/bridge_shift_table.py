@@ -88,8 +88,9 @@ def cluster_interval(unit_counts, seed: int = 0) -> tuple[float, float]:
 def pooled(cells: dict) -> dict:
     from orchestrator.report.stats import paired_difference
 
-    any_pairs = [(bool(b["success_any"]), bool(r["success_any"])) for seeds in cells.values() for b, r in seeds.values()]
-    final = [(bool(b["success_final"]), bool(r["success_final"])) for seeds in cells.values() for b, r in seeds.values()]
+    every = [(b, r) for seeds in cells.values() for b, r in seeds.values()]
+    any_pairs = [(bool(b["success_any"]), bool(r["success_any"])) for b, r in every]
+    final = [(bool(b["success_final"]), bool(r["success_final"])) for b, r in every]
     counts = list(units(cells).values())
     won, lost, p = sign_test(counts)
     low, high = cluster_interval(counts)

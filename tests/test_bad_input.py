@@ -6,13 +6,15 @@ from __future__ import annotations
 import shutil
 import socket
 import sqlite3
+import subprocess
+import sys
 
 import pytest
 
 from orchestrator.cli import main
 from orchestrator.config import ConfigError, load_config
 from orchestrator.store import ResultStore, StoreError
-from tests.conftest import CHECKPOINT
+from tests.conftest import CHECKPOINT, ROOT
 
 
 def run(capsys, *argv) -> tuple[int, str]:
@@ -216,3 +218,91 @@ def test_a_local_simulator_count_is_capped_at_the_machine_unless_oversubscribed(
     assert "resources.simulators: 64 capped at 2" in out
     assert main(["sweep", str(_sweep_yaml(tmp_path, 64)), "--dry-run", "--oversubscribe"]) == 0
     assert "64 kept (--oversubscribe)" in capsys.readouterr().out
+
+
+COMMITTED_STORES = [*(ROOT / "results" / n for n in ("bridge.sqlite", "positive_control.sqlite", "preregistered.sqlite")),
+                    ROOT / "experiments" / "cue_attempts" / "results.sqlite"]
+
+
+def _journal(path) -> int:
+    """The SQLite header's write version: 1 rollback journal, 2 WAL."""
+    return path.read_bytes()[18]
+
+
+def test_committed_stores_are_self_contained_and_a_writer_leaves_them_so(tmp_path):
+    """#44.4: a committed store in WAL mode needs a -shm file beside it to be read; rollback-journal mode does
+    not. Every committed store is in that mode, a writer's close leaves one so, and a reader writes nothing."""
+    for path in COMMITTED_STORES:
+        assert _journal(path) == 1, f"{path} is in WAL mode: open and close it with a ResultStore writer"
+    store = ResultStore(tmp_path / "s.sqlite")
+    assert _journal(tmp_path / "s.sqlite") == 2  # WAL while the writer works
+    store.close()
+    assert _journal(tmp_path / "s.sqlite") == 1 and sorted(p.name for p in tmp_path.iterdir()) == ["s.sqlite"]
+    shutil.copy(COMMITTED_STORES[1], tmp_path / "pc.sqlite")
+    reader = ResultStore(tmp_path / "pc.sqlite", readonly=True)
+    assert reader.results() and reader.counts()
+    reader.close()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pc.sqlite", "s.sqlite"]  # no -shm, no -wal
+
+
+@pytest.fixture
+def read_only_folder(tmp_path):
+    """A folder that even root cannot write: a read-only bind mount (skipped where mounting is not allowed)."""
+    src, ro = tmp_path / "src", tmp_path / "ro"
+    src.mkdir()
+    ro.mkdir()
+    if subprocess.run(["mount", "--bind", str(src), str(ro)], capture_output=True).returncode != 0:
+        pytest.skip("no read-only folder: this user cannot bind-mount")
+    try:
+        if subprocess.run(["mount", "-o", "remount,bind,ro", str(ro)], capture_output=True).returncode != 0:
+            pytest.skip("no read-only folder: this user cannot remount read-only")
+        yield src, ro
+    finally:
+        subprocess.run(["umount", str(ro)], capture_output=True)
+
+
+def test_status_and_report_read_a_store_in_a_read_only_folder(capsys, tmp_path, read_only_folder):
+    """#44.4: `pcd status` and `pcd report` exited 2 ("unable to open database file") on a valid store whose
+    folder cannot be written; a store left in WAL mode (a killed writer's) opens immutable there."""
+    import sqlite3 as sq
+
+    src, ro = read_only_folder
+    shutil.copy(COMMITTED_STORES[1], src / "pc.sqlite")
+    shutil.copy(COMMITTED_STORES[1], src / "wal.sqlite")
+    db = sq.connect(src / "wal.sqlite")
+    db.execute("PRAGMA journal_mode=WAL")
+    db.close()
+    assert _journal(src / "wal.sqlite") == 2
+    for name in ("pc.sqlite", "wal.sqlite"):
+        assert main(["status", str(ro / name)]) == 0, capsys.readouterr().err
+        assert "trials" in capsys.readouterr().out
+        assert main(["report", str(ro / name), "--out", str(tmp_path / f"out-{name}")]) == 0
+    assert sorted(p.name for p in src.iterdir()) == ["pc.sqlite", "wal.sqlite"]
+
+
+def test_a_sweep_whose_store_cannot_be_written_exits_2_without_a_traceback(capsys, tmp_path, read_only_folder):
+    """#44.5: the lock file was created before the friendly check, so a store in a read-only folder, or one
+    whose parent is a file, ended in a traceback and exit 1."""
+    _, ro = read_only_folder
+    (tmp_path / "file").write_text("")
+    for store in (ro / "s.sqlite", tmp_path / "file" / "s.sqlite"):
+        assert main(["sweep", str(config(tmp_path)), "--store", str(store)]) == 2
+        err = capsys.readouterr().err
+        assert "cannot write beside it" in err and "Traceback" not in err, err
+
+
+def test_a_hard_linked_copy_of_a_store_is_the_same_store_to_the_driver_lock(tmp_path):
+    """#44.7: the one-driver lock went by path, so a hard link let a second driver in."""
+    import os
+
+    from orchestrator.store import store_lock
+
+    ResultStore(tmp_path / "a.sqlite").close()
+    os.link(tmp_path / "a.sqlite", tmp_path / "b.sqlite")
+    with store_lock(tmp_path / "a.sqlite"):
+        probe = subprocess.run([sys.executable, "-c", "import sys\nfrom orchestrator.store import store_lock\n"
+                                f"with store_lock({str(tmp_path / 'b.sqlite')!r}): pass"],
+                               cwd=ROOT, capture_output=True, text=True, timeout=60)
+        assert probe.returncode != 0 and "StoreBusyError" in probe.stderr and f"pid {os.getpid()}" in probe.stderr
+    with store_lock(tmp_path / "b.sqlite"), store_lock(tmp_path / "a.sqlite"):  # free again; re-entrant in a process
+        pass
