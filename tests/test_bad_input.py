@@ -220,8 +220,8 @@ def test_a_local_simulator_count_is_capped_at_the_machine_unless_oversubscribed(
     assert "64 kept (--oversubscribe)" in capsys.readouterr().out
 
 
-COMMITTED_STORES = [*(ROOT / "results" / n for n in ("bridge.sqlite", "positive_control.sqlite", "preregistered.sqlite")),
-                    ROOT / "experiments" / "cue_attempts" / "results.sqlite"]
+COMMITTED_STORES = [ROOT / "results" / "bridge.sqlite", ROOT / "results" / "positive_control.sqlite",
+                    ROOT / "results" / "preregistered.sqlite", ROOT / "experiments" / "cue_attempts" / "results.sqlite"]
 
 
 def _journal(path) -> int:
