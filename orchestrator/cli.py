@@ -89,6 +89,9 @@ def _cmd_report(args) -> int:
 
     ResultStore(args.store, readonly=True).close()  # a store, before any output folder is made
     out = Path(args.out or Path(args.store).with_suffix(".report"))
+    for folder, flag in ((out, "--out"), *(((Path(args.html), "--html"),) if args.html else ())):
+        if folder.exists() and not folder.is_dir():
+            raise UsageError(f"{flag} {folder} is a file, not a folder: name a folder to write the report into")
     written = write_report(args.store, out)
     print(f"wrote {len(written)} files to {out}/ (README.md has every study's table)")
     if args.html:
@@ -131,6 +134,7 @@ def _cmd_dashboard(args) -> int:
 
     if not Path(args.store).is_file():
         raise FileNotFoundError(f"no results store at {args.store}")
+    _check_host(args.host, args.port)
     try:
         return serve(args.store, args.host, args.port)
     except OSError as err:
@@ -174,6 +178,7 @@ def _cmd_serve(args) -> int:
     from workers.runtime import set_threads
 
     family = check_checkpoint(args.checkpoint)  # CheckpointError (exit 2) names the file before anything loads
+    _check_host(args.host, args.port)
     set_threads(args.threads)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     server = PolicyServer(load_policy(family, args.checkpoint), args.host, args.port)
@@ -185,6 +190,16 @@ def _cmd_serve(args) -> int:
     except OSError as err:
         raise _bind_error(err, args.host, args.port) from err
     return 0
+
+
+def _check_host(host: str, port: int) -> None:
+    """A --host this machine cannot resolve is bad input (exit 2), found before the policy loads."""
+    import socket
+
+    try:
+        socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
+    except (socket.gaierror, UnicodeError) as err:
+        raise UsageError(f"--host {host}: not an address this machine can listen on ({err})") from err
 
 
 def _bind_error(err: OSError, host: str, port: int) -> Exception:

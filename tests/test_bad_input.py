@@ -306,3 +306,50 @@ def test_a_hard_linked_copy_of_a_store_is_the_same_store_to_the_driver_lock(tmp_
         assert probe.returncode != 0 and "StoreBusyError" in probe.stderr and f"pid {os.getpid()}" in probe.stderr
     with store_lock(tmp_path / "b.sqlite"), store_lock(tmp_path / "a.sqlite"):  # free again; re-entrant in a process
         pass
+
+
+def test_the_readmes_exit_2_cases_that_ended_in_a_traceback(capsys, tmp_path):
+    """#44.5: each of these exited 1 with a traceback where the README promises exit 2 and one line."""
+    bad = tmp_path / "latin1.yaml"
+    bad.write_bytes(config(tmp_path).read_bytes() + b"# caf\xe9\n")
+    as_file = tmp_path / "a_file"
+    as_file.write_text("")
+    store = str(ROOT / "results" / "positive_control.sqlite")
+    cases = [(["sweep", str(bad), "--dry-run"], "not UTF-8"),
+             (["report", store, "--out", str(as_file)], "is a file, not a folder"),
+             (["serve", str(CHECKPOINT), "--host", "no-such-host.invalid", "--port", "8199"], "--host no-such-host"),
+             (["dashboard", store, "--host", "no-such-host.invalid"], "--host no-such-host")]
+    for argv, words in cases:
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert words in err and err.count("\n") == 1 and "Traceback" not in err, (argv, err)
+
+
+def test_a_checkpoint_with_bad_values_or_another_familys_weights_is_refused_before_it_loads(capsys, tmp_path):
+    """#44.5: bad values in config.json reached `pcd serve` as a TypeError, and another family's weights under
+    a checkpoint's config passed the dry-run and failed in every trial."""
+    import json
+
+    bad = tmp_path / "bad"
+    shutil.copytree(CHECKPOINT, bad)
+    meta = json.loads((bad / "config.json").read_text())
+    meta["config"]["num_bins"] = "many"
+    (bad / "config.json").write_text(json.dumps(meta))
+    assert main(["serve", str(bad), "--port", "8199"]) == 2
+    assert "does not describe a policy of family 'ar'" in capsys.readouterr().err
+    swapped = tmp_path / "swapped"
+    shutil.copytree(CHECKPOINT, swapped)
+    shutil.copy(ROOT / "checkpoints" / "diffusion_pick_cube" / "model.safetensors", swapped / "model.safetensors")
+    with pytest.raises(ConfigError, match="holds the weights of a diffusion policy"):
+        load_config(config(tmp_path, checkpoint=swapped))
+
+
+def test_every_shipped_checkpoint_holds_its_own_familys_weights():
+    """The family markers (workers/policies/families.py) against every committed checkpoint."""
+    from workers.policies import check_checkpoint, checkpoint_family
+
+    folders = [p.parent for p in sorted(ROOT.glob("checkpoints/*/config.json"))]
+    folders += [p.parent for p in sorted(ROOT.glob("experiments/cue_attempts/checkpoints/*/config.json"))]
+    families = {check_checkpoint(str(f)) for f in folders}
+    assert {"ar", "diffusion", "flow"} <= families and all(check_checkpoint(str(f)) == checkpoint_family(str(f))
+                                                           for f in folders)

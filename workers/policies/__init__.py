@@ -95,11 +95,49 @@ def check_checkpoint(checkpoint: str) -> str:
     from safetensors import SafetensorError, safe_open
 
     try:
-        with safe_open(str(weights), "np"):  # the header (it must cover the file); "np" keeps torch out of the driver
-            pass
+        with safe_open(str(weights), "np") as f:  # the header (it must cover the file); "np" keeps torch out
+            tops = {k.split(".")[0] for k in f.keys()}  # noqa: SIM118 (a safetensors handle, not a dict)
     except (SafetensorError, OSError) as err:
         raise CheckpointError(f"checkpoint {checkpoint}: {WEIGHTS_FILE} is damaged ({err})") from err
+    _check_config_values(checkpoint, family)
+    _check_weights_family(checkpoint, family, tops)
     return family
+
+
+def _check_config_values(checkpoint: str, family: str) -> None:
+    """config.json's ``config`` builds the family's config (its own checks: types, ranges, known fields)."""
+    import importlib
+    import json
+    from pathlib import Path
+
+    from workers.policies.base import CONFIG_FILE, CheckpointError, config_from_dict
+    from workers.policies.families import CONFIG_CLASSES
+
+    if family not in CONFIG_CLASSES:
+        return
+    module, name = CONFIG_CLASSES[family]
+    data = json.loads((Path(checkpoint) / CONFIG_FILE).read_text()).get("config")
+    try:
+        if not isinstance(data, dict):
+            raise ValueError("its 'config' field is not a JSON object")
+        config_from_dict(getattr(importlib.import_module(module), name), data)
+    except (TypeError, ValueError) as err:
+        raise CheckpointError(f"checkpoint {checkpoint}: {CONFIG_FILE} does not describe a policy of family "
+                              f"{family!r} ({err})") from err
+
+
+def _check_weights_family(checkpoint: str, family: str, tops: set[str]) -> None:
+    """The weights are the family's own: its net's marker module is there, no other family's is."""
+    from workers.policies.base import WEIGHTS_FILE, CheckpointError
+    from workers.policies.families import WEIGHT_MARKERS
+
+    if family not in WEIGHT_MARKERS:
+        return
+    found = [f for f, marker in WEIGHT_MARKERS.items() if marker in tops]
+    if found != [family]:
+        what = f"the weights of a {found[0]} policy" if len(found) == 1 else "weights of no known family"
+        raise CheckpointError(f"checkpoint {checkpoint}: config.json says {family!r}, but {WEIGHTS_FILE} holds "
+                              f"{what} (its modules: {', '.join(sorted(tops))})")
 
 
 def load_policy(family: str, checkpoint: str):
