@@ -27,6 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workers.remote.hosts import allowed_hosts, host_allowed
+
 STATIC = Path(__file__).resolve().parent / "static"
 TRIAL_ID = re.compile(r"^[0-9a-f]{16}$")
 FRAME_KINDS = ("original", "gt_mask", "mask", "masked", "overlay", "saliency", "saliency_masked")
@@ -266,11 +268,7 @@ class Handler(BaseHTTPRequestHandler):
         """DNS rebinding: a page on another site that resolves its own name to this address sends its Host.
         Only the names this server was bound to are served (a server bound to every interface, on the
         user's word, takes any)."""
-        allowed = getattr(self.server, "allowed_hosts", None)
-        if allowed is None:
-            return True
-        host = urllib.parse.urlsplit("//" + (self.headers.get("Host") or "")).hostname
-        return host is not None and host.lower() in allowed
+        return host_allowed(self.headers.get("Host"), getattr(self.server, "allowed_hosts", None))
 
     def do_GET(self) -> None:  # noqa: N802 - the stdlib's name
         if not self._host_allowed():
@@ -322,25 +320,6 @@ def make_server(store_path: str | Path, host: str = "127.0.0.1", port: int = 0) 
     server.daemon_threads = True
     server.allowed_hosts = allowed_hosts(host)
     return server
-
-
-LOOPBACK_NAMES = {"localhost", "127.0.0.1", "::1"}
-
-
-def allowed_hosts(host: str) -> set[str] | None:
-    """The Host names a server bound to ``host`` answers; None (any) when bound to every interface."""
-    import ipaddress
-
-    if host in ("", "0.0.0.0", "::"):
-        return None
-    names = {host.lower()}
-    try:
-        if ipaddress.ip_address(host).is_loopback:
-            names |= LOOPBACK_NAMES
-    except ValueError:  # a name, not an address
-        if host.lower() == "localhost":
-            names |= LOOPBACK_NAMES
-    return names
 
 
 def serve(store_path: str | Path, host: str = "127.0.0.1", port: int = 8365) -> int:

@@ -181,7 +181,8 @@ def _cmd_serve(args) -> int:
     _check_host(args.host, args.port)
     set_threads(args.threads)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    server = PolicyServer(load_policy(family, args.checkpoint), args.host, args.port)
+    server = PolicyServer(load_policy(family, args.checkpoint), args.host, args.port,
+                          allowed_origins=tuple(args.allow_origin))
     print(f"serving {args.checkpoint} on ws://{args.host}:{args.port} (openpi protocol; Ctrl-C stops)", flush=True)
     try:
         server.run()
@@ -356,6 +357,9 @@ def _add_serving(sub) -> None:
     s.add_argument("--host", default="127.0.0.1", help="default: loopback only")
     s.add_argument("--port", type=port, default=8000)
     s.add_argument("--threads", type=positive_int, default=1)
+    s.add_argument("--allow-origin", action="append", default=[], metavar="ORIGIN",
+                   help="a web page origin (e.g. http://localhost:3000) that may connect; repeatable. Browser "
+                        "pages are refused by default: any page can open a websocket to localhost")
     s.set_defaults(func=_cmd_serve)
 
     s = sub.add_parser("assets", help="which downloaded ManiSkill assets the SIMPLER Bridge tasks have")

@@ -162,3 +162,127 @@ def test_published_openpi_client_drives_our_server(tmp_path, tmp_path_factory):
     assert got["metadata"]["family"] == "flow" and got["plain_shape"] == [policy.cfg.horizon, 7]
     o.proprio[:] = 0
     np.testing.assert_allclose(np.array(got["actions"]), policy.sample_actions([o], INSTR, 3, 11)[0], atol=1e-5)
+
+
+class _SlowSamples:
+    """A sample policy whose every call takes 50 ms and is logged (who asked, how many images): the order the
+    server ran them in is the schedule."""
+
+    family, num_dims = "diffusion", 7
+
+    class cfg:  # noqa: N801 - a config stand-in
+        horizon, action_dim, image_size, proprio_dim, cameras = 1, 7, None, None, ("base_camera",)
+
+    def __init__(self):
+        self.calls = []
+
+    def sample_actions(self, obs_batch, instruction, n, seed):
+        import time
+
+        self.calls.append((instruction, len(obs_batch), n))
+        time.sleep(0.05)
+        return np.zeros((len(obs_batch), n, 1, 7), np.float32)
+
+
+def _request(images: int, n: int, prompt: str) -> dict:
+    return {"observation/image": np.zeros((images, 8, 8, 3), np.uint8), "observation/state": np.zeros((images, 0)),
+            "prompt": prompt, "pcd/batch": True, "pcd/num_samples": n, "pcd/seed": 0}
+
+
+def test_the_server_bounds_samples_and_schedules_by_work_not_by_request():
+    """#44.3: one request for 8 images x 4096 samples held every other client for 10-11 s. Samples per image
+    are bounded (metadata max_samples), and a heavy request runs as jobs of at most work_quantum sampled
+    actions: a light client that asks while it runs is served after the heavy client's current job."""
+    import threading
+
+    policy = _SlowSamples()
+    server = PolicyServer(policy, port=0, max_batch=8, max_samples=64, work_quantum=64)
+    jobs, _ = server.plan(_request(8, 64, "heavy"))
+    assert len(jobs) == 8  # one image of 64 samples a job
+    assert len(server.plan(_request(2, 24, "pcd"))[0]) == 1  # a PCD decision is one job
+    stop = serve_in_thread(server)
+    try:
+        heavy = RemotePolicy(f"ws://127.0.0.1:{server.port}")
+        assert heavy.metadata["max_samples"] == 64
+        with pytest.raises(RemotePolicyError, match="max_samples"):
+            heavy.infer(_request(1, 65, "too many"))
+        heavy = RemotePolicy(f"ws://127.0.0.1:{server.port}")
+        light = RemotePolicy(f"ws://127.0.0.1:{server.port}")
+        worker = threading.Thread(target=heavy.infer, args=(_request(8, 64, "heavy"),))
+        policy.calls.clear()
+        worker.start()
+        while not policy.calls:
+            pass
+        light.infer(_request(1, 1, "light"))
+        worker.join()
+        order = [who for who, _, _ in policy.calls]
+        assert order.count("heavy") == 8 and order.index("light") <= 2, order  # not after all 8 heavy jobs
+        heavy.close()
+        light.close()
+    finally:
+        stop()
+
+
+def test_browser_pages_and_foreign_hosts_are_refused_unless_allowed(tmp_path):
+    """#44.3: any web page can open a websocket to ws://127.0.0.1; programs send no Origin."""
+    import http.client
+
+    from websockets.exceptions import InvalidStatus
+    from websockets.sync.client import connect
+
+    server = PolicyServer(_SlowSamples(), port=0, allowed_origins=("http://localhost:3000",))
+    stop = serve_in_thread(server)
+    uri = f"ws://127.0.0.1:{server.port}"
+    try:
+        with pytest.raises(InvalidStatus, match="403"):
+            connect(uri, origin="http://evil.example", open_timeout=5)
+        connect(uri, origin="http://localhost:3000", open_timeout=5).close()  # listed
+        connect(uri, open_timeout=5).close()  # no Origin: a program
+        for host, status in (("evil.example", 403), (f"localhost:{server.port}", 200)):
+            conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=5)
+            conn.request("GET", "/healthz", headers={"Host": host})
+            assert conn.getresponse().status == status, host
+            conn.close()
+    finally:
+        stop()
+
+
+def test_missing_state_bad_prefixes_and_server_failures_get_one_line_in_our_words(tmp_path):
+    """#44.3: one unbatched image without observation/state was refused with "1 images but state of shape
+    [1, 1, 5]" (zeros were meant); a batch of 0 and a bad pcd/prefix returned a raw IndexError; a failure
+    inside the policy sent the exception's own text."""
+    ar = load_policy("ar", _checkpoint("ar", tmp_path))
+    server = PolicyServer(ar, port=0)
+    stop = serve_in_thread(server)
+    uri = f"ws://127.0.0.1:{server.port}"
+    try:
+        o = _obs(0)
+        got = RemotePolicy(uri).infer({"observation/image": o.images["base_camera"], "prompt": INSTR})
+        o.proprio[:] = 0
+        want = ar.tokens_to_action(ar.action_distribution([o], INSTR).argmax(-1))
+        np.testing.assert_allclose(got["actions"][0], want[0], atol=1e-6)
+        size = ar.cfg.image_size
+        cases = [({"observation/image": np.zeros((0, size, size, 3), np.uint8), "pcd/batch": True,
+                   "observation/state": np.zeros((0, 5), np.float32)}, "a batch of 0 images"),
+                 ({"observation/image": o.images["base_camera"], "pcd/prefix": [[1, 2, 3, 4, 5, 6, 7]]}, "pcd/prefix"),
+                 ({"observation/image": o.images["base_camera"], "pcd/prefix": [[99999]]}, "pcd/prefix"),
+                 ({"observation/image": o.images["base_camera"], "pcd/prefix": [[0.5]]}, "pcd/prefix")]
+        for body, words in cases:
+            with pytest.raises(RemotePolicyError, match=words) as err:
+                RemotePolicy(uri).infer({**body, "prompt": INSTR})
+            assert "IndexError" not in str(err.value) and "\n" not in str(err.value)
+    finally:
+        stop()
+
+    class Broken(_SlowSamples):
+        def sample_actions(self, obs_batch, instruction, n, seed):
+            raise IndexError("index 3 is out of bounds for axis 0 with size 2")
+
+    server = PolicyServer(Broken(), port=0)
+    stop = serve_in_thread(server)
+    try:
+        with pytest.raises(RemotePolicyError, match="the server failed on this request") as err:
+            RemotePolicy(f"ws://127.0.0.1:{server.port}").infer(_request(1, 2, "x"))
+        assert "IndexError" not in str(err.value)
+    finally:
+        stop()

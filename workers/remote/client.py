@@ -57,6 +57,7 @@ class RemotePolicy:
         if "num_bins" in self.metadata:
             self.num_dims, self.num_bins = int(self.metadata["num_dims"]), int(self.metadata["num_bins"])
         self.max_batch = int(self.metadata.get("max_batch") or 1 << 30)  # the server's bound on a request
+        self.max_samples = int(self.metadata.get("max_samples") or 1 << 30)  # ... and on samples per image
 
     # -- transport ---------------------------------------------------------------------------------
     def _connect(self) -> dict:
@@ -136,6 +137,9 @@ class RemotePolicy:
     def sample_actions(self, obs_batch, instruction: str, n: int, seed: int) -> np.ndarray:
         """[B, n, H, D] action chunks."""
         if self.extended:
+            if n > self.max_samples:
+                raise RemotePolicyError(f"{self.uri} takes at most {self.max_samples} samples per image (metadata "
+                                        f"max_samples); asked for {n}")
             extra = {"pcd/num_samples": int(n), "pcd/seed": int(seed)}
             return np.concatenate([np.asarray(self.infer(self._request(part, instruction, **extra))["actions"],
                                               dtype=np.float32) for part in self._parts(obs_batch)])

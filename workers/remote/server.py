@@ -19,9 +19,21 @@ the client):
 - images of another size than the checkpoint's input (metadata ``image_shape``), unless the request
   asks for resizing with ``"pcd/resize": true`` (area interpolation, OpenCV);
 - state of another size than the checkpoint's (``state_dim``), or with NaN or inf in it;
-- batches over ``max_batch`` images: a request's cost is bounded, and since each connection has one
-  request in flight and requests run first come, first served, a light client waits at most one bounded
-  request per heavy client (``RemotePolicy`` splits bigger batches itself).
+- batches over ``max_batch`` images, and more than ``max_samples`` samples per image (both in the
+  metadata; ``RemotePolicy`` splits bigger batches itself);
+- a batch of no images, and a ``pcd/prefix`` that is not integer tokens [B, d] of the policy's bins;
+- a browser page's request (an ``Origin`` header) unless its origin is listed (``allowed_origins``,
+  ``pcd serve --allow-origin``), and a ``Host`` that is not this server's name (workers/remote/hosts.py).
+A request that fails on the server's side (not on its input) gets "the server failed on this request",
+never the exception's own text.
+
+**Scheduled by work, not by request.** A sample request is cut into jobs of at most ``work_quantum``
+sampled actions (images x samples; one image at least), and every connection submits its next job only
+when its last one is done, to one inference thread that takes jobs first come, first served: the
+connections with work take turns job by job, so a light client waits for at most one job per heavy
+client, however much that client asked for (``benchmarks/policy_server_fairness.py``). The jobs of one
+request are images of it, with the same seed, so their samples are those of one call up to float rounding
+of the batch size.
 
 ``GET /healthz`` answers 200.
 """
@@ -39,18 +51,27 @@ import numpy as np
 
 from workers.policies.base import is_token_policy
 from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, wire
+from workers.remote.hosts import allowed_hosts, host_allowed, origin_allowed
 from workers.simulators.base import Observation
 
 log = logging.getLogger(__name__)
 PROTOCOL_VERSION = 1
 DEFAULT_MAX_BATCH = 8  # images per request: benchmarks/policy_server_fairness.py (BENCHMARKS.md)
+DEFAULT_MAX_SAMPLES = 256  # samples per image per request (PCD asks for 24 a decision)
+DEFAULT_WORK_QUANTUM = 64  # sampled actions per scheduled job: a PCD decision (2 images x 24) is one job
+SERVER_FAILED = "the server failed on this request (its log has the details)"
 
 
 class PolicyServer:
     def __init__(self, policy, host: str = "127.0.0.1", port: int = 8000,
                  max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str | None = None,
-                 max_batch: int = DEFAULT_MAX_BATCH):
+                 max_batch: int = DEFAULT_MAX_BATCH, max_samples: int = DEFAULT_MAX_SAMPLES,
+                 work_quantum: int | None = DEFAULT_WORK_QUANTUM, allowed_origins: tuple[str, ...] = ()):
+        """``work_quantum=None`` runs each request as one job (first come, first served by request: what the
+        server did before #44; the fairness benchmark's "before")."""
         self.policy, self.host, self.port = policy, host, port
+        self.max_samples, self.work_quantum, self.allowed_origins = max_samples, work_quantum, tuple(allowed_origins)
+        self.allowed_hosts = allowed_hosts(host)
         cfg = getattr(policy, "cfg", None)
         # the view the policy reads (its checkpoint's main camera: 3rd_view_camera for a Bridge policy)
         camera = camera or (tuple(getattr(cfg, "cameras", ()) or ("base_camera",))[0])
@@ -65,7 +86,7 @@ class PolicyServer:
     def metadata(self) -> dict:
         p = self.policy
         meta = {"server": "pcd-orchestrator", "pcd_protocol": PROTOCOL_VERSION, "family": p.family,
-                "camera": self.camera, "max_batch": self.max_batch,
+                "camera": self.camera, "max_batch": self.max_batch, "max_samples": self.max_samples,
                 "image_shape": None if self.image_shape is None else list(self.image_shape),
                 "state_dim": self.state_dim, "resize": "only on request ('pcd/resize': true)"}
         if is_token_policy(p):
@@ -76,6 +97,13 @@ class PolicyServer:
 
     # -- one request -------------------------------------------------------------------------------
     def infer(self, request: dict) -> dict:
+        """One request's response, its jobs run here one after another (the transport interleaves them)."""
+        jobs, assemble = self.plan(request)
+        return assemble([job() for job in jobs])
+
+    def plan(self, request: dict):
+        """Check a request and cut it into jobs: (jobs, assemble), ``assemble(their results)`` the response.
+        Every input error is a ValueError in the project's words, raised here, before any job runs."""
         t0 = time.perf_counter()
         if not isinstance(request, dict):
             raise ValueError(f"an observation must be a map, got {type(request).__name__}")
@@ -83,25 +111,50 @@ class PolicyServer:
         instruction = request.get("prompt", "")
         if not isinstance(instruction, str):
             raise ValueError("'prompt' must be a string")
-        out: dict = {}
+
+        def done(key: str, value) -> dict:
+            return {key: value, "server_timing": {"infer_ms": 1e3 * (time.perf_counter() - t0)}}
+
         if is_token_policy(self.policy):
             if "pcd/prefix" in request:
-                prefix = np.array(request["pcd/prefix"], dtype=np.int64).reshape(len(obs_batch), -1)
-                out["logits"] = self.policy.session(obs_batch, instruction)(prefix)
-            else:
+                prefix = self._prefix(request["pcd/prefix"], len(obs_batch))
+                return [lambda: self.policy.session(obs_batch, instruction)(prefix)], lambda r: done("logits", r[0])
+
+            def greedy():
                 probs = self.policy.action_distribution(obs_batch, instruction)
-                actions = self.policy.tokens_to_action(probs.argmax(-1))[:, None]  # [B, 1, D]: a chunk of 1
-                out["actions"] = actions if batched else actions[0]
-        else:
+                return self.policy.tokens_to_action(probs.argmax(-1))[:, None]  # [B, 1, D]: a chunk of 1
+
+            return [greedy], lambda r: done("actions", r[0] if batched else r[0][0])
+        try:
             n = int(request.get("pcd/num_samples", 1))
-            if not 1 <= n <= 4096:
-                raise ValueError(f"pcd/num_samples must be in [1, 4096], got {n}")
-            self._calls += 1
-            seed = int(request.get("pcd/seed", self._calls))
-            x = self.policy.sample_actions(obs_batch, instruction, n, seed).astype(np.float32)
-            out["actions"] = x if batched else (x[0, 0] if "pcd/num_samples" not in request else x[0])
-        out["server_timing"] = {"infer_ms": 1e3 * (time.perf_counter() - t0)}
-        return out
+        except (TypeError, ValueError):
+            raise ValueError("pcd/num_samples must be an integer") from None
+        if not 1 <= n <= self.max_samples:
+            raise ValueError(f"pcd/num_samples must be in [1, {self.max_samples}] (metadata max_samples), got {n}")
+        self._calls += 1
+        seed = int(request.get("pcd/seed", self._calls))
+        per_job = len(obs_batch) if self.work_quantum is None else max(1, self.work_quantum // n)
+        parts = [obs_batch[i:i + per_job] for i in range(0, len(obs_batch), per_job)]
+        jobs = [lambda part=part: self.policy.sample_actions(part, instruction, n, seed).astype(np.float32)
+                for part in parts]
+
+        def assemble(results):
+            x = np.concatenate(results)
+            return done("actions", x if batched else (x[0, 0] if "pcd/num_samples" not in request else x[0]))
+
+        return jobs, assemble
+
+    def _prefix(self, value, rows: int) -> np.ndarray:
+        """``pcd/prefix``: the tokens chosen so far, int [B, d] with d < num_dims, each one of the bins."""
+        prefix = np.asarray(value)
+        if prefix.size == 0:
+            prefix = prefix.reshape(rows, 0).astype(np.int64) if prefix.ndim <= 2 else prefix
+        dims, bins = int(self.policy.num_dims), int(self.policy.num_bins)
+        if prefix.dtype.kind not in "iu" or prefix.ndim != 2 or len(prefix) != rows or prefix.shape[1] >= dims \
+                or (prefix.size and (prefix.min() < 0 or prefix.max() >= bins)):
+            raise ValueError(f"'pcd/prefix' must be integer tokens [{rows}, d] with d < {dims} (num_dims), each in "
+                             f"[0, {bins}) (num_bins); got {prefix.dtype} of shape {list(prefix.shape)}")
+        return prefix.astype(np.int64)
 
     def _observations(self, request: dict) -> tuple[list[Observation], bool]:
         image, state = request.get("observation/image"), request.get("observation/state")
@@ -111,13 +164,20 @@ class PolicyServer:
         images = image if batched else image[None]
         if images.ndim != 4 or images.shape[-1] != 3:
             raise ValueError(f"'observation/image' has shape {list(image.shape)}; expected [H, W, 3] or [B, H, W, 3]")
+        if len(images) == 0:
+            raise ValueError("a batch of 0 images: send at least one")
         if len(images) > self.max_batch:
             raise ValueError(f"a batch of {len(images)} images; this server takes at most {self.max_batch} per "
                              "request (metadata max_batch): split it")
         images = self._sized(images, bool(request.get("pcd/resize", False)))
-        states = np.zeros((len(images), self.state_dim or 0), np.float32) if state is None else \
-            np.asarray(state, np.float32)
-        states = states if batched else states[None]
+        if state is None:  # openpi's clients may send no state: zeros of the checkpoint's size
+            states = np.zeros((len(images), self.state_dim or 0), np.float32)
+        else:
+            try:
+                states = np.asarray(state, np.float32)
+            except (TypeError, ValueError):
+                raise ValueError("'observation/state' must be an array of numbers") from None
+            states = states if batched else states[None]
         if states.ndim != 2 or len(states) != len(images):
             raise ValueError(f"{len(images)} images but state of shape {list(states.shape)}")
         if self.state_dim is not None and states.shape[1] != self.state_dim:
@@ -157,19 +217,28 @@ class PolicyServer:
             try:
                 if isinstance(message, str):
                     raise ValueError("expected a binary msgpack message, got text")
-                response = await loop.run_in_executor(self._executor, self.infer, wire.unpackb(message))
-                await ws.send(wire.packb(response))
+                # checking (and resizing) off the event loop; the policy's jobs one at a time on its thread,
+                # so connections with work take turns job by job
+                jobs, assemble = await loop.run_in_executor(None, self.plan, wire.unpackb(message))
+                results = [await loop.run_in_executor(self._executor, job) for job in jobs]
+                await ws.send(wire.packb(assemble(results)))
             except websockets.ConnectionClosed:
                 return
             except Exception as err:  # noqa: BLE001 - one line to the client, the traceback to our log
                 log.error("request from %s failed:\n%s", ws.remote_address, traceback.format_exc())
-                line = f"{type(err).__name__}: {err}".splitlines()[0][:500]
+                # our input checks speak the project's words; anything else is the server's failure
+                line = f"{type(err).__name__}: {err}".splitlines()[0][:500] if isinstance(err, ValueError) \
+                    else SERVER_FAILED
                 await ws.send(line)
                 await ws.close(code=1011, reason="request failed")
                 return
 
-    @staticmethod
-    def _health(connection, request):
+    def _health(self, connection, request):
+        """/healthz; and the Host and Origin rules (workers/remote/hosts.py) before any websocket opens."""
+        if not host_allowed(request.headers.get("Host"), self.allowed_hosts):
+            return connection.respond(HTTPStatus.FORBIDDEN, "unknown Host\n")
+        if not origin_allowed(request.headers.get("Origin"), self.allowed_origins):
+            return connection.respond(HTTPStatus.FORBIDDEN, "this Origin may not connect (pcd serve --allow-origin)\n")
         if request.path == "/healthz":
             return connection.respond(HTTPStatus.OK, "OK\n")
         return None
