@@ -93,7 +93,11 @@ def _cmd_report(args) -> int:
         if folder.exists() and not folder.is_dir():
             raise UsageError(f"{flag} {folder} is a file, not a folder: name a folder to write the report into")
     written = write_report(args.store, out)
-    print(f"wrote {len(written)} files to {out}/ (README.md has every study's table)")
+    finished = ResultStore(args.store, readonly=True)
+    has_trials = bool(finished.counts().get("ok"))
+    finished.close()
+    what = "every study's table" if has_trials else "no table: the store holds no finished trial yet"
+    print(f"wrote {len(written)} files to {out}/ (README.md has {what})")
     if args.html:
         from dashboards.app import export_static
 

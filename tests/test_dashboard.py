@@ -51,6 +51,7 @@ def test_overview_shows_live_progress(fixture, browser, tmp_path):
     page, errors = open_page(browser, fixture["url"] + "/#/", "#/")
     text = page.inner_text("#studies")
     assert "toy_alpha" in text and "30 ok, 0 failed, 0 running, 1 pending of 31" in text
+    assert "refreshes every 2 s" in page.inner_text("#refresh")  # a trial still pending: live
     page.screenshot(path=str(tmp_path / "overview.png"), full_page=True)
     assert errors == []
 
@@ -212,6 +213,36 @@ def test_trials_no_sweep_holds_any_more_are_counted_apart_not_as_unfinished(brow
         pending, total = held.get("pending", 0), sum(held.values())
         assert f"{held['ok']} ok, 0 failed, 0 running, {pending} pending of {total}" in progress
         assert f"and {sum(outside.values())} trials that no sweep's config holds any more" in apart
+        assert errors == []
+    finally:
+        stop()
+
+
+def test_a_finished_store_is_not_polled_and_a_long_title_fits_1400_px(browser, tmp_path):
+    """#44.7: the overview kept polling a finished store every 2 s, and a study's long title pushed its table
+    past a 1400 px window. (The fixture store, with a pending trial, is polled: test_overview_shows_live_progress.)"""
+    import json
+
+    from orchestrator.store import ResultStore
+
+    path = tmp_path / "done.sqlite"
+    build(path)
+    store = ResultStore(path)
+    pending = [r[0] for r in store.db.execute("SELECT trial_id FROM trials WHERE status='pending'")]
+    for tid in pending:
+        store.db.execute("DELETE FROM sweep_trials WHERE trial_id=?", (tid,))
+        store.db.execute("DELETE FROM trials WHERE trial_id=?", (tid,))
+    store.record_sweep("bridge_shift", "bridge_shift", json.dumps({"name": "bridge_shift"}), [])  # a long title
+    store.close()
+    url, stop = serve_in_thread(path)
+    try:
+        page, errors = open_page(browser, url + "/#/", "#/")
+        assert "not refreshing" in page.inner_text("#refresh")
+        requests = []
+        page.on("request", lambda r: requests.append(r.url) if "/api/" in r.url else None)
+        page.wait_for_timeout(2600)
+        assert requests == []  # no poll after the first load
+        assert not page.evaluate("document.documentElement.scrollWidth > window.innerWidth")
         assert errors == []
     finally:
         stop()

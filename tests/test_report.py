@@ -247,3 +247,14 @@ def test_cue_cost_pairs_a_training_scene_with_its_cue_broken_twin_by_seed():
     assert (row["scene"], row["broken"], row["pairs"], row["b"], row["c"]) == ("beacon", "beacon_cue_broken", 10, 4, 1)
     assert row["diff"] == pytest.approx(-0.3) and row["low"] < -0.3 < 0 < row["high"] < 0.2  # 4 vs 1: no claim
     assert row["p"] == pytest.approx(0.375)
+
+
+def test_a_report_of_a_store_with_no_finished_trial_says_so(tmp_path, capsys):
+    """#44.7: `pcd report` on a store with no trials wrote an empty README that claimed every study's table."""
+    from orchestrator.cli import main
+    from orchestrator.store import ResultStore
+
+    ResultStore(tmp_path / "empty.sqlite").close()
+    assert main(["report", str(tmp_path / "empty.sqlite"), "--out", str(tmp_path / "r")]) == 0
+    assert "no table: the store holds no finished trial yet" in capsys.readouterr().out
+    assert "holds no finished trial yet" in (tmp_path / "r" / "README.md").read_text()

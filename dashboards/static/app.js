@@ -65,8 +65,14 @@ async function overview() {
     el("h2", {}, "Studies"),
     el("table", { id: "studies" }, el("tr", {}, ...["sweep", "study", "title", "progress"].map((h) => el("th", {}, h))),
       ...rows),
-    el("p", { class: "muted" }, STATIC ? "static export" : "live: refreshes every 2 s"));
-  if (!STATIC) pollTimer = setTimeout(route, 2000);
+    el("p", { id: "refresh", class: "muted" }, STATIC ? "static export" : finished(s.counts)
+      ? "every trial has finished: not refreshing (reload to look again)" : "live: refreshes every 2 s"));
+  if (!STATIC && !finished(s.counts)) pollTimer = setTimeout(route, 2000);
+}
+
+function finished(counts) {
+  // nothing running or waiting: a store no sweep is writing to any more (its page stops polling)
+  return !(counts.running || counts.pending);
 }
 
 // -- a study ---------------------------------------------------------------------------------------

@@ -55,9 +55,11 @@ def write_report(store_path: str | Path, out_dir: str | Path) -> list[Path]:
         written.append(out_dir / "pooled_by_alpha.md")
     (out_dir / "report.json").write_text(json.dumps({"studies": studies, "pooled_by_alpha": pooled}, indent=1,
                                                     default=str))
-    (out_dir / "README.md").write_text("\n".join([reliance_tables.markdown(checks)] * bool(checks)
-                                                 + [pooled_markdown(pooled)] * bool(pooled)
-                                                 + [markdown(d) for d in studies]))
+    parts = ([reliance_tables.markdown(checks)] * bool(checks) + [pooled_markdown(pooled)] * bool(pooled)
+             + [markdown(d) for d in studies if d["rows"]])
+    (out_dir / "README.md").write_text("\n".join(parts) if parts else
+                                       f"# {Path(store_path).name}\n\nThis store holds no finished trial yet: there "
+                                       "is no table to write. Run its sweep (`pcd sweep CONFIG`), then report again.\n")
     return written + [out_dir / "report.json", out_dir / "README.md"]
 
 
