@@ -406,3 +406,42 @@ def test_the_shift_study_runs_at_smoke_scale_and_stores_the_mechanism(tmp_path):
     assert table.returncode == 0, table.stderr[-3000:]
     assert "INTERIM" in table.stdout and "| PCD α=0.2 exact | 1 | 1 | 1 |" in table.stdout, table.stdout
     assert "| bridge_carrot_plate | ar_bridge | bridge_bright | base | 1 |" in table.stdout, table.stdout
+
+
+RESET_HISTORY = """
+import json, sys
+import numpy as np
+from workers.simulators.maniskill import ManiSkillSimulator
+
+out = {}
+for pcm in (True, False):
+    sim = ManiSkillSimulator("bridge_carrot_plate", shift="bridge_distractors", persistent_contacts=pcm)
+    actors = sim.unwrapped.scene.actors
+
+    def poses():
+        return np.concatenate([np.concatenate([a.pose.p[0].numpy(), a.pose.q[0].numpy()]) for a in actors.values()])
+
+    sim.reset(0)
+    fresh = poses()
+    for _ in range(20):
+        sim.step(np.array([0.01, 0, 0, 0, 0, 0, 1], np.float32))
+    sim.reset(0)
+    out[str(pcm)] = float(np.abs(poses() - fresh).max())
+    sim.close()
+print(json.dumps(out))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_persistent_contacts_carry_an_episode_into_the_next_reset_and_can_be_turned_off():
+    """#44.6: in a long-lived env, SIMPLER's reset (place, then settle) leaves the objects where the episode
+    before it moved the contacts: 0.1 mm off a fresh env's reset on the carrot among distractors. PhysX's
+    persistent contact manifolds are what carries it (enhanced determinism does not remove it); without them
+    the reset is the fresh env's, bit for bit."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", RESET_HISTORY], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    moved = json.loads(run.stdout.strip().splitlines()[-1])
+    assert moved["True"] > 1e-6 and moved["False"] == 0.0, moved

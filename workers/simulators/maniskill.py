@@ -23,7 +23,11 @@ class ManiSkillSimulator:
         obs, success, done = sim.step(np.zeros(7))
     """
 
-    def __init__(self, task: str, image_size: int = 128, shift: str = "train"):
+    def __init__(self, task: str, image_size: int = 128, shift: str = "train", persistent_contacts: bool = True):
+        """``persistent_contacts=False`` turns off PhysX's persistent contact manifolds (PCM), which carry contact
+        state from one episode into the next in a long-lived env: with PCM on (ManiSkill's default, and every
+        stored study's), an episode's physics depends on what the env ran before (BENCHMARKS.md,
+        "Reproducibility"); off, it depends on its seed alone, and the contacts are computed differently."""
         import gymnasium as gym
         import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
 
@@ -40,6 +44,9 @@ class ManiSkillSimulator:
         elif shift != "train":
             raise ValueError(f"task {task} has no scene shifts (asked for '{shift}')")
         self.shift = shift
+        self.persistent_contacts = persistent_contacts
+        if not persistent_contacts:
+            kwargs["sim_config"] = {"scene_config": {"enable_pcm": False}}
         self.instruction = self.task.instruction
         self.task_objects = self.task.task_objects
         self.max_steps = self.task.max_steps
