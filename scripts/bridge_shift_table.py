@@ -228,12 +228,14 @@ def agreement(results, stored) -> list[str]:
     return rows
 
 
-def mechanism_table(results) -> list[str]:
+def mechanism_table(results, pooled: bool = False) -> list[str]:
+    """Per cell and arm, or (``pooled``) per arm over every cell: cells.mechanism's means over the trials."""
     from orchestrator.report.cells import mechanism
 
     groups: dict = defaultdict(list)
     for s, r in results:
-        groups[(s.task, s.policy, s.shift, "base" if s.method == "base" else arm_of(s))].append(r)
+        cell = ("all", "all", "all") if pooled else (s.task, s.policy, s.shift)
+        groups[(*cell, "base" if s.method == "base" else arm_of(s))].append(r)
     rows = ["| task | policy | shift | arm | trials | grasped | held at end | closest gripper-object (cm) | "
             "final object-target (cm) | \\|PCD - base\\| translation mean / p90 | safeguards (share of steps) |",
             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
@@ -290,6 +292,8 @@ def main() -> None:
     print("\n".join(shift_table(arms)))
     print("\nPer cell (Holm over the cells, per arm):\n")
     print("\n".join(cell_table(arms, train)))
+    print("\nThe mechanism per arm, pooled over the cells (means over the trials):\n")
+    print("\n".join(mechanism_table(results, pooled=True)))
     if args.mechanism:
         print("\nThe mechanism per cell and arm (means over the trials):\n")
         print("\n".join(mechanism_table(results)))
