@@ -445,3 +445,38 @@ def test_persistent_contacts_carry_an_episode_into_the_next_reset_and_can_be_tur
     assert run.returncode == 0, run.stderr[-3000:]
     moved = json.loads(run.stdout.strip().splitlines()[-1])
     assert moved["True"] > 1e-6 and moved["False"] == 0.0, moved
+
+
+OVERLAY_LEAK = """
+import hashlib, json
+from workers.simulators.maniskill import ManiSkillSimulator
+
+def frame(sim):
+    return hashlib.sha1(sim.reset(0).images["3rd_view_camera"].tobytes()).hexdigest()
+
+photo = ManiSkillSimulator("bridge_carrot_plate", shift="bridge_other_photo")
+seen = {"photo": [frame(photo)]}
+bright = ManiSkillSimulator("bridge_carrot_plate", shift="bridge_bright")
+seen["bright"] = [frame(bright)]
+for later in ("bridge_other_photo", "train"):  # each built after both
+    ManiSkillSimulator("bridge_carrot_plate", shift=later)
+    seen["photo"].append(frame(photo))
+    seen["bright"].append(frame(bright))
+print(json.dumps(seen))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_each_bridge_env_keeps_its_own_background_photo():
+    """ManiSkill keeps the background photos on the env class, shared by every env of a process: building an
+    `other_photo` env put the sink photo behind the flat-table envs already built, and building a flat-table
+    env put the flat table behind the `other_photo` one. A simulator worker holds one env per scene, so the
+    photo a trial saw depended on which scene its worker built last. Each env keeps its own now."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", OVERLAY_LEAK], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    seen = json.loads(run.stdout.strip().splitlines()[-1])
+    assert len(set(seen["photo"])) == 1 and len(set(seen["bright"])) == 1, seen  # whatever was built after
+    assert seen["photo"][0] != seen["bright"][0]

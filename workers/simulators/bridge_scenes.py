@@ -85,6 +85,11 @@ class ShiftMixin:
         self.pcd_shift = factors(shift)
         self._photo = None
         self.distractors: dict[str, object] = {}
+        # ManiSkill keeps the loaded background photos in a dict on the class (BaseDigitalTwinEnv's
+        # ``_rgb_overlay_images = dict()``), shared by every env of the process: the last env built set the
+        # photo behind every other one (an `other_photo` env put the sink behind the flat-table scenes, and a
+        # later flat-table env the flat table behind the `other_photo` one). Each env keeps its own.
+        self._rgb_overlay_images = {}
         super().__init__(*args, **kwargs)
         spread = self.pcd_shift.get("spread")
         if spread:  # every later reset draws from the spread grid
