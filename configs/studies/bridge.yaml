@@ -35,3 +35,9 @@ scales:
   training_scenes_ar_diffusion: {shifts: [train], policies: [ar_bridge, diffusion_bridge], store: results/bridge.sqlite}
   # then their shifted scenes' base (every arm above for these two families)
   ar_diffusion: {policies: [ar_bridge, diffusion_bridge], store: results/bridge.sqlite}
+  # the shifted scenes' base again, every family, after the background-photo fix (docs/bridge.md): in
+  # results/bridge.sqlite about 20% of these trials saw the wrong photo (scripts/bridge_overlay_audit.py)
+  shifted_base:
+    subgrids: [0]
+    shifts: [bridge_dim, bridge_bright, bridge_distractors, bridge_other_photo, bridge_off_grid]
+    store: results/bridge_shifted_base.sqlite
