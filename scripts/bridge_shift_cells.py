@@ -124,6 +124,9 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--store", default=str(ROOT / "results" / "bridge.sqlite"))
     ap.add_argument("--config", default=str(ROOT / "configs" / "studies" / "bridge.yaml"))
+    ap.add_argument("--shifted-store", help="read the shifted scenes' base from this store instead (the training "
+                                            "scenes' base stays --store's): results/bridge_shifted_base.sqlite, "
+                                            "the re-run after the background-photo fix")
     ap.add_argument("--write", action="store_true", help=f"write {OUT.relative_to(ROOT)}")
     args = ap.parse_args()
     from bridge_table import by_checkpoint
@@ -133,6 +136,12 @@ def main() -> None:
     store = ResultStore(args.store, readonly=True)
     results = by_checkpoint(store.results("study_bridge"), args.config, every=False)
     store.close()
+    if args.shifted_store:
+        shifted = ResultStore(args.shifted_store, readonly=True)
+        results = [(s, r) for s, r in results if s.shift == "train"] + \
+            [(s, r) for s, r in by_checkpoint(shifted.results("study_bridge"), args.config, every=False)
+             if s.shift != "train"]
+        shifted.close()
     cells = select(base_rates(results))
     print("\n".join(table(cells)))
     chosen = [c for c in cells if c["selected"]]
