@@ -353,3 +353,22 @@ def test_every_shipped_checkpoint_holds_its_own_familys_weights():
     families = {check_checkpoint(str(f)) for f in folders}
     assert {"ar", "diffusion", "flow"} <= families and all(check_checkpoint(str(f)) == checkpoint_family(str(f))
                                                            for f in folders)
+
+
+def test_on_a_cluster_the_simulator_count_is_checked_against_its_resources(tmp_path, monkeypatch, capsys):
+    """#44.2: on a cluster (RAY_ADDRESS) nothing is capped (an autoscaler may add nodes), but a count the
+    cluster's CPUs or memory cannot hold now is one warning line."""
+    import ray
+
+    from orchestrator import sweep
+
+    monkeypatch.setenv("RAY_ADDRESS", "ray://head:10001")
+    monkeypatch.setattr(ray, "init", lambda **kwargs: None)
+    monkeypatch.setattr(ray, "cluster_resources", lambda: {"CPU": 4.0, "memory": 8e9})
+    cfg = load_config(_sweep_yaml(tmp_path, 64))
+    assert sweep.simulator_cap(cfg) == (cfg, None)
+    sweep.init_ray(cfg)
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "64 simulator worker(s)" in err and "4 CPUs and 8.0 GB" in err, err
+    sweep.init_ray(load_config(_sweep_yaml(tmp_path, 2)))
+    assert capsys.readouterr().err == ""
