@@ -8,7 +8,8 @@ behind a trial was that of the last env its worker had built by then: the sink p
 
     python scripts/bridge_overlay_audit.py [--store results/bridge.sqlite] [--sweep study_bridge]
 
-Per trial, the worker is its stored ``worker_pid`` and the build order is its trials' ``started_at`` order. A
+Per trial, the worker is its stored ``worker_pid`` and the build order is its trials' ``started_at`` order.
+Trials that started after the fix landed (``FIXED_AT``) saw their own photo. A
 worker recycled under a pid an earlier worker had used would merge two workers here (not seen in these stores:
 ``--check`` counts pids whose trials overlap in time).
 """
@@ -24,6 +25,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 SINK = "bridge_other_photo"
+# When the fix landed (commit 2928767, 2026-12-23 23:29:28 UTC). A store does not record which code ran a trial,
+# so trials that started later are taken to have run fixed code and to have seen their own photo.
+FIXED_AT = 1798068568
 
 
 def photo_of(shift: str) -> str:
@@ -43,7 +47,8 @@ def audit(rows) -> list[tuple]:
             if (spec.task, spec.shift) not in built:  # this trial built its env: its photo is every env's now
                 built.add((spec.task, spec.shift))
                 current = photo_of(spec.shift)
-            out.append((spec, res, current, photo_of(spec.shift)))
+            fixed = res.get("started_at", 0.0) >= FIXED_AT
+            out.append((spec, res, photo_of(spec.shift) if fixed else current, photo_of(spec.shift)))
     return out
 
 
