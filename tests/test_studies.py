@@ -46,7 +46,7 @@ def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
     from dashboards.app import Dashboard
 
     summary = Dashboard(store).summary()
-    assert {s["study"] for s in summary["studies"]} == set(STUDIES.names()) - {"bridge"}
+    assert {s["study"] for s in summary["studies"]} == set(STUDIES.names()) - BRIDGE_KINDS
     assert all(s["counts"] == {"ok": s["total"]} for s in summary["studies"]), summary["studies"]
     for s in summary["studies"]:
         md = (tmp_path / "r" / f"{s['name']}.md").read_text()
