@@ -53,6 +53,12 @@ ENV_MAP_SCRIPT = textwrap.dedent("""
         plain.take_picture()
     except RuntimeError as err:
         print("late map:", err)
+    # Leave without SAPIEN's teardown: a scene destroyed within seconds of its process's first picture can
+    # segfault in sapien's Scene.__del__ (measured: 6 of 8 runs with a cold Mesa shader cache, as on a fresh
+    # clone; 0 of 12 warm; none after a 5 s wait). This test is about the table, not about SAPIEN's exit.
+    import os, sys
+    sys.stdout.flush()
+    os._exit(0)
 """)
 
 
