@@ -15,6 +15,9 @@ import numpy as np
 import ray
 from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
 
+from workers.provenance import packages_hash
+from workers.simulators.tasks.simpler import assets_hash as task_assets_hash
+
 CALL_TIMEOUT_S = 60.0
 
 
@@ -250,7 +253,8 @@ class SimulatorWorkerImpl:
         out["masker_in"] = None if masker is None else ("worker" if isinstance(masker, LocalMasker) else "actor")
         if getattr(sim, "stage", None) is not None:  # SIMPLER scenes: what stands in for missing assets
             out["stage"], out["gripper"] = sim.stage, sim.gripper
-        return out
+        out["provenance"] = {"packages": packages_hash(), "assets": task_assets_hash(sim.task)}  # the scheduler
+        return out  # moves it beside the result (store.finish)
 
     def pid(self) -> int:
         return os.getpid()

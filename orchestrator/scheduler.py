@@ -38,9 +38,12 @@ class TrialState:
 class Scheduler:
     def __init__(self, store: ResultStore, specs: dict[str, TrialSpec], make_worker, *, num_workers: int,
                  max_attempts: int, recycle_after: int, trial_timeout_s: float, on_event=None,
-                 workers: list[WorkerSlot] | None = None):
-        """``workers``: live slots handed over by an earlier sweep of the same call (see ``run``)."""
+                 workers: list[WorkerSlot] | None = None, code: dict | None = None):
+        """``workers``: live slots handed over by an earlier sweep of the same call (see ``run``). ``code``:
+        the driver's code version (workers.provenance), stored with every trial it finishes, beside the
+        package set and assets the worker reports in its result's ``provenance``."""
         self.store, self.specs, self.make_worker = store, specs, make_worker
+        self.code = code
         self.num_workers, self.max_attempts = num_workers, max_attempts
         self.recycle_after, self.trial_timeout_s = recycle_after, trial_timeout_s
         self.on_event = on_event or (lambda kind, trial_id, info: None)
@@ -129,7 +132,8 @@ class Scheduler:
             self._give_up_or_retry(trial_id, f"worker {slot.name} lost: {type(err).__name__}", retry=True)
             self._release(slot, dead=True)
             return
-        if self.store.finish(trial_id, result):
+        provenance = {"code": self.code, **result.pop("provenance", {})}
+        if self.store.finish(trial_id, result, provenance):
             self.on_event("ok", trial_id, result)
         self.state.done.add(trial_id)
         slot.trials_run += 1

@@ -31,41 +31,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from orchestrator.spec import TrialSpec
-
-SCHEMA = """
-CREATE TABLE IF NOT EXISTS trials (
-    trial_id    TEXT PRIMARY KEY,
-    sweep       TEXT NOT NULL,  -- the sweep that first registered it (provenance; membership: sweep_trials)
-    spec        TEXT NOT NULL,
-    status      TEXT NOT NULL CHECK (status IN ('pending', 'running', 'ok', 'failed')),
-    attempts    INTEGER NOT NULL DEFAULT 0,
-    result      TEXT,
-    error       TEXT,
-    worker      TEXT,
-    created_at  REAL NOT NULL,
-    updated_at  REAL NOT NULL,
-    finished_at REAL
-);
-CREATE INDEX IF NOT EXISTS trials_status ON trials (status);
-CREATE TABLE IF NOT EXISTS sweeps (
-    name        TEXT PRIMARY KEY,
-    study       TEXT,
-    config      TEXT NOT NULL,
-    updated_at  REAL NOT NULL
-);
-CREATE TABLE IF NOT EXISTS sweep_trials (
-    sweep       TEXT NOT NULL,
-    trial_id    TEXT NOT NULL,
-    PRIMARY KEY (sweep, trial_id)
-);
-CREATE TABLE IF NOT EXISTS diagnostics (
-    key         TEXT PRIMARY KEY,
-    kind        TEXT NOT NULL,
-    result      TEXT NOT NULL,
-    updated_at  REAL NOT NULL
-);
-"""
-
+from orchestrator.store_schema import SchemaError, migrate, migrated_copy
 
 ANSI_ESCAPE = re.compile(r"\x1b\[[0-9;?]*[ -/]*[@-~]")  # CSI sequences: colours, cursor moves
 
@@ -175,6 +141,8 @@ class ResultStore:
                 self._open_reader()
             else:
                 self._open_writer()
+        except SchemaError as err:
+            raise StoreError(str(err)) from err
         except sqlite3.DatabaseError as err:  # "file is not a database", "unable to open database file", ...
             raise StoreError(f"results store {self.path}: {err} (is it a results store, in a folder this "
                              "user can write to?)") from err
@@ -185,12 +153,13 @@ class ResultStore:
             raise FileNotFoundError(f"no results store at {self.path}")
         if self.path.stat().st_size == 0:
             raise StoreError(f"results store {self.path} is an empty file, not a results store")
-        self.db = sqlite3.connect(_reader_uri(self.path), uri=True, timeout=30)
-        tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+        db = sqlite3.connect(_reader_uri(self.path), uri=True, timeout=30)
+        tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type='table'")}
         if "trials" not in tables:
-            self.db.close()
+            db.close()
             raise StoreError(f"{self.path} is an SQLite file but not a results store (it has no trials table"
                              + (f"; its tables: {', '.join(sorted(tables))})" if tables else ")"))
+        self.db = migrated_copy(db, self.path)  # an older store is read through a migrated copy in memory
 
     def _open_writer(self) -> None:
         try:
@@ -203,7 +172,7 @@ class ResultStore:
         self.db = sqlite3.connect(self.path, timeout=30, isolation_level=None)
         self.db.execute("PRAGMA journal_mode=WAL")
         self.db.execute("PRAGMA synchronous=NORMAL")
-        self.db.executescript(SCHEMA)
+        migrate(self.db, self.path)
         self._identity = self._file_identity()
 
     def _file_identity(self) -> tuple[int, int] | None:
@@ -274,52 +243,32 @@ class ResultStore:
                         (key, kind, json.dumps(result), time.time()))
 
     def diagnostics(self, kind: str | None = None) -> list[dict]:
-        """Stored diagnostics (oldest first); a store written before diagnostics existed has none."""
-        try:
-            rows = self.db.execute("SELECT key, kind, result FROM diagnostics" + (" WHERE kind = ?" if kind else "")
-                                   + " ORDER BY updated_at, key", (kind,) if kind else ()).fetchall()
-        except sqlite3.OperationalError as err:
-            if "no such table" in str(err):
-                return []
-            raise
+        """Stored diagnostics (oldest first)."""
+        rows = self.db.execute("SELECT key, kind, result FROM diagnostics" + (" WHERE kind = ?" if kind else "")
+                               + " ORDER BY updated_at, key", (kind,) if kind else ()).fetchall()
         return [{"key": r["key"], "kind": r["kind"], **json.loads(r["result"])} for r in rows]
 
     def has_diagnostic(self, key: str) -> bool:
-        try:
-            return self.db.execute("SELECT 1 FROM diagnostics WHERE key = ?", (key,)).fetchone() is not None
-        except sqlite3.OperationalError:
-            return False
+        return self.db.execute("SELECT 1 FROM diagnostics WHERE key = ?", (key,)).fetchone() is not None
 
     def sweeps(self) -> list[dict]:
         """Recorded sweeps (name, study, config), oldest first; [] for a store written before sweeps were."""
-        try:
-            rows = self.db.execute("SELECT name, study, config FROM sweeps ORDER BY updated_at").fetchall()
-        except sqlite3.OperationalError:
-            return []
+        rows = self.db.execute("SELECT name, study, config FROM sweeps ORDER BY updated_at").fetchall()
         return [{"name": r["name"], "study": r["study"], "config": json.loads(r["config"])} for r in rows]
 
     def sweep_names(self) -> list[str]:
         """Every sweep that registered trials, recorded or not (a store from before sweeps were recorded)."""
-        names = {r[0] for r in self.db.execute("SELECT DISTINCT sweep FROM trials")}
-        with contextlib.suppress(sqlite3.OperationalError):  # a store from before sweep_trials existed
-            names |= {r[0] for r in self.db.execute("SELECT DISTINCT sweep FROM sweep_trials")}
-        return sorted(names)
+        q = "SELECT sweep FROM trials UNION SELECT sweep FROM sweep_trials"
+        return sorted(r[0] for r in self.db.execute(q))
 
     def _member(self, sweep: str | None, current: bool = False) -> tuple[str, tuple]:
         """The one membership rule: a sweep's trials are its sweep_trials rows (``register`` and
-        ``record_sweep`` write them), wherever a trial was first registered. Stores written before
-        sweep_trials existed fall back to the sweep that registered each trial. ``sweep=None`` is the whole
-        store, or with ``current`` the trials some sweep's config holds now (see ``outside``)."""
+        ``record_sweep`` write them), wherever a trial was first registered (a store from before sweep_trials
+        existed has them from its migration: store_schema). ``sweep=None`` is the whole store, or with
+        ``current`` the trials some sweep's config holds now (see ``outside``)."""
         if sweep is None:
-            held = current and self._recorded()
-            return (" AND trial_id IN (SELECT trial_id FROM sweep_trials)", ()) if held else ("", ())
-        try:
-            recorded = self.db.execute("SELECT 1 FROM sweep_trials WHERE sweep=? LIMIT 1", (sweep,)).fetchone()
-        except sqlite3.OperationalError:
-            recorded = None
-        if recorded:
-            return " AND trial_id IN (SELECT trial_id FROM sweep_trials WHERE sweep=?)", (sweep,)
-        return " AND sweep=?", (sweep,)
+            return (" AND trial_id IN (SELECT trial_id FROM sweep_trials)", ()) if current else ("", ())
+        return " AND trial_id IN (SELECT trial_id FROM sweep_trials WHERE sweep=?)", (sweep,)
 
     def attempts(self, trial_id: str) -> int:
         row = self.db.execute("SELECT attempts FROM trials WHERE trial_id=?", (trial_id,)).fetchone()
@@ -358,14 +307,23 @@ class ResultStore:
                             "WHERE trial_id=? AND status!='ok'", (worker, time.time(), trial_id))
             return self.attempts(trial_id)
 
-    def finish(self, trial_id: str, result: dict) -> bool:
+    def finish(self, trial_id: str, result: dict, provenance: dict | None = None) -> bool:
+        """Store a trial's result, and what produced it (``workers.provenance``), once."""
         self._check_file()
         now = time.time()
         with self.db:
             cur = self.db.execute(
-                "UPDATE trials SET status='ok', result=?, error=NULL, updated_at=?, finished_at=? "
-                "WHERE trial_id=? AND status!='ok'", (json.dumps(result, sort_keys=True), now, now, trial_id))
+                "UPDATE trials SET status='ok', result=?, provenance=?, error=NULL, updated_at=?, finished_at=? "
+                "WHERE trial_id=? AND status!='ok'",
+                (json.dumps(result, sort_keys=True), None if provenance is None else json.dumps(provenance,
+                 sort_keys=True), now, now, trial_id))
             return cur.rowcount == 1
+
+    def provenance(self, sweep: str | None = None) -> dict[str, dict | None]:
+        """trial id -> what produced it (None: finished before trials recorded it), for finished trials."""
+        where, args = self._member(sweep)
+        q = "SELECT trial_id, provenance FROM trials WHERE status='ok'" + where
+        return {t: None if p is None else json.loads(p) for t, p in self.db.execute(q, args)}
 
     def fail(self, trial_id: str, error: str, final: bool) -> None:
         """Record an error; ``final=False`` puts the trial back to pending for a retry. Terminal colour codes
@@ -387,13 +345,6 @@ class ResultStore:
         wanted = None if trial_ids is None else set(trial_ids)
         return {r["trial_id"]: r for r in rows if wanted is None or r["trial_id"] in wanted}
 
-    def _recorded(self) -> bool:
-        """Whether this store records sweep membership (stores from before sweep_trials do not)."""
-        try:
-            return self.db.execute("SELECT 1 FROM sweep_trials LIMIT 1").fetchone() is not None
-        except sqlite3.OperationalError:
-            return False
-
     def counts(self, sweep: str | None = None, *, current: bool = False) -> Counter:
         """Trials by status: the store's (``current``: those some sweep holds now), or one sweep's members'."""
         where, args = self._member(sweep, current)
@@ -404,8 +355,6 @@ class ResultStore:
         """Trials by status that no sweep's config holds any more: registered under an earlier version of a
         config (a replaced checkpoint, a dropped arm). They are kept, never rerun unless a config asks for
         them again, and left out of the store-wide views (``current=True``)."""
-        if not self._recorded():
-            return Counter()
         q = ("SELECT status, COUNT(*) FROM trials WHERE trial_id NOT IN (SELECT trial_id FROM sweep_trials) "
              "GROUP BY status")
         return Counter(dict(self.db.execute(q).fetchall()))

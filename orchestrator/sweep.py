@@ -14,9 +14,11 @@ from pathlib import Path
 from orchestrator.config import SweepConfig
 from orchestrator.grid import axis_sizes, expand
 from orchestrator.report.cells import reading, summarise
+from orchestrator.report.provenance import mixed_cells, warning_lines
 from orchestrator.report.tables import format_table
 from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore, store_lock
+from workers.provenance import code_version
 
 
 def dry_run(cfg: SweepConfig, sample: int = 5) -> str:
@@ -304,7 +306,8 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
             sched = Scheduler(store, specs, make_worker, num_workers=cfg.resources.simulators,
                               max_attempts=cfg.resources.max_attempts,
                               recycle_after=cfg.resources.recycle_after,
-                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=on_event, workers=handed)
+                              trial_timeout_s=cfg.resources.trial_timeout_s, on_event=on_event, workers=handed,
+                              code=code_version())
             sched.run(todo, keep_workers=not own)
             session.workers = [] if own else sched.idle
         except KeyboardInterrupt:
@@ -360,6 +363,7 @@ def status_report(path: str | Path) -> str:
                          "of a config: a replaced checkpoint, a dropped arm), kept, not tabled: "
                          + _by_status(outside))
         lines.append(format_table(summarise(store.results(current=True))))
+        lines += warning_lines(mixed_cells(store, current=True))
     finally:
         store.close()
     return "\n".join(lines)

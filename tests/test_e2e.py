@@ -44,6 +44,10 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     rows = sqlite3.connect(store).execute("SELECT status, attempts, result FROM trials").fetchall()
     assert len(rows) == 4 and all(r[0] == "ok" and r[1] == 1 for r in rows)
     assert all('"steps": 50' in r[2] for r in rows), "episodes run the full horizon"
+    from workers.provenance import code_version, packages_hash
+
+    stamps = [json.loads(p) for (p,) in sqlite3.connect(store).execute("SELECT provenance FROM trials")]
+    assert stamps == [{"code": code_version(), "packages": packages_hash(), "assets": None}] * 4
     frames = sorted((tmp_path / "tiny.artifacts").glob("*.npz"))
     assert len(frames) == 4
     kinds = [set(np.load(f).files) for f in frames]

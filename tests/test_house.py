@@ -82,12 +82,12 @@ def test_no_import_circle_between_the_projects_modules():
 
 
 def test_no_sql_outside_the_results_store():
-    store = ROOT / "orchestrator" / "store.py"
+    store = {ROOT / "orchestrator" / "store.py", ROOT / "orchestrator" / "store_schema.py"}
     offenders = []
     for folder in (*PACKAGES, "scripts", "benchmarks"):
         for path in (ROOT / folder).rglob("*.py"):
             text = path.read_text()
-            if path != store and ("import sqlite3" in text or "SELECT " in text):
+            if path not in store and ("import sqlite3" in text or "SELECT " in text):
                 offenders.append(str(path.relative_to(ROOT)))
     assert offenders == []
 

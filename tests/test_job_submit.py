@@ -50,7 +50,8 @@ def test_sweep_runs_as_a_ray_job(tmp_path):
             episodes: 1
         """))
         submit = [RAY, "job", "submit", "--address", f"http://127.0.0.1:{dash}", "--working-dir", str(ROOT),
-                  "--runtime-env-json", json.dumps({"excludes": [".venv", ".cache", "runs", ".git"]}),
+                  "--runtime-env-json", json.dumps({"excludes": [".venv", ".cache", "runs", ".git"],
+                                                    "env_vars": {"PCD_CODE_VERSION": "job-test-version"}}),
                   "--", "python", "-m", "orchestrator.cli", "sweep", str(cfg), "--no-wandb"]
         deadline = time.time() + 150
         not_ready = ("Connection", "try again later")  # the job API and its agent come up after the head
@@ -62,8 +63,10 @@ def test_sweep_runs_as_a_ray_job(tmp_path):
             time.sleep(3)
         assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
         assert "succeeded" in res.stdout and "2 to run" in res.stdout
-        rows = sqlite3.connect(store).execute("SELECT status FROM trials").fetchall()
-        assert rows == [("ok",), ("ok",)]
+        rows = sqlite3.connect(store).execute("SELECT status, provenance FROM trials").fetchall()
+        assert [r[0] for r in rows] == ["ok", "ok"]
+        # the upload has no .git: the code version is the one the submitter passed
+        assert all(json.loads(r[1])["code"] == {"commit": "job-test-version", "dirty": None} for r in rows)
     finally:
         os.killpg(head.pid, signal.SIGTERM)
         head.wait(timeout=60)

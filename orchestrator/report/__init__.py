@@ -22,7 +22,9 @@ from pathlib import Path
 from orchestrator.report import reliance_tables
 from orchestrator.report.data import pooled_data, report_data
 from orchestrator.report.figures import plot
+from orchestrator.report.provenance import mixed_cells, warning_lines
 from orchestrator.report.tables import csv_text, latex, markdown, pooled_markdown
+from orchestrator.store import ResultStore
 
 # The package: stats (the tests and intervals), cells (the one cell summariser and the store-wide pairings),
 # tables (console, Markdown, LaTeX, CSV), figures, data (a store's studies), reliance_tables.
@@ -55,12 +57,23 @@ def write_report(store_path: str | Path, out_dir: str | Path) -> list[Path]:
         written.append(out_dir / "pooled_by_alpha.md")
     (out_dir / "report.json").write_text(json.dumps({"studies": studies, "pooled_by_alpha": pooled}, indent=1,
                                                     default=str))
-    parts = ([reliance_tables.markdown(checks)] * bool(checks) + [pooled_markdown(pooled)] * bool(pooled)
+    mixed = mixed_code_versions(store_path)
+    parts = (mixed + [reliance_tables.markdown(checks)] * bool(checks) + [pooled_markdown(pooled)] * bool(pooled)
              + [markdown(d) for d in studies if d["rows"]])
     (out_dir / "README.md").write_text("\n".join(parts) if parts else
                                        f"# {Path(store_path).name}\n\nThis store holds no finished trial yet: there "
                                        "is no table to write. Run its sweep (`pcd sweep CONFIG`), then report again.\n")
     return written + [out_dir / "report.json", out_dir / "README.md"]
+
+
+def mixed_code_versions(store_path: str | Path) -> list[str]:
+    """The README's warning, first, where a cell pools trials from different code versions (else nothing)."""
+    store = ResultStore(store_path, readonly=True)
+    try:
+        lines = warning_lines(mixed_cells(store, current=True))
+    finally:
+        store.close()
+    return ["> " + "\n> ".join(lines) + "\n"] if lines else []
 
 
 def _safe(name: str) -> str:

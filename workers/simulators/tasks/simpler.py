@@ -67,6 +67,16 @@ def check_assets(task: TaskInfo) -> None:
               "point MS_ASSET_DIR at it (`pcd assets check` lists every file).")
 
 
+def assets_hash(task: TaskInfo) -> str | None:
+    """The provenance hash of every file the task reads (workers.provenance); None for tasks on no assets."""
+    if not task.needs_assets:
+        return None
+    from workers.provenance import assets_hash as hash_files
+    from workers.simulators.bridge_assets import asset_root
+
+    return hash_files([line.path for line in report(task)], asset_root())
+
+
 def stage_of(task: TaskInfo) -> str | None:
     """``scanned`` or ``substitute`` (the flat box, bridge_assets) for a Bridge task; None for the others."""
     if task.name not in BRIDGE:
