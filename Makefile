@@ -11,9 +11,9 @@ quickstart: setup
 
 # Tests run side by side in 3 processes (pytest-xdist): most of a test's wall time is waiting on Ray,
 # subprocesses and software rendering, not computing. conftest.py puts the longest ones first and
-# `--dist load --maxschedchunk 1` hands them out one at a time, in that order, as processes free up.
+# `--dist load` hands tests out in that order as processes free up.
 test: setup
-	@$(ENV) && python -m pytest -q -n 3 --dist load --maxschedchunk 1 tests
+	@$(ENV) && python -m pytest -q -n 3 --dist load tests
 
 # The fast tier: everything that needs neither rendering, nor a Ray cluster, nor the CLI end to end.
 test-fast: setup
