@@ -16,16 +16,6 @@ os.environ.setdefault("WANDB_MODE", "disabled")
 CHECKPOINT = ROOT / "checkpoints" / "ar_pick_cube"
 
 
-def pytest_collection_modifyitems(items):
-    """The longest tests first (end to end, then rendering, then the rest; otherwise in file order), so that
-    with tests side by side (Makefile: pytest-xdist) the short ones fill in at the end instead of one long
-    test starting last."""
-    def weight(item) -> int:
-        return 0 if item.get_closest_marker("e2e") else 1 if item.get_closest_marker("sim") else 2
-
-    items.sort(key=weight)  # stable: file order within a weight
-
-
 @pytest.fixture(scope="session")
 def ray_local():
     import ray
