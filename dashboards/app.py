@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from orchestrator.methods import method
 from workers.remote.hosts import allowed_hosts, host_allowed
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -161,7 +162,7 @@ class Dashboard:
                             "annotator": spec.annotator, "setting": setting(spec), "cell": cell, "seed": spec.seed,
                             "success_any": res["success_any"], "success_final": res["success_final"],
                             "steps": res["steps"], "frames": (self.artifacts / f"{spec.trial_id}.npz").is_file()})
-            return sorted(out, key=lambda e: (e["task"], e["shift"], e["policy"], e["method"] != "base",
+            return sorted(out, key=lambda e: (e["task"], e["shift"], e["policy"], not method(e["method"]).baseline,
                                               e["setting"], e["seed"]))
         finally:
             store.close()

@@ -1,16 +1,37 @@
-"""A sweep grid's axes: each a list of values, their product the grid, every value checked by one table
-(AXIS_CHECKS) that names the axis and the value it rejects. Registries (maskers, scene shifts) are read when a
-config is validated, so importing this module imports no worker."""
+"""A trial's axes, one declaration each: everything else about an axis derives from its entry in AXES.
+
+An ``Axis`` says what the axis is (name, value type, the grid's default), how a value is checked, which
+methods and family contracts it applies to (a trial of any other sits at the axis's ``off`` value, so cells
+never multiply by an axis their method ignores), whether a table's cell groups by it, and how a cell's
+setting labels it. From the table come the sweep config's ``Grid`` model, the ``TrialSpec`` fields and their
+JSON (orchestrator.spec), the grid expansion and its size cap (orchestrator.grid, config.trial_bound),
+``axis_sizes``, the cell key, the report's cell columns, the W&B columns and the setting labels. Adding an
+axis is one entry here plus what it does (tests/test_axes.py registers one and follows it through).
+
+Registries (maskers, scene shifts, methods) are read when a config is validated, so importing this module
+imports no worker.
+"""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import entry_points
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, create_model, field_validator
 
-from orchestrator.spec import DECODER_PRESETS, METHODS
+from orchestrator.methods import METHODS, Method
+from workers.pcd.build import PRESETS
+from workers.pcd.config import CONTRAST_DIM_SETS, GRIPPER_PHASES, check_alpha, contrast_dims_of
 from workers.registry import did_you_mean
+
+
+def choice(value: str, choices, what: str) -> str:
+    choices = tuple(choices)
+    if value not in choices:
+        raise ValueError(f"unknown {what} '{value}'{did_you_mean(value, choices)} (choices: {', '.join(choices)})")
+    return value
 
 
 def _in_range(what: str, low: float, high: float, high_open: bool = False) -> Callable:
@@ -30,20 +51,14 @@ def _rule(ok: Callable, message: str) -> Callable:
     return check
 
 
-def choice(value: str, choices: tuple[str, ...], what: str) -> str:
-    if value not in choices:
-        raise ValueError(f"unknown {what} '{value}'{did_you_mean(value, choices)} (choices: {', '.join(choices)})")
-    return value
-
-
 def _one_of(what: str, names: Callable[[], tuple[str, ...]]) -> Callable:
     """A name checked against a registry, looked up when a config is validated (registries import lazily)."""
-    return lambda x: choice(x, tuple(names()), what)
+    return lambda x: choice(x, names(), what)
 
 
 def _maskers(registry: str) -> Callable[[], tuple[str, ...]]:
     def names() -> tuple[str, ...]:
-        import workers.maskers as maskers
+        import workers.maskers as maskers  # lazy: the masker units import cv2 and torch
 
         found = getattr(maskers, registry)
         return tuple(found) if isinstance(found, tuple) else tuple(found.names())
@@ -52,7 +67,7 @@ def _maskers(registry: str) -> Callable[[], tuple[str, ...]]:
 
 def _shifts() -> tuple[str, ...]:
     """Every scene shift: the tabletop tasks' and SIMPLER's Bridge scenes' (which task takes which: config.py)."""
-    from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
+    from workers.simulators.bridge_scenes import BRIDGE_SHIFTS  # lazy: the simulator registries import sapien
     from workers.simulators.scenes import SHIFTS
 
     return (*SHIFTS.names(), *(s for s in BRIDGE_SHIFTS if s != "train"))
@@ -61,8 +76,6 @@ def _shifts() -> tuple[str, ...]:
 def _contrast_dims_name(x: str | list[int]) -> str | None:
     """A named set or an index list -> the set's name, or "i,j,..." for other lists; "arm" (the default)
     is None, so an explicit default and an unset axis give the same trial id."""
-    from workers.pcd.config import CONTRAST_DIM_SETS, contrast_dims_of
-
     if isinstance(x, str) and x not in CONTRAST_DIM_SETS and not x.replace(",", "").strip().isdigit():
         raise ValueError(f"unknown contrast_dims '{x}'{did_you_mean(x, CONTRAST_DIM_SETS)} "
                          f"(choices: {', '.join(CONTRAST_DIM_SETS)}, "
@@ -79,75 +92,164 @@ def _pcd_steps(x) -> tuple[int, int]:
 
 
 def _gripper_phase(x: str) -> str | None:
-    from workers.pcd.config import GRIPPER_PHASES
-
     return None if choice(x, GRIPPER_PHASES, "gripper_phase") == "always" else x  # the default: one trial id
 
 
+def _method(x: str) -> str:
+    return choice(x, METHODS.names(), "method")
+
+
+def _shown(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+def _every(_: Method) -> bool:
+    return True
+
+
+def _contrasts(m: Method) -> bool:
+    return m.contrasts
+
+
+def _masks(m: Method) -> bool:
+    return m.masks
+
+
+def _guides(m: Method) -> bool:
+    return m.guides
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One axis of a trial. ``default``: the grid's values when a config leaves the axis out; ``check``: a
+    value -> the value as stored, or a ValueError naming it (None, "the preset's own value", is never
+    checked); ``applies``: the methods it is varied for; ``contract``: "token" or "sample" where it means
+    something for one family contract only; ``off``: its value wherever it does not apply; ``cell``: tables
+    group by it; ``optional``: it enters a trial's JSON (so its id) only when set, so trials stored before
+    the axis existed keep their ids; ``short`` / ``show``: its label among a cell's decoder knobs
+    ("keep=0.5"); ``grid``: False for a field the trial derives (preset_version); ``scene``: part of the
+    scene a base trial is paired on; ``parse``: a stored JSON value -> the spec's value."""
+
+    name: str
+    type: object
+    default: tuple = (None,)
+    check: Callable | None = None
+    applies: Callable[[Method], bool] = _every
+    contract: str | None = None
+    off: object = None
+    cell: bool = True
+    optional: bool = False
+    short: str | None = None
+    show: Callable = _shown
+    grid: bool = True
+    scene: bool = False
+    parse: Callable | None = None
+
+    def used_by(self, method: Method, contract: str) -> bool:
+        return self.applies(method) and self.contract in (None, contract)
+
+
 _finite = math.isfinite
-# Each grid axis's value check, applied to every value of the axis (None, a decoder knob's "the preset's own
-# value", is never checked); a check returns the value as stored, or raises a ValueError naming it.
-AXIS_CHECKS: dict[str, Callable] = {
-    "method": lambda x: choice(x, METHODS, "method"),
-    "alpha": _rule(lambda a: a >= 0 and _finite(a), "alpha must be a finite number >= 0 (0 is the base policy)"),
-    "annotator": _one_of("annotator", _maskers("ANNOTATORS")),
-    "tracker": _one_of("tracker", _maskers("TRACKERS")),
-    "inpainter": _one_of("inpainter", _maskers("INPAINTERS")),
-    "beta": _rule(lambda b: 0 <= b < 1, "beta must lie in [0, 1)"),
-    "strategy": _one_of("strategy", _maskers("STRATEGIES")),
-    "decoder_preset": lambda x: choice(x, DECODER_PRESETS, "decoder_preset"),
-    "shift": _one_of("shift", _shifts),
-    "cfg_weight": _rule(lambda w: w > 0, "cfg_weight must be > 0 (1 = no guidance)"),
-    "cfg_start": _rule(lambda k: k >= 0, "cfg_start must be >= 0"),
-    "num_samples": _rule(lambda n: n >= 2, "num_samples must be >= 2 (KDE-PM needs a spread)"),
-    "plausibility": _in_range("plausibility", 0.0, 1.0, high_open=True),
-    "keep_threshold": _in_range("keep_threshold", 0.0, 1.0),
-    "bandwidth_factor": _rule(lambda x: x > 0 and _finite(x), "bandwidth_factor must be a finite number > 0"),
-    "contrast_dims": _contrast_dims_name,
-    "pcd_steps": _pcd_steps,
-    "gripper_phase": _gripper_phase,
-}
+AXES: list[Axis] = [
+    Axis("shift", str, ("train",), _one_of("shift", _shifts), scene=True),
+    Axis("method", str, ("base", "pcd"), _method),
+    # only PCD contrasts: every other method decodes at alpha 0, the base policy (the one place it is decided)
+    Axis("alpha", float, (1.0,), check_alpha, applies=_contrasts, off=0.0),
+    Axis("annotator", str, ("gt",), _one_of("annotator", _maskers("ANNOTATORS")), applies=_masks),
+    Axis("tracker", str, ("gt",), _one_of("tracker", _maskers("TRACKERS")), applies=_masks),
+    Axis("inpainter", str, ("telea",), _one_of("inpainter", _maskers("INPAINTERS")), applies=_masks),
+    Axis("beta", float, (0.0,), _rule(lambda b: 0 <= b < 1, "beta must lie in [0, 1)"), applies=_masks, off=0.0),
+    Axis("strategy", str, ("all",), _one_of("strategy", _maskers("STRATEGIES")), applies=_masks),
+    Axis("cfg_weight", float, (1.5,), _rule(lambda w: w > 0, "cfg_weight must be > 0 (1 = no guidance)"),
+         applies=_guides, off=0.0),
+    Axis("cfg_start", int, (0,), _rule(lambda k: k >= 0, "cfg_start must be >= 0"), applies=_guides, off=0),
+    Axis("decoder_preset", str, ("default",), lambda x: choice(x, PRESETS, "decoder_preset"), applies=_contrasts,
+         off="default"),
+    # PCD's decoder knobs, None = the preset's own value (docs/configs.md)
+    Axis("plausibility", float | None, check=_in_range("plausibility", 0.0, 1.0, high_open=True),
+         applies=_contrasts, contract="token", optional=True, short="plaus"),
+    Axis("keep_threshold", float | None, check=_in_range("keep_threshold", 0.0, 1.0), applies=_contrasts,
+         contract="sample", optional=True, short="keep"),
+    Axis("bandwidth_factor", float | None,
+         check=_rule(lambda x: x > 0 and _finite(x), "bandwidth_factor must be a finite number > 0"),
+         applies=_contrasts, contract="sample", optional=True, short="bw"),
+    Axis("contrast_dims", str | list[int] | None, check=_contrast_dims_name, applies=_contrasts, optional=True,
+         short="dims"),
+    Axis("pcd_steps", tuple[int, int] | None, check=_pcd_steps, applies=_contrasts, optional=True, short="steps",
+         show=lambda v: f"[{v[0]},{v[1]})", parse=tuple),
+    Axis("gripper_phase", str | None, check=_gripper_phase, applies=_contrasts, optional=True, short="grip"),
+    # bumped with a preset's arithmetic (workers.pcd.build.PRESETS), so old and new arithmetic never pool
+    Axis("preset_version", int | None, optional=True, grid=False),
+    Axis("num_samples", int, (24,), _rule(lambda n: n >= 2, "num_samples must be >= 2 (KDE-PM needs a spread)"),
+         contract="sample", off=0, cell=False),
+]
+
+
+def _plugin_axes() -> list[Axis]:
+    """Axes other installed packages declare (entry-point group ``pcd.axes``, each naming an Axis), after
+    the project's own: a lab adds an axis without patching this table. Optional ones keep every stored id."""
+    found = [ep.load() for ep in entry_points(group="pcd.axes")]
+    taken = {a.name for a in AXES}
+    for a in found:
+        if not isinstance(a, Axis) or a.name in taken:
+            raise ValueError(f"entry point pcd.axes: {a!r} is not an Axis, or its name is taken")
+        taken.add(a.name)
+    return found
+
+
+AXES.extend(_plugin_axes())
+
+
+def axis(name: str) -> Axis:
+    return next(a for a in AXES if a.name == name)
+
+
+def grid_axes() -> list[Axis]:
+    return [a for a in AXES if a.grid]
+
+
+def cell_axes() -> list[Axis]:
+    """The axes a table's cell groups by, the scene's first (a cell's key: orchestrator.spec.TrialSpec.cell)."""
+    return [a for a in AXES if a.cell and not a.scene]
+
+
+def knob_axes() -> list[Axis]:
+    """The axes a cell's setting shows as decoder knobs when set."""
+    return [a for a in AXES if a.short]
 
 
 MEMBERS = ("tasks", "policies")  # Grid fields that are not axes: which of the config's tasks and policies it holds
 
 
-def _list(default) -> Field:
-    return Field(default_factory=lambda: [default], min_length=1)
-
-
-class Grid(BaseModel):
-    """One grid of a sweep: every axis is a list of values (their product is the grid); AXIS_CHECKS checks
-    each value. Decoder knobs (plausibility ... gripper_phase) are for PCD trials only, None = the preset's
-    own value (docs/configs.md)."""
+class _GridBase(BaseModel):
+    """One grid of a sweep: every axis is a list of values (their product is the grid), each value checked by
+    its axis. Decoder knobs (plausibility ... gripper_phase) are for PCD trials only, None = the preset's own
+    value (docs/configs.md)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    method: list[str] = Field(default_factory=lambda: ["base", "pcd"], min_length=1)
-    alpha: list[float] = _list(1.0)
-    annotator: list[str] = _list("gt")
-    tracker: list[str] = _list("gt")
-    inpainter: list[str] = _list("telea")
-    beta: list[float] = _list(0.0)
-    strategy: list[str] = _list("all")
-    decoder_preset: list[str] = _list("default")
-    shift: list[str] = _list("train")
-    cfg_weight: list[float] = _list(1.5)
-    cfg_start: list[int] = _list(0)
-    num_samples: list[int] = _list(24)
-    plausibility: list[float | None] = _list(None)  # token policies
-    keep_threshold: list[float | None] = _list(None)  # sample policies
-    bandwidth_factor: list[float | None] = _list(None)  # sample policies
-    contrast_dims: list[str | list[int] | None] = _list(None)
-    pcd_steps: list[tuple[int, int] | None] = _list(None)
-    gripper_phase: list[str | None] = _list(None)
     # MEMBERS: a sub-grid may hold only some of the config's tasks and policies (None: all of them), so a study
     # can run a different scene list per (task, policy) pair (configs/preregistered/bridge_shift.yaml).
     tasks: list[str] | None = Field(default=None, min_length=1)
     policies: list[str] | None = Field(default=None, min_length=1)
 
-    @field_validator(*AXIS_CHECKS)
+    @field_validator("*")
     @classmethod
     def _check_values(cls, v, info: ValidationInfo):
-        check = AXIS_CHECKS[info.field_name]
+        check = next((a.check for a in AXES if a.name == info.field_name), None)
+        if check is None:
+            return v
         return [None if x is None else check(x) for x in v]
+
+
+def _grid_field(a: Axis):
+    return list[a.type], Field(default_factory=lambda: list(a.default), min_length=1)
+
+
+def build_grid_model() -> type[BaseModel]:
+    """The sweep config's Grid model, one list field per grid axis (rebuilt by a test that adds an axis)."""
+    return create_model("Grid", __base__=_GridBase, __doc__=_GridBase.__doc__,
+                        **{a.name: _grid_field(a) for a in grid_axes()})
+
+
+Grid = build_grid_model()

@@ -21,7 +21,8 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from orchestrator.axes import Grid, choice
+from orchestrator.axes import Grid, choice, grid_axes
+from orchestrator.methods import METHODS
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT
 
@@ -266,20 +267,15 @@ MAX_TRIALS = 1_000_000  # per sweep: expanding more takes minutes and gigabytes 
 
 
 def trial_bound(cfg: SweepConfig) -> int:
-    """The sweep's trial count before trials shared by sub-grids are merged (an upper bound on it), cheap
-    to compute: checked before the grid is expanded."""
-    from orchestrator.spec import DECODER_AXES, MASKING_AXES
-
-    def n(g, *axes):
-        return math.prod(len(getattr(g, a)) for a in axes)
-
+    """The sweep's trial count before trials shared by sub-grids are merged (an upper bound on it: an axis
+    for one family contract counts for every policy), cheap to compute: checked before the grid is expanded."""
     total = 0
     for g in cfg.grids:
-        masking, decoder = n(g, *MASKING_AXES), n(g, *DECODER_AXES)
-        variants = {"base": 1, "pcd": len(g.alpha) * masking * decoder * len(g.decoder_preset),
-                    "cfg": n(g, "cfg_weight", "cfg_start") * masking}
-        total += (len(g.tasks or cfg.tasks) * len(g.policies or cfg.policies) * len(g.shift) * len(g.num_samples)
-                  * sum(variants.get(m, 1) for m in g.method))
+        per_method = sum(math.prod(len(getattr(g, a.name)) for a in grid_axes()
+                                   if not a.scene and a.name != "method" and a.applies(METHODS.get(m)))
+                         for m in g.method)
+        scenes = math.prod(len(getattr(g, a.name)) for a in grid_axes() if a.scene)
+        total += len(g.tasks or cfg.tasks) * len(g.policies or cfg.policies) * scenes * per_method
     return total * cfg.episodes
 
 
@@ -320,18 +316,19 @@ def _checkpoint_family(checkpoint: str) -> str:
 def _check_methods(cfg: SweepConfig, path: Path) -> None:
     from workers.policies import POLICY_FAMILIES
 
+    guided = sorted({m for g in cfg.grids for m in g.method if METHODS.get(m).guides})  # CFG guides a denoiser
     for name, ckpt in cfg.policies.items():
         family = cfg.family(name)
         if is_remote(ckpt):
-            if any("cfg" in g.method for g in cfg.grids):
-                raise ConfigError(f"{path}: field 'grid.method': 'cfg' needs the denoiser (a local diffusion or "
-                                  f"flow checkpoint); '{name}' is a remote policy at {ckpt}, a black box")
+            if guided:
+                raise ConfigError(f"{path}: field 'grid.method': '{guided[0]}' needs the denoiser (a local diffusion "
+                                  f"or flow checkpoint); '{name}' is a remote policy at {ckpt}, a black box")
             continue
         if family not in POLICY_FAMILIES:
             raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json "
                               f"(choices: {', '.join(POLICY_FAMILIES.names())})")
-        if family not in ("diffusion", "flow") and any("cfg" in g.method for g in cfg.grids):
-            raise ConfigError(f"{path}: field 'grid.method': 'cfg' needs a diffusion or flow policy, but "
+        if family not in ("diffusion", "flow") and guided:
+            raise ConfigError(f"{path}: field 'grid.method': '{guided[0]}' needs a diffusion or flow policy, but "
                               f"'{name}' is a {family!r} policy (no denoiser to guide); use base or pcd")
 
 

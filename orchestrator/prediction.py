@@ -15,6 +15,8 @@ import json
 from functools import lru_cache
 from pathlib import Path
 
+from orchestrator.methods import is_baseline
+
 ROOT = Path(__file__).resolve().parent.parent
 CONTROL_PREDICTION = ROOT / "docs" / "positive_control_prediction.md"
 TASK_COLUMNS = {"success move_near": "move_near", "success put_on_plate": "put_on_plate"}
@@ -53,7 +55,7 @@ def control_key(spec, pi_c: float) -> tuple:
         decoder = "KDE-PM, keep 0.5"
     else:
         return (pi_c, spec.family, spec.alpha, spec.strategy)  # nothing was predicted for it
-    if spec.method == "base":
+    if is_baseline(spec):
         return (pi_c, decoder, 0.0, "-")
     return (pi_c, decoder, float(spec.alpha), "placebo" if spec.annotator == "placebo" else spec.strategy)
 

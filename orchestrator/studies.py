@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from orchestrator.methods import is_baseline, method_of
 from orchestrator.spec import decoder_knobs
 from workers.registry import Registry
 
@@ -33,13 +34,13 @@ class Study:
 
 
 def _annotation(spec) -> str:
-    return {"base": "base", "pcd": f"PCD-{spec.annotator}"}.get(spec.method, f"CFG-{spec.annotator}")
+    m = method_of(spec)
+    return f"{m.arm}-{spec.annotator}" if m.masks else m.arm
 
 
 def _cfg_arm(spec) -> str:
-    if spec.method == "cfg":
-        return f"CFG k={spec.cfg_start}"
-    return "PCD" if spec.method == "pcd" else "base"
+    m = method_of(spec)
+    return f"{m.arm} k={spec.cfg_start}" if m.guides else m.arm
 
 
 def _register(name: str, study: Study) -> None:
@@ -78,9 +79,10 @@ def sweep_title(sweep: dict) -> str:
 
 def setting(spec) -> str:
     """The knobs of a cell in a few characters: alpha or guidance, masker stages, beta, strategy."""
-    if spec.method == "base":
+    m = method_of(spec)
+    if m.baseline:
         return "-"
-    knob = f"α={spec.alpha:g}" if spec.method == "pcd" else f"w={spec.cfg_weight:g} k={spec.cfg_start}"
+    knob = m.knob(spec)
     knobs = decoder_knobs(spec)
     extra = "".join([f" β={spec.beta:g}" if spec.beta else "", f" {spec.strategy}" if spec.strategy != "all" else "",
                      f" {knobs}" if knobs != "-" else ""])
@@ -103,7 +105,7 @@ _register("multiview", Study("Single-view vs multi-view (base + wrist camera) po
 def _pcd_arm(spec, alpha: bool = True, strategy: bool = False) -> str:
     """An arm's label: base (or the method), else PCD with its alpha, masking strategy and decoder knobs as
     the study asks, and "placebo" for the placebo mask."""
-    if spec.method != "pcd":
+    if not method_of(spec).contrasts:
         return spec.method
     knobs = decoder_knobs(spec)
     parts = ["PCD", f"α={spec.alpha:g}" if alpha else "", spec.strategy if strategy else "",
@@ -146,7 +148,7 @@ def _preregistered_arm(spec) -> str:
 def _bridge_arm(spec) -> str:
     """The Bridge study's arms (#29): the base on each scene (training or a Bridge shift), PCD's alpha, the
     placebo."""
-    if spec.method == "base":
+    if is_baseline(spec):
         return "base" if spec.shift == "train" else f"base {spec.shift}"
     return _pcd_arm(spec)
 

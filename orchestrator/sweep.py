@@ -13,6 +13,7 @@ from pathlib import Path
 
 from orchestrator.config import SweepConfig
 from orchestrator.grid import axis_sizes, expand
+from orchestrator.methods import METHODS
 from orchestrator.report.cells import reading, summarise
 from orchestrator.report.provenance import mixed_cells, warning_lines
 from orchestrator.report.tables import format_table
@@ -77,7 +78,7 @@ def needs_masker_actor(cfg: SweepConfig) -> bool:
     from orchestrator.actors import HEAVY_MASKER_UNITS
 
     placement = cfg.resources.masker_placement
-    masked = [g for g in cfg.grids if {"pcd", "cfg"} & set(g.method)]
+    masked = [g for g in cfg.grids if any(METHODS.get(m).masks for m in g.method)]
     if placement != "auto":
         return placement == "actor" and bool(masked)
     return any(unit in HEAVY_MASKER_UNITS[stage] for g in masked for stage in HEAVY_MASKER_UNITS

@@ -11,6 +11,8 @@ import os
 import time
 from pathlib import Path
 
+from orchestrator.axes import AXES, cell_axes
+from orchestrator.methods import method
 from orchestrator.spec import TrialSpec, decoder_knobs
 
 
@@ -47,54 +49,20 @@ class Tracker:
             settings=wandb.Settings(console="off", silent=True, x_disable_stats=True),
         )
 
-    COLUMNS = [
-        "trial_id",
-        "task",
-        "shift",
-        "policy",
-        "method",
-        "alpha",
-        "annotator",
-        "tracker",
-        "inpainter",
-        "beta",
-        "strategy",
-        "seed",
-        "success_any",
-        "success_final",
-        "first_success_step",
-        "steps",
-        "mask_failures",
-        "pcd_fallback",
-        "decoder",
-        "policy_ms",
-    ]
+    # who, where, every axis a table's cell groups by (orchestrator.axes), the seed, then what happened
+    AXIS_COLUMNS = [*(a.name for a in AXES if a.scene), *(a.name for a in cell_axes())]
+    RESULT_COLUMNS = ["success_any", "success_final", "first_success_step", "steps", "mask_failures", "pcd_fallback"]
+    COLUMNS = ["trial_id", "task", AXIS_COLUMNS[0], "policy", *AXIS_COLUMNS[1:], "seed", *RESULT_COLUMNS,
+               "decoder", "policy_ms"]
 
     def trial(self, spec: TrialSpec, result: dict) -> None:
         if self.run is None:
             return
-        row = [
-            spec.trial_id,
-            spec.task,
-            spec.shift,
-            spec.policy_label,
-            spec.method,
-            spec.alpha,
-            spec.annotator,
-            spec.tracker,
-            spec.inpainter,
-            spec.beta,
-            spec.strategy,
-            spec.seed,
-            bool(result["success_any"]),
-            bool(result["success_final"]),
-            result["first_success_step"],
-            result["steps"],
-            result["mask_failures"],
-            result.get("pcd_fallback"),
-            decoder_knobs(spec),
-            result["timings_ms"].get("policy_ms", 0.0),
-        ]
+        # a W&B table column holds one type: a tuple (pcd_steps) goes in as its text
+        scene, *axes = (str(v) if isinstance(v := getattr(spec, c), tuple) else v for c in self.AXIS_COLUMNS)
+        row = [spec.trial_id, spec.task, scene, spec.policy_label, *axes, spec.seed,
+               *(bool(result[c]) if c.startswith("success") else result.get(c) for c in self.RESULT_COLUMNS),
+               decoder_knobs(spec), result["timings_ms"].get("policy_ms", 0.0)]
         self.rows.append(row)
         self.run.log({"trials_done": len(self.rows), "success_any": float(result["success_any"])})
 
@@ -107,8 +75,8 @@ class Tracker:
         self.run.log({"trials": wandb.Table(columns=self.COLUMNS, data=self.rows)})
         for c in cells:
             key = f"{c['task']}/{c['shift']}/{c['policy_label']}/{c['method']}"
-            if c["method"] != "base":
-                key += f"/a{c['alpha']:g}" if c["method"] == "pcd" else f"/w{c['cfg_weight']:g}k{c['cfg_start']}"
+            if not method(c["method"]).baseline:
+                key += method(c["method"]).run_key(c)
                 key += f"/{c['annotator']}/{c['tracker']}/{c['inpainter']}/b{c['beta']:g}/{c['strategy']}"
                 key += f"/{c['decoder'].replace(' ', '/')}" if c["decoder"] != "-" else ""
             self.run.summary[f"{key}/success_any"] = c["any_step"]["rate"]

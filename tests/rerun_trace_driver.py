@@ -53,7 +53,7 @@ def main() -> None:
         decided.clear()
         pcd = args.method == "pcd"
         masker = build_track2mask(annotator="gt", tracker="gt", inpainter="telea", seed=seed) if pcd else None
-        res = rollout(sim, agent, masker, EpisodeSpec(seed=seed, decoder=build_decoder(args.family, args.method, 1.0,
+        res = rollout(sim, agent, masker, EpisodeSpec(seed=seed, decoder=build_decoder(args.family, 1.0 if pcd else 0.0,
                                                                                      seed=seed),
                                                       use_masker=pcd, keep_frames=True))
         frames = res.frames[sim.task.camera]

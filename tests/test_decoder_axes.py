@@ -96,14 +96,25 @@ def test_knobs_override_the_preset():
     assert trial_window(spec(pcd_steps=(5, 9), gripper_phase="closed")) == PCDWindow((5, 9), "closed")
 
 
-def test_only_pcd_contrasts_and_the_decoder_builder_owns_that_rule():
-    from workers.pcd.build import build_decoder, contrast_alpha
+def test_only_pcd_contrasts_and_guidance_is_cfgs_the_axes_own_those_rules(tmp_path):
+    """The rule "only PCD contrasts, only CFG guides" is the alpha and cfg axes' declaration, applied once when
+    the grid expands; the decoder takes alpha and the guidance weight as the trial gives them."""
+    from orchestrator.axes import axis
+    from orchestrator.methods import METHODS
+    from workers.pcd.build import build_decoder
 
-    assert (contrast_alpha("pcd", 0.7), contrast_alpha("base", 0.7), contrast_alpha("cfg", 0.7)) == (0.7, 0.0, 0.0)
-    assert build_decoder("ar", "base", alpha=0.9).alpha == 0.0
-    cfg = build_decoder("diffusion", "cfg", alpha=0.9, cfg_weight=1.5, cfg_start=2)
-    assert cfg.kde.alpha == 0.0 and (cfg.cfg_weight, cfg.cfg_start) == (1.5, 2)
-    assert build_decoder("diffusion", "pcd", alpha=0.9).cfg_weight == 0.0
+    alpha, weight = axis("alpha"), axis("cfg_weight")
+    assert [alpha.applies(METHODS.get(m)) for m in ("base", "pcd", "cfg")] == [False, True, False]
+    assert [weight.applies(METHODS.get(m)) for m in ("base", "pcd", "cfg")] == [False, False, True]
+    p = tmp_path / "sweep.yaml"
+    p.write_text(f"name: t\nstore: {tmp_path}/t.sqlite\ntasks: [pick_cube]\npolicies: {{diff: {POLICIES['diff']}}}\n"
+                 "grid: {method: [base, pcd, cfg], alpha: [0.7], cfg_weight: [1.5]}\nepisodes: 1\n")
+    got = {s.method: (s.alpha, s.cfg_weight) for s in expand(load_config(p))}
+    assert got == {"base": (0.0, 0.0), "pcd": (0.7, 0.0), "cfg": (0.0, 1.5)}
+    dec = build_decoder("diffusion", alpha=0.0, cfg_weight=1.5, cfg_start=2)
+    assert dec.kde.alpha == 0.0 and (dec.cfg_weight, dec.cfg_start) == (1.5, 2)
+    with pytest.raises(ValueError, match="unknown decoder preset 'exactt'"):
+        build_decoder("ar", 0.2, "exactt")
 
 
 def test_named_contrast_dim_sets():

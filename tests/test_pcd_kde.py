@@ -326,7 +326,7 @@ def test_the_exact_preset_is_built_for_every_family():
     from workers.pcd.build import build_decoder
     from workers.pcd.config import TokenContrastConfig
 
-    assert build_decoder("diffusion", "pcd", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
-    assert build_decoder("flow", "pcd", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
+    assert build_decoder("diffusion", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
+    assert build_decoder("flow", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
     # tokens: the authors' decode, which has no floor
-    assert build_decoder("ar", "pcd", 0.2, "exact") == TokenContrastConfig.reference(alpha=0.2)
+    assert build_decoder("ar", 0.2, "exact") == TokenContrastConfig.reference(alpha=0.2)

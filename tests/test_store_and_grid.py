@@ -107,10 +107,11 @@ def test_bad_configs_name_the_file_field_and_value(tmp_path, old, new, field, wo
 
 
 def test_every_grid_axis_has_one_value_check():
-    from orchestrator.axes import AXIS_CHECKS, MEMBERS, Grid
+    from orchestrator.axes import MEMBERS, Grid, grid_axes
 
-    assert set(AXIS_CHECKS) | set(MEMBERS) == set(Grid.model_fields)
-    assert not set(AXIS_CHECKS) & set(MEMBERS)
+    assert {a.name for a in grid_axes()} | set(MEMBERS) == set(Grid.model_fields)
+    assert all(a.check is not None for a in grid_axes())
+    assert not {a.name for a in grid_axes()} & set(MEMBERS)
 
 
 def test_a_subgrid_holds_only_the_tasks_and_policies_it_names(tmp_path):

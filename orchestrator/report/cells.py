@@ -8,12 +8,14 @@ from __future__ import annotations
 
 from collections import defaultdict
 
+from orchestrator.axes import AXES, cell_axes
+from orchestrator.methods import is_baseline, method_of
 from orchestrator.report.stats import holm, mcnemar_p, paired_difference, wilson
-from orchestrator.spec import OPTIONAL, decoder_knobs
+from orchestrator.spec import decoder_knobs
 from orchestrator.studies import Study, setting, study_kind
 
-CELL_FIELDS = ("task", "shift", "policy", "family", "method", "alpha", "annotator", "tracker", "inpainter", "beta",
-               "strategy", "cfg_weight", "cfg_start", "decoder_preset", *OPTIONAL)
+# A cell row's own fields (and the CSV's first columns): who, where, and every axis a cell groups by.
+CELL_FIELDS = ("task", *(a.name for a in AXES if a.scene), "policy", "family", *(a.name for a in cell_axes()))
 
 
 def fallback_rate(rows: list[dict]) -> float | None:
@@ -102,7 +104,7 @@ def summarise(results, study: Study | None = None, saliency: dict[str, float] | 
         cells[spec.cell].append((spec, res))
     base_by_seed: dict[tuple, dict[int, dict]] = defaultdict(dict)
     for spec, res in results:
-        if spec.method == "base":
+        if is_baseline(spec):
             base_by_seed[spec.pairing[:-1]][spec.seed] = res
     shas: dict[str, set] = defaultdict(set)
     for spec, _ in results:
@@ -128,7 +130,7 @@ def _cell_row(study: Study, members: list, saliency: dict[str, float]) -> dict:
     row = {f: getattr(spec, f) for f in CELL_FIELDS}
     row["policy_label"] = spec.policy_label
     keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
-    row["x"] = study.x_of(spec) if spec.method != "base" or keeps_x else "base"
+    row["x"] = study.x_of(spec) if not is_baseline(spec) or keeps_x else "base"
     row["setting"] = setting(spec)
     row["decoder"] = decoder_knobs(spec)
     row["series"] = " / ".join(label(getattr(spec, f)) for f in study.series)
@@ -158,7 +160,7 @@ def _against_base(row: dict, members: list, base: dict[int, dict]) -> dict:
     pairs = [(base[s.seed], r) for s, r in members if s.seed in base]
     out: dict = {}
     for key, metric in (("any", "success_any"), ("final", "success_final")):
-        if spec.method == "base" or not base:
+        if is_baseline(spec) or not base:
             out[f"gain_{key}"], out[f"p_{key}"], out[f"diff_{key}"] = None, None, None
             continue
         b_rate = sum(r[metric] for r in base.values()) / len(base)
@@ -193,11 +195,11 @@ def pooled_by_alpha(results) -> list[dict]:
     pairs. The main setting only, GT annotation and beta = 0 (other annotations and beta are studies of their
     own); cells share policies and seeds, so the pairs are not independent across cells: a summary, not a
     test of one cell."""
-    base = {s.pairing: r for s, r in results if s.method == "base"}
+    base = {s.pairing: r for s, r in results if is_baseline(s)}
     pooled: dict[float, list] = defaultdict(list)
     cells: dict[float, set] = defaultdict(set)
     for spec, res in results:
-        if spec.method != "pcd" or spec.annotator != "gt" or spec.beta != 0:
+        if not method_of(spec).contrasts or spec.annotator != "gt" or spec.beta != 0:
             continue
         b = base.get(spec.pairing)
         if b is not None:
@@ -221,7 +223,7 @@ def cue_cost(results) -> list[dict]:
     """What breaking the cue costs the base policy: its episodes on a training scene paired by seed with
     the same seeds on that scene's cue-broken twin (broken - training, Newcombe's paired 95% interval,
     exact McNemar p; b: pairs won on the training scene only, c: on the broken scene only)."""
-    base = {((s.task, s.policy, s.policy_sha), s.shift, s.seed): r for s, r in results if s.method == "base"}
+    base = {((s.task, s.policy, s.policy_sha), s.shift, s.seed): r for s, r in results if is_baseline(s)}
     scenes = sorted({(who, shift) for who, shift, _ in base})
     out = []
     for who, shift in scenes:
@@ -248,11 +250,11 @@ def episode_seconds(res: dict) -> float:
 def reading(results: list[tuple]) -> str:
     """One line under a sweep's table: each PCD / CFG cell against the base on the seeds they share
     (any-step success, episodes won and lost, exact McNemar p), and what that many pairs can tell."""
-    base = {s.pairing: r["success_any"] for s, r in results if s.method == "base"}
+    base = {s.pairing: r["success_any"] for s, r in results if is_baseline(s)}
     cells: dict[tuple, list[tuple[bool, bool]]] = defaultdict(list)
     for s, r in results:
         key = s.pairing
-        if s.method != "base" and key in base:
+        if not is_baseline(s) and key in base:
             cells[s.cell].append((bool(base[key]), bool(r["success_any"])))
     if not cells:
         return "Reading: no cell has base trials on the same seeds to compare with."
@@ -262,7 +264,7 @@ def reading(results: list[tuple]) -> str:
         d, p = paired_difference(pairs), mcnemar_p(pairs)
         significant += p < 0.05
         what = " ".join(x for x in (
-            f"{spec.method} alpha {spec.alpha:g}" if spec.method == "pcd" else spec.method,
+            method_of(spec).words(spec),
             spec.annotator if spec.annotator not in (None, "gt") else "",
             spec.strategy if spec.strategy not in (None, "all") else "",
             "" if decoder_knobs(spec) == "-" else decoder_knobs(spec)) if x)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from orchestrator.methods import method
 from orchestrator.report.cells import label
 
 
@@ -13,7 +14,7 @@ def chart_series(data: dict) -> dict:
     rates with their CI, plus the series' base rate."""
     series: dict[str, dict] = {}
     for r in data["rows"]:
-        if r["method"] == "base" and data["plot"] == "line":
+        if method(r["method"]).baseline and data["plot"] == "line":
             continue  # drawn as the series' dashed base line
         s = series.setdefault(r["series"], {"x": [], "rate": [], "low": [], "high": [], "policy_ms": [],
                                             "rss_mb": []})
@@ -25,7 +26,7 @@ def chart_series(data: dict) -> dict:
         s["rss_mb"].append(r["policy_rss_mb"])
     bases = {}  # one dashed line per series (a series is one task, scene and policy in the line studies)
     for r in data["rows"]:
-        if r["method"] == "base":
+        if method(r["method"]).baseline:
             bases.setdefault(r["series"], r["any_step"]["rate"])
     return {"series": series, "base": bases}
 
@@ -85,7 +86,9 @@ def save_figure(fig, out_stem: Path, tight: bool = True) -> list[Path]:
     if tight:
         fig.tight_layout()
     paths = [out_stem.with_suffix(".png"), out_stem.with_suffix(".svg")]
-    for p in paths:
-        fig.savefig(p, dpi=120)
+    # no date and fixed element ids: the same store gives the same SVG, byte for byte
+    with plt.rc_context({"svg.hashsalt": "pcd-report"}):
+        for p in paths:
+            fig.savefig(p, dpi=120, metadata={"Date": None} if p.suffix == ".svg" else None)
     plt.close(fig)
     return paths

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 
+from orchestrator.methods import method
 from orchestrator.report.cells import BUDGET, CELL_FIELDS, label
 from orchestrator.studies import STUDIES
 
@@ -20,7 +21,7 @@ def scene(row: dict) -> str:
 
 
 def _knob(row: dict) -> str:
-    return {"base": "-", "pcd": f"{row['alpha']:g}"}.get(row["method"], f"w={row['cfg_weight']:g} k={row['cfg_start']}")
+    return method(row["method"]).knob_column(row)
 
 
 CONSOLE_HEADERS = ["task", "shift", "policy", "method", "alpha / cfg", "annotator", "tracker", "inpaint", "beta",
@@ -37,7 +38,7 @@ def format_table(rows: list[dict]) -> str:
         return f"{100 * r['rate']:5.1f}% [{100 * r['low']:4.1f}, {100 * r['high']:5.1f}] ({r['k']}/{r['n']})"
 
     table = [[r["task"], scene(r), r["policy_label"], r["method"], _knob(r), r["annotator"] or "-",
-              r["tracker"] or "-", r["inpainter"] or "-", "-" if r["method"] == "base" else f"{r['beta']:g}",
+              r["tracker"] or "-", r["inpainter"] or "-", "-" if method(r["method"]).baseline else f"{r['beta']:g}",
               r["strategy"] or "-", r["decoder"], rate(r["any_step"]), rate(r["final_step"]),
               f"{100 * r['mask_failure_rate']:.1f}%",
               "-" if r["pcd_fallback"] is None else f"{100 * r['pcd_fallback']:.1f}%",

@@ -2,7 +2,7 @@
 that fits a policy's contract. Everything that decides (the orchestrator's simulator workers and policy
 replicas, the benchmarks, the reliance check) builds its decoder here; trial specs stay plain data.
 
-    decoder = build_decoder("diffusion", "pcd", alpha=1.0, seed=7)        # SampleDecoding(kde=KDEConfig(...))
+    decoder = build_decoder("diffusion", alpha=1.0, seed=7)        # SampleDecoding(kde=KDEConfig(...))
     action, info = agent_for(policy).act(obs, masked_obs, instruction, decoder)
 """
 
@@ -10,25 +10,29 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+# The decoder presets and each one's arithmetic version, bumped when a preset's arithmetic changes so that
+# trials run under the old arithmetic are never merged with new ones (a trial stores it: preset_version):
+# reference 2 = the corrected reference (independent token decodes, Octo ddof 0, π0's own preset); exact
+# (the paper's formula, no epsilon floor) starts at 1; the default preset's trials carry none.
+PRESETS: dict[str, int | None] = {"default": None, "reference": 2, "exact": 1}
 
-def contrast_alpha(method: str, alpha: float) -> float:
-    """The one owner of the rule "only PCD contrasts": every other method (base, CFG) decodes at α = 0."""
-    return float(alpha) if method == "pcd" else 0.0
 
-
-def build_decoder(family: str, method: str = "pcd", alpha: float = 1.0, preset: str = "default", *,
+def build_decoder(family: str, alpha: float = 1.0, preset: str = "default", *,
                   seed: int = 0, num_samples: int = 24, cfg_weight: float = 0.0, cfg_start: int = 0,
                   token: bool | None = None, plausibility: float | None = None, keep_threshold: float | None = None,
                   bandwidth_factor: float | None = None, contrast_dims=None):
     """Token contrast for token policies, sample decoding for the rest. ``preset="reference"`` is each
     family's own arithmetic: tokens -> OpenVLA's, diffusion -> Octo's, flow -> π0's; ``preset="exact"`` the
     paper's formula with no epsilon floor (workers.pcd.config). A knob left None is
-    the preset's value; ``token`` (default: the family's contract) overrides the family's."""
+    the preset's value; ``token`` (default: the family's contract) overrides the family's. ``alpha`` and
+    ``cfg_weight`` are taken as given: a trial's method has already set them (0 where it does not contrast or
+    guide: orchestrator.axes)."""
     from workers.pcd.config import KDEConfig, TokenContrastConfig, contrast_dims_of
     from workers.pcd.sample_agent import SampleDecoding
     from workers.policies.families import TOKEN_FAMILIES
 
-    alpha = contrast_alpha(method, alpha)
+    if preset not in PRESETS:
+        raise ValueError(f"unknown decoder preset {preset!r} (choices: {', '.join(PRESETS)})")
     reference = preset == "reference"
     exact = preset == "exact"
     dims = {} if contrast_dims is None else {"contrast_dims": contrast_dims_of(contrast_dims)}
@@ -44,12 +48,12 @@ def build_decoder(family: str, method: str = "pcd", alpha: float = 1.0, preset: 
     knobs = {k: v for k, v in (("keep_threshold", keep_threshold), ("bandwidth_factor", bandwidth_factor))
              if v is not None}
     return SampleDecoding(kde=replace(kde, **dims, **knobs), num_samples=num_samples, seed=seed,
-                          cfg_weight=cfg_weight if method == "cfg" else 0.0, cfg_start=cfg_start)
+                          cfg_weight=cfg_weight, cfg_start=cfg_start)
 
 
 def trial_decoder(spec):
     """The decoder of a trial spec (any object with a TrialSpec's fields)."""
-    return build_decoder(spec.family, spec.method, spec.alpha, spec.decoder_preset, seed=spec.seed,
+    return build_decoder(spec.family, spec.alpha, spec.decoder_preset, seed=spec.seed,
                          num_samples=spec.num_samples, cfg_weight=spec.cfg_weight, cfg_start=spec.cfg_start,
                          plausibility=spec.plausibility, keep_threshold=spec.keep_threshold,
                          bandwidth_factor=spec.bandwidth_factor, contrast_dims=spec.contrast_dims)
@@ -68,7 +72,7 @@ def policy_decoder(policy, alpha: float, seed: int = 0):
     """The default-preset decoder for a loaded policy at ``alpha`` (0: the base policy)."""
     from workers.policies.base import is_token_policy
 
-    return build_decoder(getattr(policy, "family", "remote"), "pcd", alpha, seed=seed, token=is_token_policy(policy))
+    return build_decoder(getattr(policy, "family", "remote"), alpha, seed=seed, token=is_token_policy(policy))
 
 
 def agent_for(policy):

@@ -22,6 +22,7 @@ near-ties that go to the base's pick. Each of those safeguards is counted whenev
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
@@ -51,9 +52,15 @@ def contrast_dims_of(value: str | tuple[int, ...] | list[int] | None) -> tuple[i
     return dims
 
 
+def check_alpha(alpha: float) -> float:
+    """The one check of alpha, for a decoder config and for a sweep grid's values alike."""
+    if not (alpha >= 0 and math.isfinite(alpha)):
+        raise ValueError(f"alpha must be a finite number >= 0 (0 is the base policy), got {alpha!r}")
+    return alpha
+
+
 def _check_common(alpha: float, contrast_dims: tuple[int, ...]) -> None:
-    if not (alpha >= 0 and alpha != float("inf")):
-        raise ValueError(f"alpha must be a finite number >= 0 (alpha = 0 is the base policy), got {alpha!r}")
+    check_alpha(alpha)
     if any(d < 0 for d in contrast_dims):
         raise ValueError(f"contrast_dims must be non-negative indices, got {contrast_dims!r}")
 

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workers.pcd.config import KDEConfig
+from workers.pcd.contrast import contrast
 from workers.pcd.kde_default import Decision, row_bandwidths, self_log_kde
 
 _LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
@@ -158,5 +159,5 @@ def _unguarded(x, x_masked, h, h_m, cfg):
     with np.errstate(all="ignore"):
         logp = log_kde_on_grid(x, x, h)
         logp_m = log_kde_on_grid(x, x_masked, h_m)
-        star = np.where(_keep(logp, cfg), (1 + cfg.alpha) * logp - cfg.alpha * logp_m, -np.inf)
+        star = np.where(_keep(logp, cfg), contrast(logp, logp_m, cfg.alpha), -np.inf)
     return _pick(x, star)

@@ -19,6 +19,8 @@ import math
 
 import numpy as np
 
+from workers.pcd.contrast import contrast
+
 _LOG_NORM = np.log(np.sqrt(2 * np.pi))
 _TINY = np.finfo(np.float64).tiny
 
@@ -112,10 +114,7 @@ class Decision:
             floor = math.log(eps)
         dropped = logp < logp.max(axis=1, keepdims=True) + math.log(keep) if keep > 0 else np.zeros_like(logp, bool)
         self.keep = ~dropped
-        star = np.maximum(logp_m, floor)  # log p* = (1 + a) log p - a log p_m = log p + a (log p - log p_m)
-        np.subtract(logp, star, out=star)
-        star *= alpha
-        star += logp
+        star = contrast(logp, np.maximum(logp_m, floor), alpha)
         np.putmask(star, dropped, -np.inf)
         rows = np.arange(e)
         base_idx = np.argmax(logp, axis=1)
@@ -132,6 +131,6 @@ class Decision:
         preset would choose if the floor did not exist."""
         xt, mt, h, contrasted, base_idx, alpha = self._kept
         logp_m = stable_cross_log_kde(xt, mt, h[:, 1])
-        star = np.where(self.keep, (1 + alpha) * self.logp - alpha * logp_m, -np.inf)
+        star = np.where(self.keep, contrast(self.logp, logp_m, alpha), -np.inf)
         idx = np.where(contrasted, np.argmax(star, axis=1), base_idx)
         return xt[np.arange(len(idx)), idx].reshape(self.action.shape)

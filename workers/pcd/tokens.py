@@ -15,6 +15,7 @@ from collections.abc import Callable
 import numpy as np
 
 from workers.pcd.config import TokenContrastConfig
+from workers.pcd.contrast import contrast
 
 
 def log_softmax(logits: np.ndarray) -> np.ndarray:
@@ -40,14 +41,14 @@ def contrast_scores(logits: np.ndarray, logits_masked: np.ndarray | None, dim: i
     masked = np.asarray(logits_masked, dtype=np.float64)
     if not cfg.safe:  # the reference: raw scores, no cutoff, whatever comes out
         with np.errstate(invalid="ignore"):
-            return (1 + cfg.alpha) * base - cfg.alpha * masked, False
+            return contrast(base, masked, cfg.alpha), False
     if not _usable(base):
         raise ValueError(f"policy logits for action dim {dim} are NaN, +inf or all -inf")
     if not _usable(masked):
         return base, True  # a broken masked forward never steers the action
     logp, logp_m = log_softmax(base), log_softmax(masked)
     with np.errstate(invalid="ignore"):
-        scores = (1 + cfg.alpha) * logp - cfg.alpha * logp_m
+        scores = contrast(logp, logp_m, cfg.alpha)
     scores = np.where(np.isneginf(logp), -np.inf, np.where(np.isneginf(logp_m), np.inf, scores))
     if cfg.plausibility > 0:
         scores = np.where(logp >= np.log(cfg.plausibility) + logp.max(), scores, -np.inf)
