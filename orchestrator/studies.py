@@ -105,10 +105,11 @@ _register("multiview", Study("Single-view vs multi-view (base + wrist camera) po
 def _pcd_arm(spec, alpha: bool = True, strategy: bool = False) -> str:
     """An arm's label: base (or the method), else PCD with its alpha, masking strategy and decoder knobs as
     the study asks, and "placebo" for the placebo mask."""
-    if not method_of(spec).contrasts:
+    m = method_of(spec)
+    if not m.contrasts:
         return spec.method
     knobs = decoder_knobs(spec)
-    parts = ["PCD", f"α={spec.alpha:g}" if alpha else "", spec.strategy if strategy else "",
+    parts = [m.arm, m.knob(spec) if alpha else "", spec.strategy if strategy else "",
              "" if knobs == "-" else knobs, "placebo" if spec.annotator == "placebo" else ""]
     return " ".join(p for p in parts if p)
 

@@ -65,8 +65,19 @@ def _check_common(alpha: float, contrast_dims: tuple[int, ...]) -> None:
         raise ValueError(f"contrast_dims must be non-negative indices, got {contrast_dims!r}")
 
 
+class _Contrast:
+    """What both decoder configs share: alpha, and whether it contrasts at all."""
+
+    alpha: float
+
+    @property
+    def contrasts(self) -> bool:
+        """alpha > 0; at alpha 0 the decoder is the base policy, and the masked pass is never needed."""
+        return self.alpha > 0
+
+
 @dataclass(frozen=True)
-class TokenContrastConfig:
+class TokenContrastConfig(_Contrast):
     """Contrast for autoregressive action-token policies.
 
     ``prefix``, what each decode is conditioned on at dim d:
@@ -94,7 +105,6 @@ class TokenContrastConfig:
             raise ValueError(f"prefix must be one of {', '.join(TOKEN_PREFIXES)}, got {self.prefix!r}")
         if not 0.0 <= self.plausibility < 1.0:
             raise ValueError(f"plausibility must lie in [0, 1), got {self.plausibility!r}")
-
     @classmethod
     def reference(cls, alpha: float = 0.8) -> TokenContrastConfig:
         """The authors' OpenVLA decoding: two independent greedy decodes, raw scores, no cutoff."""
@@ -102,7 +112,7 @@ class TokenContrastConfig:
 
 
 @dataclass(frozen=True)
-class KDEConfig:
+class KDEConfig(_Contrast):
     """KDE-PM for diffusion / flow policies (per-element Gaussian KDE over N samples).
 
     Bandwidth h = bandwidth_factor * 1.06 * std * N^(-1/5), std with ``std_ddof``, per KDE.

@@ -101,7 +101,7 @@ def decide(x: np.ndarray, x_masked: np.ndarray | None, cfg: KDEConfig) -> KDEDec
     x = _prepare(x, cfg)
     if x.ndim != 3 or x.shape[0] < 2:
         raise ValueError(f"samples must be [N >= 2, T, D], got shape {x.shape}")
-    if cfg.alpha == 0 or x_masked is None:
+    if not cfg.contrasts or x_masked is None:
         base = base_action(x, cfg)
         return KDEDecision(base, base, False)
     x_masked = _prepare(x_masked, cfg)

@@ -64,7 +64,7 @@ class PCDSampleAgent:
                 guided[i] = self.policy.sample_guided(obs, masked, instr, dec.num_samples, seed,
                                                       dec.cfg_weight, dec.cfg_start)
             else:
-                batch = [obs, masked] if masked is not None and dec.kde.alpha > 0 else [obs]
+                batch = [obs, masked] if masked is not None and dec.kde.contrasts else [obs]
                 sampled.append((i, SampleRequest(batch, instr, dec.num_samples, seed)))
         samples = self._sample_many([r for _, r in sampled]) if sampled else []
         # Only the chunk's first action is executed, and every element is decoded on its own, so decoding

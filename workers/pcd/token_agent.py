@@ -57,4 +57,4 @@ class PCDTokenAgent:
 
 
 def _contrasts(masked_obs, cfg) -> bool:
-    return masked_obs is not None and cfg.alpha > 0
+    return masked_obs is not None and cfg.contrasts

@@ -36,7 +36,7 @@ def contrast_scores(logits: np.ndarray, logits_masked: np.ndarray | None, dim: i
     """Scores over the bins of one action dim (the chosen token is their argmax), and whether a safeguard
     replaced the contrast by the base distribution (a masked pass that is not finite)."""
     base = np.asarray(logits, dtype=np.float64)
-    if cfg.alpha == 0 or logits_masked is None or dim not in cfg.contrast_dims:
+    if not cfg.contrasts or logits_masked is None or dim not in cfg.contrast_dims:
         return base, False
     masked = np.asarray(logits_masked, dtype=np.float64)
     if not cfg.safe:  # the reference: raw scores, no cutoff, whatever comes out
