@@ -15,6 +15,7 @@ import numpy as np
 import ray
 from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
 
+from workers.maskers import MASKERS, STAGES, weights_option
 from workers.provenance import packages_hash
 from workers.simulators.tasks.simpler import assets_hash as task_assets_hash
 
@@ -64,8 +65,6 @@ class MaskerServiceImpl:
         self.sessions: dict[str, object] = {}
 
     def reset(self, key: str, name: str, options: dict, first_obs, instruction: str, objects) -> None:
-        from workers.maskers import MASKERS
-
         masker = MASKERS.get(name)(**options)
         masker.reset(first_obs, instruction, tuple(objects))
         self.sessions[key] = masker
@@ -106,18 +105,13 @@ class RemoteAgent:
         return action, info
 
 
-# Masker stages light enough to run inside the simulator worker's process (no model weights): there a
-# step costs ~1 ms, against 6-10 ms as an actor call carrying two frames. The others (SAM2, LaMa,
-# Grounding DINO) get the masker actor, which a GPU node can host.
-HEAVY_MASKER_UNITS = {"annotator": ("grounding_dino",), "tracker": ("sam2",), "inpainter": ("lama",)}
-
-
 def masker_in_worker(placement: str, options: dict) -> bool:
     """Where a trial's masker runs: ``worker`` (in the simulator worker's process), ``actor`` (the masker
-    service), or ``auto``: in the worker unless a stage needs model weights."""
+    service), or ``auto``: in the worker unless a stage needs model weights (workers.maskers.weights_option).
+    Light stages cost ~1 ms a step in the worker, against 6-10 ms as an actor call carrying two frames."""
     if placement != "auto":
         return placement == "worker"
-    return not any(options.get(stage) in units for stage, units in HEAVY_MASKER_UNITS.items())
+    return not any(options.get(stage) and weights_option(stage, options[stage]) for stage in STAGES)
 
 
 class LocalMasker:
@@ -218,8 +212,6 @@ class SimulatorWorkerImpl:
         if spec.uses_masker:
             options = spec.masker_options(self.masker_options)
             if self.masker is None or masker_in_worker(self.masker_placement, options):
-                from workers.maskers import MASKERS
-
                 masker = LocalMasker(MASKERS.get("track2mask")(**options))
             else:
                 masker = RemoteMasker(self.masker, spec.trial_id, "track2mask", options)

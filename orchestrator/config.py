@@ -23,6 +23,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from orchestrator.axes import Grid, choice, grid_axes
 from orchestrator.methods import METHODS
+from workers.maskers import STAGES, weights_option
+from workers.policies.families import GUIDABLE
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT
 
@@ -327,8 +329,8 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
         if family not in POLICY_FAMILIES:
             raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json "
                               f"(choices: {', '.join(POLICY_FAMILIES.names())})")
-        if family not in ("diffusion", "flow") and guided:
-            raise ConfigError(f"{path}: field 'grid.method': '{guided[0]}' needs a diffusion or flow policy, but "
+        if family not in GUIDABLE and guided:
+            raise ConfigError(f"{path}: field 'grid.method': '{guided[0]}' needs a {' or '.join(GUIDABLE)} policy, but "
                               f"'{name}' is a {family!r} policy (no denoiser to guide); use base or pcd")
 
 
@@ -352,19 +354,17 @@ def _check_assets(cfg: SweepConfig, path: Path) -> None:
 
 def _check_masker_needs(cfg: SweepConfig, path: Path) -> None:
     """Stages that need a user's weights must be given an existing file before anything runs."""
-    from workers.maskers import ANNOTATORS, INPAINTERS, TRACKERS
-
     opts = cfg.masker_options
-    units = {*ANNOTATORS.names(), *TRACKERS.names(), *INPAINTERS.names()}
+    units = {n for stage in STAGES.values() for n in stage.names()}
     unknown = set(opts) - units
     if unknown:
         raise ConfigError(f"{path}: field 'masker_options': unknown units {sorted(unknown)} "
                           f"(choices: {', '.join(sorted(units))})")
-    needs = {("tracker", "sam2"): "checkpoint", ("inpainter", "lama"): "lama_path",
-             ("annotator", "grounding_dino"): "grounding_dino_path"}
     for g in cfg.grids:
-        for (axis, name), key in needs.items():
-            if name in getattr(g, axis):
+        for axis in STAGES:
+            for name, key in ((n, weights_option(axis, n)) for n in dict.fromkeys(getattr(g, axis)) if n):
+                if key is None:
+                    continue
                 file = opts.get(name, {}).get(key)
                 if not file or not Path(file).exists():
                     raise ConfigError(f"{path}: {axis} '{name}' needs masker_options.{name}.{key} pointing at "

@@ -22,7 +22,7 @@ from orchestrator.spec import TrialSpec
 from workers.pcd.build import PRESETS
 from workers.policies import checkpoint_family
 from workers.policies.base import CONFIG_FILE, WEIGHTS_FILE
-from workers.policies.families import CONTROL_FAMILIES, TOKEN_FAMILIES
+from workers.policies.families import CONTROL_FAMILIES, contract
 
 
 @cache
@@ -44,11 +44,6 @@ def expand(cfg: SweepConfig) -> list[TrialSpec]:
         for spec in _expand_grid(cfg, g):
             specs.setdefault(spec.trial_id, spec)
     return list(specs.values())
-
-
-def contract(family: str) -> str:
-    """A family's decoding contract: "token" (action tokens, contrasted per bin) or "sample" (N sampled actions)."""
-    return "token" if family in TOKEN_FAMILIES else "sample"
 
 
 def _values(g, a: Axis, method, family_contract: str) -> list:

@@ -19,6 +19,7 @@ from orchestrator.report.provenance import mixed_cells, warning_lines
 from orchestrator.report.tables import format_table
 from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore, store_lock
+from workers.maskers import STAGES, weights_option
 from workers.provenance import code_version
 
 
@@ -75,14 +76,11 @@ def policy_in_replica(cfg: SweepConfig, checkpoint: str) -> bool:
 def needs_masker_actor(cfg: SweepConfig) -> bool:
     """Whether any trial's masker runs in the masker actor (see resources.masker_placement); read off the
     grids' masking axes, without expanding them."""
-    from orchestrator.actors import HEAVY_MASKER_UNITS
-
     placement = cfg.resources.masker_placement
     masked = [g for g in cfg.grids if any(METHODS.get(m).masks for m in g.method)]
     if placement != "auto":
         return placement == "actor" and bool(masked)
-    return any(unit in HEAVY_MASKER_UNITS[stage] for g in masked for stage in HEAVY_MASKER_UNITS
-               for unit in getattr(g, stage))
+    return any(unit and weights_option(stage, unit) for g in masked for stage in STAGES for unit in getattr(g, stage))
 
 
 def cpus_needed(cfg: SweepConfig) -> float:

@@ -27,10 +27,10 @@ TASKS = ("bridge_carrot_plate", "bridge_spoon_towel", "bridge_stack_cube")
 
 def base_action(policy, obs, instruction: str, seed: int) -> np.ndarray:
     """The action the base method executes (the rollout's own agents, alpha 0)."""
+    from workers.contract import is_token_policy
     from workers.pcd.config import KDEConfig, TokenContrastConfig
     from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
     from workers.pcd.token_agent import PCDTokenAgent
-    from workers.policies.base import is_token_policy
 
     if is_token_policy(policy):
         return PCDTokenAgent(policy).act(obs, None, instruction, TokenContrastConfig(alpha=0.0))[0]
@@ -38,7 +38,7 @@ def base_action(policy, obs, instruction: str, seed: int) -> np.ndarray:
 
 
 def first_moves(policies: dict, seeds: list[int]) -> None:
-    from workers.policies.base import is_token_policy
+    from workers.contract import is_token_policy
     from workers.simulators.base import policy_view
     from workers.simulators.maniskill import ManiSkillSimulator
 

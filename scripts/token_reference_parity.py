@@ -67,11 +67,11 @@ def main() -> None:
     args = ap.parse_args()
     ensure_render_env()
     set_threads(1)
+    from workers.contract import action_to_tokens
     from workers.maskers import Track2Mask, Track2MaskConfig
     from workers.pcd import TokenContrastConfig
     from workers.pcd.token_agent import PCDTokenAgent
     from workers.policies import load_policy
-    from workers.policies.ar.policy import action_to_tokens
     from workers.simulators.maniskill import ManiSkillSimulator
 
     policy = load_policy("ar", args.checkpoint)

@@ -97,3 +97,26 @@ def test_no_project_file_points_outside_the_checkout():
     hits = subprocess.run(["git", "grep", "-l", "../shared", "--", ".", ":!tests", ":!.ci"], cwd=ROOT,
                           capture_output=True, text=True).stdout.split()
     assert hits == []
+
+
+def test_only_the_method_objects_branch_on_a_methods_name():
+    """base / pcd / cfg are objects (orchestrator/methods.py); code reads what a method can do, never its name."""
+    owner = ROOT / "orchestrator" / "methods.py"
+    offenders = []
+    for package in PACKAGES:
+        for path in (ROOT / package).rglob("*.py"):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if path != owner and isinstance(node, ast.Compare) and any(
+                        isinstance(c, ast.Constant) and c.value in ("base", "pcd", "cfg")
+                        for c in (node.left, *node.comparators)):
+                    offenders.append(f"{path.relative_to(ROOT)}:{node.lineno}")
+    assert offenders == []
+
+
+def test_the_wire_contract_is_neutral():
+    """The policy server and client import the contract (workers/contract.py), not a policy family."""
+    graph = _imports(_modules())
+    remote = {m: deps for m, deps in graph.items() if m.startswith("workers.remote")}
+    assert all(not any(d.startswith("workers.policies") for d in deps) for deps in remote.values()), remote
+    assert any("workers.contract" in deps for deps in remote.values())
+    assert "workers.contract" in graph["workers.policies.ar.policy"]

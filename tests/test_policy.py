@@ -6,12 +6,13 @@ import numpy as np
 import pytest
 import torch
 
+from workers.contract import action_to_tokens, tokens_to_values
 from workers.pcd import TokenContrastConfig
 from workers.pcd.token_agent import PCDTokenAgent
 from workers.policies import load_policy
 from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.ar.modeling import ARPolicyNet
-from workers.policies.ar.policy import ARPolicy, action_to_tokens, tokens_to_values
+from workers.policies.ar.policy import ARPolicy
 from workers.policies.base import CheckpointError, write_checkpoint
 from workers.policies.flow.configuration import FlowPolicyConfig
 from workers.simulators.base import Observation

@@ -26,18 +26,28 @@ def did_you_mean(value: str, choices) -> str:
 
 
 class Registry(Generic[T]):
+    """Names -> items, and what each item can do (``capabilities``: keywords given at registration, so the
+    orchestrator reads a unit's needs from the unit's own entry and keeps no copy)."""
+
     def __init__(self, kind: str):
         self.kind = kind
         self._items: dict[str, T] = {}
+        self._capabilities: dict[str, dict] = {}
 
-    def register(self, name: str) -> Callable[[T], T]:
+    def register(self, name: str, **capabilities) -> Callable[[T], T]:
         def add(item: T) -> T:
             if name in self._items:
                 raise ValueError(f"{self.kind} '{name}' is registered twice")
             self._items[name] = item
+            self._capabilities[name] = dict(capabilities)
             return item
 
         return add
+
+    def capabilities(self, name: str) -> dict:
+        """What ``name`` declared at registration (a copy; {} where it declared nothing)."""
+        self.get(name)
+        return dict(self._capabilities[name])
 
     def unknown_message(self, name: str) -> str:
         choices = ", ".join(sorted(self._items))

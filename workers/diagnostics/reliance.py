@@ -54,7 +54,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workers.policies.base import is_token_policy
+from workers.contract import is_token_policy, tokens_to_values
 from workers.registry import Registry
 from workers.simulators.base import Observation
 
@@ -196,8 +196,6 @@ def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.nd
     out = []
     for f in probes:
         if is_token_policy(policy):
-            from workers.policies.ar.policy import tokens_to_values
-
             probs = policy.action_distribution([f.obs, f.masked], f.instruction)  # [2, D, bins]
             values = tokens_to_values(np.arange(policy.num_bins), policy.num_bins)
             w = [wasserstein_distance(values, values, probs[0, d], probs[1, d]) for d in range(2)]

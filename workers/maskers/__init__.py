@@ -11,5 +11,14 @@ from workers.maskers.post import STRATEGIES
 from workers.maskers.track2mask import Track2Mask, Track2MaskConfig
 from workers.maskers.trackers import TRACKERS
 
-__all__ = ["ANNOTATORS", "INPAINTERS", "MASKERS", "STRATEGIES", "TRACKERS", "MaskResult", "Track2Mask",
-           "Track2MaskConfig"]
+__all__ = ["ANNOTATORS", "INPAINTERS", "MASKERS", "STAGES", "STRATEGIES", "TRACKERS", "MaskResult", "Track2Mask",
+           "Track2MaskConfig", "weights_option"]
+
+STAGES = {"annotator": ANNOTATORS, "tracker": TRACKERS, "inpainter": INPAINTERS}  # a trial's masker units
+
+
+def weights_option(stage: str, unit: str) -> str | None:
+    """The ``masker_options`` key that must point at a unit's local weights (None: the unit needs none). A unit
+    with weights is heavy: it runs in the masker actor, which a GPU node can host, not in the simulator
+    worker's process."""
+    return STAGES[stage].capabilities(unit).get("weights")

@@ -143,7 +143,7 @@ def annotate_color(obs: Observation, camera: str, nouns, rng, **_):
 _DETECTORS: dict = {}  # path -> GroundingDinoDetector: loaded once per process, not per episode
 
 
-@ANNOTATORS.register("grounding_dino")
+@ANNOTATORS.register("grounding_dino", weights="grounding_dino_path")  # model weights: heavy
 def annotate_grounding_dino(obs: Observation, camera: str, nouns, rng, grounding_dino_path: str | None = None,
                             box_threshold: float = 0.25, text_threshold: float = 0.3, **_):
     """A user's local Grounding DINO (workers/maskers/grounding_dino.py)."""

@@ -56,7 +56,7 @@ class LamaInpainter:
         return np.where(mask[..., None], filled, image)
 
 
-@INPAINTERS.register("lama")
+@INPAINTERS.register("lama", weights="lama_path")  # model weights: heavy
 @functools.cache  # one TorchScript module per process, shared by every episode's masker
 def build_lama(lama_path: str | None = None):
     return LamaInpainter(lama_path)

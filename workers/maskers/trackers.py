@@ -106,7 +106,7 @@ class ColorTracker:
         return out
 
 
-@TRACKERS.register("sam2")
+@TRACKERS.register("sam2", weights="checkpoint")  # model weights: heavy
 def build_sam2_tracker(checkpoint: str | None = None, config: str = "configs/sam2.1/sam2.1_hiera_t.yaml",
                        image_size: int = 512, allow_random_weights: bool = False, **_):
     from workers.maskers.sam2_stream import SAM2StreamTracker

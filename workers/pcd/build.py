@@ -29,20 +29,21 @@ def build_decoder(family: str, alpha: float = 1.0, preset: str = "default", *,
     guide: orchestrator.axes)."""
     from workers.pcd.config import KDEConfig, TokenContrastConfig, contrast_dims_of
     from workers.pcd.sample_agent import SampleDecoding
-    from workers.policies.families import TOKEN_FAMILIES
+    from workers.policies.families import FAMILIES, contract
 
     if preset not in PRESETS:
         raise ValueError(f"unknown decoder preset {preset!r} (choices: {', '.join(PRESETS)})")
     reference = preset == "reference"
     exact = preset == "exact"
     dims = {} if contrast_dims is None else {"contrast_dims": contrast_dims_of(contrast_dims)}
-    is_token = (family in TOKEN_FAMILIES) if token is None else token
+    is_token = contract(family) == "token" if token is None else token
     if is_token:
         # exact, for tokens, is the reference decode: it has no floor, and raw scores pick what log-softmax does
         cfg = TokenContrastConfig.reference(alpha=alpha) if reference or exact else TokenContrastConfig(alpha=alpha)
         return replace(cfg, **dims, **({} if plausibility is None else {"plausibility": plausibility}))
     if reference:
-        kde = (KDEConfig.reference_pi0 if family == "flow" else KDEConfig.reference_octo)(alpha=alpha)
+        pi0 = family in FAMILIES and FAMILIES[family].reference == "pi0"  # else Octo's (a served policy too)
+        kde = (KDEConfig.reference_pi0 if pi0 else KDEConfig.reference_octo)(alpha=alpha)
     else:
         kde = KDEConfig.exact(alpha=alpha) if exact else KDEConfig(alpha=alpha)
     knobs = {k: v for k, v in (("keep_threshold", keep_threshold), ("bandwidth_factor", bandwidth_factor))
@@ -70,7 +71,7 @@ def trial_window(spec):
 
 def policy_decoder(policy, alpha: float, seed: int = 0):
     """The default-preset decoder for a loaded policy at ``alpha`` (0: the base policy)."""
-    from workers.policies.base import is_token_policy
+    from workers.contract import is_token_policy
 
     return build_decoder(getattr(policy, "family", "remote"), alpha, seed=seed, token=is_token_policy(policy))
 
@@ -78,8 +79,8 @@ def policy_decoder(policy, alpha: float, seed: int = 0):
 def agent_for(policy):
     """The PCD agent that fits the policy's contract: PCDTokenAgent for token policies, PCDSampleAgent for
     sample policies (diffusion, flow, a served π0)."""
+    from workers.contract import is_token_policy
     from workers.pcd.sample_agent import PCDSampleAgent
     from workers.pcd.token_agent import PCDTokenAgent
-    from workers.policies.base import is_token_policy
 
     return PCDTokenAgent(policy) if is_token_policy(policy) else PCDSampleAgent(policy)

@@ -1,11 +1,10 @@
-"""Policy contracts (black box, as PCD needs) and checkpoint I/O shared by every family."""
+"""Checkpoint I/O shared by every family (the black-box contracts themselves: workers.contract)."""
 
 from __future__ import annotations
 
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -13,35 +12,6 @@ from workers.simulators.base import Observation
 
 WEIGHTS_FILE = "model.safetensors"
 CONFIG_FILE = "config.json"
-
-
-@runtime_checkable
-class TokenPolicy(Protocol):
-    """Autoregressive action-token policies (OpenVLA-style): what ``PCDTokenAgent`` needs. Local token
-    policies also have ``action_distribution(obs_batch, instruction) -> probs [B, D, bins]`` (each dim
-    greedily conditioned on the dims before it), which the reliance check and the server read."""
-
-    num_dims: int
-    num_bins: int
-
-    def session(self, obs_batch: list[Observation], instruction: str):
-        """Encode the images once; return next_logits(prefix [B, d]) -> logits [B, bins] for dim d."""
-
-    def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray: ...
-
-
-@runtime_checkable
-class SamplePolicy(Protocol):
-    """Policies that sample action chunks (diffusion, flow, a served π0): what ``PCDSampleAgent`` needs."""
-
-    def sample_actions(self, obs_batch: list[Observation], instruction: str, n: int, seed: int) -> np.ndarray:
-        """[B, n, horizon, action_dim]: n seeded samples per observation, the same noises for every row."""
-
-
-def is_token_policy(policy) -> bool:
-    """The one test of which contract a policy meets (a served policy meets the token one only when its
-    server advertises bins)."""
-    return isinstance(policy, TokenPolicy)
 
 
 def config_from_dict(cls, data: dict):

@@ -26,6 +26,7 @@ from torch import nn
 from workers.policies.base import load_net, read_checkpoint, write_checkpoint
 from workers.policies.data import action_scale, load_demos, random_shift
 from workers.policies.encoders import pixel_values
+from workers.policies.families import FAMILIES, TRAINABLE
 
 
 @dataclass(frozen=True)
@@ -50,19 +51,13 @@ class TrainConfig:
     distill_steps: int = 2000
 
 
-# family -> (module, config class, network class): the families `pcd train` trains
-TRAINABLE = {"ar": ("workers.policies.ar", "ARPolicyConfig", "ARPolicyNet"),
-             "diffusion": ("workers.policies.diffusion", "DiffusionPolicyConfig", "DiffusionPolicyNet"),
-             "flow": ("workers.policies.flow", "FlowPolicyConfig", "FlowPolicyNet")}
-
-
 def family_classes(family: str) -> tuple[type, type]:
-    """(config class, network class) of a trainable family."""
+    """(config class, network class) of a trainable family (workers.policies.families says which are)."""
     if family not in TRAINABLE:
         raise KeyError(f"unknown policy family '{family}' to train (choices: {', '.join(TRAINABLE)})")
-    package, config_name, net_name = TRAINABLE[family]
-    config = getattr(importlib.import_module(f"{package}.configuration"), config_name)
-    return config, getattr(importlib.import_module(f"{package}.modeling"), net_name)
+    f = FAMILIES[family]
+    config = getattr(importlib.import_module(f"{f.package}.configuration"), f.classes[0])
+    return config, getattr(importlib.import_module(f"{f.package}.modeling"), f.classes[1])
 
 
 def train(family: str, cfg: TrainConfig, model_cfg=None) -> dict:

@@ -23,7 +23,19 @@ import time
 
 import numpy as np
 
-from workers.policies.base import is_token_policy
+from workers.contract import (
+    BATCH_KEY,
+    IMAGE_KEY,
+    NUM_SAMPLES_KEY,
+    PCD_PROTOCOL,
+    PREFIX_KEY,
+    PROMPT_KEY,
+    SEED_KEY,
+    STATE_KEY,
+    STEP_KEY,
+    is_token_policy,
+    tokens_to_values,
+)
 from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, is_remote, wire
 
 
@@ -42,7 +54,7 @@ class RemotePolicyError(RuntimeError):
 class RemotePolicy:
     def __init__(self, uri: str, timeout_s: float = 30.0, max_reconnects: int = 3,
                  max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str | None = None,
-                 image_key: str = "observation/image", state_key: str = "observation/state"):
+                 image_key: str = IMAGE_KEY, state_key: str = STATE_KEY):
         if not is_remote(uri):
             raise ValueError(f"remote policy address {uri!r} must start with ws:// or wss://")
         self.uri, self.timeout_s, self.max_reconnects = uri, timeout_s, max_reconnects
@@ -53,7 +65,7 @@ class RemotePolicy:
         # the view it is sent: the one asked for, else the one the server names, else the task's main view
         self.camera = self.camera or self.metadata.get("camera")
         self.family = str(self.metadata.get("family", "remote"))
-        self.extended = int(self.metadata.get("pcd_protocol", 0)) >= 1
+        self.extended = int(self.metadata.get("pcd_protocol", 0)) >= PCD_PROTOCOL
         if "num_bins" in self.metadata:
             self.num_dims, self.num_bins = int(self.metadata["num_dims"]), int(self.metadata["num_bins"])
         self.max_batch = int(self.metadata.get("max_batch") or 1 << 30)  # the server's bound on a request
@@ -119,7 +131,7 @@ class RemotePolicy:
     def _request(self, obs_batch, instruction: str, **extra) -> dict:
         return {self.image_key: np.stack([o.images[self._view(o)] for o in obs_batch]),
                 self.state_key: np.stack([o.proprio for o in obs_batch]).astype(np.float32),
-                "prompt": instruction, "pcd/batch": True, "pcd/step": int(obs_batch[0].step), **extra}
+                PROMPT_KEY: instruction, BATCH_KEY: True, STEP_KEY: int(obs_batch[0].step), **extra}
 
     def _view(self, obs) -> str:
         """The camera sent: ``camera`` if set, else the observation's main view (its first: base_camera on the
@@ -132,7 +144,7 @@ class RemotePolicy:
 
     def _single(self, obs, instruction: str) -> dict:
         return {self.image_key: obs.images[self._view(obs)], self.state_key: np.asarray(obs.proprio, np.float32),
-                "prompt": instruction}
+                PROMPT_KEY: instruction}
 
     def sample_actions(self, obs_batch, instruction: str, n: int, seed: int) -> np.ndarray:
         """[B, n, H, D] action chunks."""
@@ -140,7 +152,7 @@ class RemotePolicy:
             if n > self.max_samples:
                 raise RemotePolicyError(f"{self.uri} takes at most {self.max_samples} samples per image (metadata "
                                         f"max_samples); asked for {n}")
-            extra = {"pcd/num_samples": int(n), "pcd/seed": int(seed)}
+            extra = {NUM_SAMPLES_KEY: int(n), SEED_KEY: int(seed)}
             return np.concatenate([np.asarray(self.infer(self._request(part, instruction, **extra))["actions"],
                                               dtype=np.float32) for part in self._parts(obs_batch)])
         chunks = [[np.asarray(self.infer(self._single(o, instruction))["actions"], np.float32) for _ in range(n)]
@@ -157,13 +169,11 @@ class RemotePolicy:
             for part in self._parts(obs_batch):
                 rows = prefix[start:start + len(part)]
                 start += len(part)
-                out.append(np.asarray(self.infer(self._request(part, instruction, **{"pcd/prefix": rows}))["logits"],
+                out.append(np.asarray(self.infer(self._request(part, instruction, **{PREFIX_KEY: rows}))["logits"],
                                       dtype=np.float64))
             return np.concatenate(out)
 
         return next_logits
 
     def tokens_to_action(self, tokens: np.ndarray) -> np.ndarray:
-        from workers.policies.ar.policy import tokens_to_values
-
         return tokens_to_values(tokens, self.num_bins).astype(np.float32)

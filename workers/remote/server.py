@@ -49,13 +49,24 @@ from http import HTTPStatus
 
 import numpy as np
 
-from workers.policies.base import is_token_policy
+from workers.contract import (
+    BATCH_KEY,
+    IMAGE_KEY,
+    NUM_SAMPLES_KEY,
+    PCD_PROTOCOL,
+    PREFIX_KEY,
+    PROMPT_KEY,
+    RESIZE_KEY,
+    SEED_KEY,
+    STATE_KEY,
+    STEP_KEY,
+    is_token_policy,
+)
 from workers.remote import DEFAULT_MAX_MESSAGE_BYTES, wire
 from workers.remote.hosts import allowed_hosts, host_allowed, origin_allowed
 from workers.simulators.base import Observation
 
 log = logging.getLogger(__name__)
-PROTOCOL_VERSION = 1
 DEFAULT_MAX_BATCH = 8  # images per request: benchmarks/policy_server_fairness.py (BENCHMARKS.md)
 DEFAULT_MAX_SAMPLES = 256  # samples per image per request (PCD asks for 24 a decision)
 DEFAULT_WORK_QUANTUM = 64  # sampled actions per scheduled job: a PCD decision (2 images x 24) is one job
@@ -85,7 +96,7 @@ class PolicyServer:
 
     def metadata(self) -> dict:
         p = self.policy
-        meta = {"server": "pcd-orchestrator", "pcd_protocol": PROTOCOL_VERSION, "family": p.family,
+        meta = {"server": "pcd-orchestrator", "pcd_protocol": PCD_PROTOCOL, "family": p.family,
                 "camera": self.camera, "max_batch": self.max_batch, "max_samples": self.max_samples,
                 "image_shape": None if self.image_shape is None else list(self.image_shape),
                 "state_dim": self.state_dim, "resize": "only on request ('pcd/resize': true)"}
@@ -108,7 +119,7 @@ class PolicyServer:
         if not isinstance(request, dict):
             raise ValueError(f"an observation must be a map, got {type(request).__name__}")
         obs_batch, batched = self._observations(request)
-        instruction = request.get("prompt", "")
+        instruction = request.get(PROMPT_KEY, "")
         if not isinstance(instruction, str):
             raise ValueError("'prompt' must be a string")
 
@@ -116,8 +127,8 @@ class PolicyServer:
             return {key: value, "server_timing": {"infer_ms": 1e3 * (time.perf_counter() - t0)}}
 
         if is_token_policy(self.policy):
-            if "pcd/prefix" in request:
-                prefix = self._prefix(request["pcd/prefix"], len(obs_batch))
+            if PREFIX_KEY in request:
+                prefix = self._prefix(request[PREFIX_KEY], len(obs_batch))
                 return [lambda: self.policy.session(obs_batch, instruction)(prefix)], lambda r: done("logits", r[0])
 
             def greedy():
@@ -126,13 +137,13 @@ class PolicyServer:
 
             return [greedy], lambda r: done("actions", r[0] if batched else r[0][0])
         try:
-            n = int(request.get("pcd/num_samples", 1))
+            n = int(request.get(NUM_SAMPLES_KEY, 1))
         except (TypeError, ValueError):
             raise ValueError("pcd/num_samples must be an integer") from None
         if not 1 <= n <= self.max_samples:
             raise ValueError(f"pcd/num_samples must be in [1, {self.max_samples}] (metadata max_samples), got {n}")
         self._calls += 1
-        seed = int(request.get("pcd/seed", self._calls))
+        seed = int(request.get(SEED_KEY, self._calls))
         per_job = len(obs_batch) if self.work_quantum is None else max(1, self.work_quantum // n)
         parts = [obs_batch[i:i + per_job] for i in range(0, len(obs_batch), per_job)]
         jobs = [lambda part=part: self.policy.sample_actions(part, instruction, n, seed).astype(np.float32)
@@ -140,7 +151,7 @@ class PolicyServer:
 
         def assemble(results):
             x = np.concatenate(results)
-            return done("actions", x if batched else (x[0, 0] if "pcd/num_samples" not in request else x[0]))
+            return done("actions", x if batched else (x[0, 0] if NUM_SAMPLES_KEY not in request else x[0]))
 
         return jobs, assemble
 
@@ -157,10 +168,10 @@ class PolicyServer:
         return prefix.astype(np.int64)
 
     def _observations(self, request: dict) -> tuple[list[Observation], bool]:
-        image, state = request.get("observation/image"), request.get("observation/state")
+        image, state = request.get(IMAGE_KEY), request.get(STATE_KEY)
         if not isinstance(image, np.ndarray) or image.dtype != np.uint8:
             raise ValueError("'observation/image' must be a uint8 array [H, W, 3] ([B, H, W, 3] with pcd/batch)")
-        batched = bool(request.get("pcd/batch", False))
+        batched = bool(request.get(BATCH_KEY, False))
         images = image if batched else image[None]
         if images.ndim != 4 or images.shape[-1] != 3:
             raise ValueError(f"'observation/image' has shape {list(image.shape)}; expected [H, W, 3] or [B, H, W, 3]")
@@ -169,7 +180,7 @@ class PolicyServer:
         if len(images) > self.max_batch:
             raise ValueError(f"a batch of {len(images)} images; this server takes at most {self.max_batch} per "
                              "request (metadata max_batch): split it")
-        images = self._sized(images, bool(request.get("pcd/resize", False)))
+        images = self._sized(images, bool(request.get(RESIZE_KEY, False)))
         if state is None:  # openpi's clients may send no state: zeros of the checkpoint's size
             states = np.zeros((len(images), self.state_dim or 0), np.float32)
         else:
@@ -185,7 +196,7 @@ class PolicyServer:
                              "(metadata state_dim)")
         if not np.isfinite(states).all():
             raise ValueError("'observation/state' holds NaN or inf")
-        step = int(request.get("pcd/step", 0))
+        step = int(request.get(STEP_KEY, 0))
         return [Observation(images={self.camera: np.ascontiguousarray(im)}, proprio=s, step=step)
                 for im, s in zip(images, states, strict=True)], batched
 

@@ -3,23 +3,13 @@ autoregressive head that scores the bins of action dim d given the tokens chosen
 
 from __future__ import annotations
 
-import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
 
+from workers.contract import action_to_tokens
 from workers.policies.ar.configuration import ARPolicyConfig
 from workers.policies.encoders import attach_obs_encoder, encode_obs
-
-
-def action_to_tokens(actions: np.ndarray, num_bins: int) -> np.ndarray:
-    """Uniform bins over [-1, 1]: bin i covers [-1 + 2i/n, -1 + 2(i+1)/n)."""
-    idx = np.floor((np.clip(actions, -1, 1) + 1) / 2 * num_bins).astype(np.int64)
-    return np.clip(idx, 0, num_bins - 1)
-
-
-def tokens_to_values(tokens: np.ndarray, num_bins: int) -> np.ndarray:
-    return -1 + (np.asarray(tokens) + 0.5) * 2 / num_bins
 
 
 def soft_targets(tokens: torch.Tensor, num_bins: int, sigma: float) -> torch.Tensor:

@@ -8,8 +8,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from workers.contract import action_to_tokens, tokens_to_values
 from workers.policies.ar.configuration import ARPolicyConfig
-from workers.policies.ar.modeling import ARPolicyNet, action_to_tokens, tokens_to_values
+from workers.policies.ar.modeling import ARPolicyNet
 from workers.policies.base import load_net, obs_tensors
 from workers.policies.cameras import with_main_view
 from workers.simulators.base import Observation
