@@ -27,12 +27,7 @@ from workers.maskers import STAGES, weights_option
 from workers.policies.families import GUIDABLE
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT
-
-# Task name -> which scene shifts it takes (True: the tabletop ones, "bridge": SIMPLER's, False: none). Kept in
-# step with workers.simulators.tasks by a test, so that validating a config never has to import the simulator.
-KNOWN_TASKS = {"pick_cube": False, "move_near": True, "move_near_wrist": True, "stack_cube": True,
-               "put_on_plate": True, "put_in_bin": True, "two_stage": True, "bridge_carrot_plate": "bridge",
-               "bridge_eggplant_basket": "bridge", "bridge_stack_cube": "bridge", "bridge_spoon_towel": "bridge"}
+from workers.simulators.tasks.cards import CARDS
 
 
 class ConfigError(ValueError):
@@ -170,14 +165,14 @@ class SweepConfig(BaseModel):
     def _one_grid_form(self):
         if self.grid is not None and self.subgrids is not None:
             raise ValueError("give either 'grid' or 'subgrids', not both")
-        fixed = [t for t in self.tasks if not KNOWN_TASKS[t]]
+        fixed = [t for t in self.tasks if not CARDS[t].shifts]
         shifted = sorted({s for g in self.grids for s in g.shift if s != "train"})
         if fixed and shifted:
             raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
         from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
 
-        for kind, fits in (("bridge", lambda s: s in BRIDGE_SHIFTS), (True, lambda s: s not in BRIDGE_SHIFTS)):
-            tasks = [t for t in self.tasks if KNOWN_TASKS[t] == kind]
+        for kind, fits in (("bridge", lambda s: s in BRIDGE_SHIFTS), ("tabletop", lambda s: s not in BRIDGE_SHIFTS)):
+            tasks = [t for t in self.tasks if CARDS[t].shifts == kind]
             wrong = [s for s in shifted if not fits(s)]
             if tasks and wrong:
                 which = "SIMPLER's Bridge shifts" if kind == "bridge" else "the tabletop shifts"
@@ -236,7 +231,7 @@ class SweepConfig(BaseModel):
     @field_validator("tasks")
     @classmethod
     def _tasks(cls, v):
-        return [choice(t, tuple(KNOWN_TASKS), "task") for t in v]
+        return [choice(t, tuple(CARDS), "task") for t in v]
 
     def family(self, policy: str) -> str:
         return _checkpoint_family(self.policies[policy])
@@ -336,7 +331,7 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
 
 def _check_assets(cfg: SweepConfig, path: Path) -> None:
     """Tasks on downloaded ManiSkill assets (the SIMPLER ports) need them before anything runs."""
-    needing = [t for t in cfg.tasks if t.startswith("bridge_")]
+    needing = [t for t in cfg.tasks if CARDS[t].assets]
     if not needing:
         return
     from workers.runtime import ensure_render_env

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from orchestrator.report.reliance_tables import KIND, probe_label
 from workers.diagnostics.reliance import CARRY_STEP
+from workers.simulators.tasks.cards import CARDS
 
 
 def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_base: int, alphas,
@@ -22,11 +23,10 @@ def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_ba
     """The defaults (carry frame 27, no control) add nothing to the key, so results stored before they
     were choices keep theirs; tasks probed at step 0 (pick_cube: reach) never add the frame. Several
     frames (pooled): ``|carry27-30``."""
-    from orchestrator.config import KNOWN_TASKS
     from workers.diagnostics.reliance import carry_label
 
     label = carry_label(carry_step)
-    frame = f"|carry{label}" if KNOWN_TASKS[task] is True and label != str(CARRY_STEP) else ""
+    frame = f"|carry{label}" if CARDS[task].shifts == "tabletop" and label != str(CARRY_STEP) else ""
     extra = "" if control == "none" else f"|{control}"
     return (f"{KIND}|{task}|{shift}|{policy}|{sha}|{seed_base}+{seeds}|" + ",".join(f"{a:g}" for a in alphas)
             + frame + extra)
@@ -34,9 +34,7 @@ def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_ba
 
 def scene_for(task: str, shift: str) -> str:
     """Tasks without scene shifts (pick_cube) run their only scene."""
-    from orchestrator.config import KNOWN_TASKS
-
-    return shift if KNOWN_TASKS[task] is True else "train"
+    return shift if CARDS[task].shifts == "tabletop" else "train"
 
 
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,

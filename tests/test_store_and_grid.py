@@ -273,12 +273,14 @@ def test_subgrids_union_and_share_trials(tmp_path):
         load_config(write(tmp_path, body + "grid: {method: [base]}\n"))
 
 
-def test_known_tasks_match_the_task_registry():
-    from orchestrator.config import KNOWN_TASKS
+def test_every_registered_task_has_a_card_and_every_card_a_task():
+    """The config is validated from the task cards (no simulator import); a task reads its own card."""
     from workers.simulators.tasks import load_tasks
+    from workers.simulators.tasks.cards import CARDS
 
     tasks = load_tasks()
-    assert {n: tasks.get(n).shifts for n in tasks.names()} == KNOWN_TASKS
+    assert set(tasks.names()) == set(CARDS)
+    assert {n for n in tasks.names() if tasks.get(n).needs_assets} == {n for n, c in CARDS.items() if c.assets}
 
 
 def test_shift_axis_is_validated(tmp_path):

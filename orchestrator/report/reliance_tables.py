@@ -7,6 +7,7 @@ from pathlib import Path
 
 from orchestrator.report.figures import save_figure
 from workers.diagnostics.reliance import CARRY_STEP
+from workers.simulators.tasks.cards import CARDS
 
 KIND = "object_reliance"
 
@@ -14,9 +15,8 @@ KIND = "object_reliance"
 def probe_label(r: dict) -> str:
     """``carry@27``, ``reach@0``, ``carry@30 +tcp``: the probe, its frame and the fit's control (older
     results: the defaults)."""
-    from orchestrator.config import KNOWN_TASKS
-
-    label = r.get("probe") or (f"carry@{CARRY_STEP}" if KNOWN_TASKS.get(r["task"], True) else "reach@0")
+    carries = r["task"] not in CARDS or CARDS[r["task"]].shifts  # a task that moves an object: probed mid-carry
+    label = r.get("probe") or (f"carry@{CARRY_STEP}" if carries else "reach@0")
     return label + ("" if r.get("control", "none") == "none" else f" +{r['control']}")
 
 

@@ -10,6 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from workers.registry import Registry
+from workers.simulators.tasks.cards import CARDS
 
 
 @dataclass(frozen=True)
@@ -24,17 +25,23 @@ class TaskInfo:
     expert: Callable  # expert(sim) -> callable(obs, t) -> action
     env_kwargs: dict = field(default_factory=dict)
     subtasks: tuple[tuple[str, ...], ...] = ()  # per stage, the nouns to mask (long-horizon tasks)
-    # which scene shifts the task takes: True the tabletop ones (workers.simulators.scenes), "bridge" SIMPLER's
-    # (workers.simulators.bridge_scenes), False none
-    shifts: bool | str = False
     camera: str = "base_camera"  # the policy's main view (and the one masks and recordings start from)
     extra_cameras: tuple[str, ...] = ()  # further views (e.g. the wrist's "hand_camera"), multi-view policies
     robot: str = "panda"
     control_mode: str = "pd_ee_delta_pose"
-    needs_assets: bool = False  # downloaded ManiSkill assets (user-supplied, see tasks/simpler.py)
     native_camera: bool = False  # render at the camera's own size (SIMPLER's 640x480); policies get it resized
     action_scale: float = 1.0  # the largest per-step translation an action takes (SIMPLER's are metres)
     reset_options: Callable | None = None  # (env, seed) -> the env's reset options (SIMPLER: its episode id)
+
+    @property
+    def shifts(self) -> str | None:
+        """The scene shifts the task takes: "tabletop", "bridge" or None (its card, tasks/cards.py)."""
+        return CARDS[self.name].shifts
+
+    @property
+    def needs_assets(self) -> bool:
+        """Whether it runs on downloaded ManiSkill assets (its card; user-supplied, see tasks/simpler.py)."""
+        return CARDS[self.name].assets is not None
 
     @property
     def task_objects(self) -> tuple[str, ...]:

@@ -191,5 +191,5 @@ for _name, (_env, _instr, _objects, _steps, _scene) in BRIDGE.items():
     TASKS.register(_name)(TaskInfo(name=_name, env_id=_env, instruction=_instr, objects=_objects, max_steps=_steps,
                                    expert=bridge_expert, camera="3rd_view_camera", robot="widowx",
                                    control_mode="arm_pd_ee_target_delta_pose_align2_gripper_pd_joint_pos",
-                                   needs_assets=True, native_camera=True, action_scale=STEP_M, shifts="bridge",
+                                   native_camera=True, action_scale=STEP_M,
                                    reset_options=simpler_episode))

@@ -107,7 +107,7 @@ def _task(name, instruction, layout, objects, stages, wrist: bool = False):
     subtasks = tuple(tuple(NOUNS[n] for n in (s.pick, s.place)) for s in stages)
     info = TaskInfo(name=name, env_id=ENV_ID, instruction=instruction, objects=nouns,
                     max_steps=STAGE_STEPS * len(stages) + 10, expert=waypoint_expert,
-                    env_kwargs={"layout": layout}, subtasks=subtasks, shifts=True)
+                    env_kwargs={"layout": layout}, subtasks=subtasks)
     TASKS.register(name)(info)
     if wrist:
         TASKS.register(f"{name}_wrist")(replace(info, name=f"{name}_wrist", robot="panda_wristcam",
