@@ -1,4 +1,4 @@
-"""#4's replica benchmark, per policy family, in one run:
+"""The replica benchmark, per policy family, in one run:
 
 1. per-decision latency, base vs +PCD, interleaved rounds: the policy alone (the masked image given),
    and PCD with the masker's cost added (GT annotation and tracking, Telea inpainting: the median

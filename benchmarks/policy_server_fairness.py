@@ -1,8 +1,8 @@
-"""#30, #44: does one heavy client stall the rest of a `pcd serve`? The latency of a light client (one image per
+"""Does one heavy client stall the rest of a `pcd serve`? The latency of a light client (one image per
 request, a base decision of the diffusion policy, every 50 ms) alone and beside two heavy clients that send
 requests back to back, each as big as the server allows, measured side by side in one run for two servers:
 
-- **before** (the server until #44): each request one job, first come, first served by request, and up to
+- **before** (the server before work quanta): each request one job, first come, first served by request, and up to
   4096 samples per image: a light client waits for whole heavy requests;
 - **after**: at most ``max_samples`` (256) samples per image, and each request cut into jobs of at most
   ``work_quantum`` (64) sampled actions that the connections take turns at (workers/remote/server.py).

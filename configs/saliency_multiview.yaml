@@ -1,4 +1,4 @@
-# #8's saliency check: base vs PCD episodes of the two-view wrist policy with frames saved, then
+# The saliency check: base vs PCD episodes of the two-view wrist policy with frames saved, then
 #   pcd saliency runs/saliency_multiview.sqlite && pcd report runs/saliency_multiview.sqlite
 # ("saliency in objects": the share of gradient saliency inside the ground-truth task objects).
 name: saliency_multiview

@@ -257,7 +257,7 @@ def _add_reliance(sub) -> None:
         except ValueError as e:
             raise argparse.ArgumentTypeError(str(e)) from None
 
-    # Retired settings (#27): added after the record's first results, and their cue weights do not predict
+    # Retired settings: added after the record's first results, and their cue weights do not predict
     # the closed-loop cue cost (scripts/reliance_validity.py). Kept, unlisted, to reproduce
     # experiments/cue_attempts; _cmd_reliance says so when they are used.
     s.add_argument("--carry-step", type=carry_steps, default=(CARRY_STEP,), help=argparse.SUPPRESS)

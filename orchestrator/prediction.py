@@ -1,4 +1,4 @@
-"""A study's written prediction, read beside what it measured (#26: the positive control).
+"""A study's written prediction, read beside what it measured (the positive control).
 
 The prediction is the Markdown table `scripts/control_prediction.py` wrote and the project committed before the
 study ran (``docs/positive_control_prediction.md``); the report reads that file, so the column "predicted"

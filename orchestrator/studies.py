@@ -130,7 +130,7 @@ def _control_predicted(spec, config: dict) -> float | None:
 
 
 def _control_arm(spec) -> str:
-    """The positive control's arms (#26): base, or PCD's alpha, masking strategy and decoder knob."""
+    """The positive control's arms: base, or PCD's alpha, masking strategy and decoder knob."""
     return _pcd_arm(spec, strategy=True)
 
 
@@ -141,13 +141,13 @@ _register("positive_control", Study("The positive control: a policy whose relian
 
 
 def _preregistered_arm(spec) -> str:
-    """The pre-registered test's arms (#27): base (on the training and the cue-broken scenes), PCD at the
+    """The pre-registered test's arms: base (on the training and the cue-broken scenes), PCD at the
     paper's alpha, the one targeted variant and the placebo mask with that variant."""
     return _pcd_arm(spec)
 
 
 def _bridge_arm(spec) -> str:
-    """The Bridge study's arms (#29): the base on each scene (training or a Bridge shift), PCD's alpha, the
+    """The Bridge study's arms: the base on each scene (training or a Bridge shift), PCD's alpha, the
     placebo."""
     if is_baseline(spec):
         return "base" if spec.shift == "train" else f"base {spec.shift}"

@@ -1,4 +1,4 @@
-"""The synthetic control policy (#26) and the positive control on rendered frames.
+"""The synthetic control policy and the positive control on rendered frames.
 
 The frames (tests/data/control_frames.npz, from scripts/render_control_frames.py) are move_near on
 cue-broken scenes at the first carry step, where the control's object- and cue-implied actions differ.

@@ -15,7 +15,7 @@ from orchestrator.studies import STUDIES
 from tests.conftest import ROOT
 
 BRIDGE = ROOT / "configs" / "studies" / "bridge.yaml"  # needs the Bridge assets: tests/test_bridge.py runs it
-# as does the Bridge shift study's (#43)
+# as does the Bridge shift study's
 BRIDGE_KINDS = {"bridge", "bridge_shift"}
 CONFIGS = [*sorted(p for p in (ROOT / "configs" / "studies").glob("*.yaml") if p != BRIDGE),
            ROOT / "configs" / "preregistered" / "test_primary.yaml"]

@@ -1,4 +1,4 @@
-# #4's base success of each shipped multi-task policy on every scene shift of the tabletop tasks.
+# The base success of each shipped multi-task policy on every scene shift of the tabletop tasks.
 name: families_shifts
 store: runs/families.sqlite
 tasks: [move_near, put_on_plate]

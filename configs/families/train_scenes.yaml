@@ -1,4 +1,4 @@
-# #4's base success of each shipped multi-task policy on its training scenes (no masking).
+# The base success of each shipped multi-task policy on its training scenes (no masking).
 name: families_train
 store: runs/families.sqlite
 tasks: [pick_cube, move_near, put_on_plate]

@@ -1,4 +1,4 @@
-# #29, the paper's own benchmark: SIMPLER's Bridge scenes (WidowX, SIMPLER's 3rd_view_camera at 640x480 with
+# The paper's own benchmark: SIMPLER's Bridge scenes (WidowX, SIMPLER's 3rd_view_camera at 640x480 with
 # the real photo behind the table), with the project's Bridge policies (scripts/train_bridge.sh). Every arm
 # runs on the same seeds:
 #   - each family's base success on the training scenes and on each Bridge scene shift (docs/bridge.md);

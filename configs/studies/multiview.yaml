@@ -1,4 +1,4 @@
-# #8's multi-view study: base vs PCD for a policy that sees the base camera only and one that sees the
+# The multi-view study: base vs PCD for a policy that sees the base camera only and one that sees the
 # base and the wrist camera (panda_wristcam), on move_near_wrist. PCD masks every view the policy sees.
 # Policies: scripts/train_multiview.sh.
 name: study_multiview

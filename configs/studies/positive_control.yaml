@@ -1,4 +1,4 @@
-# Study 12, the positive control (#26): the synthetic control policy (workers/policies/control.py), whose
+# Study 12, the positive control: the synthetic control policy (workers/policies/control.py), whose
 # action distribution mixes an object-implied and a cue-implied belief with the cue's weight pi_c, on
 # cue-broken scenes (the marker placed at random), base against PCD. The prediction it is run against was
 # committed first: docs/positive_control_prediction.md (scripts/control_prediction.py). Arms per policy:

@@ -227,7 +227,7 @@ async function study(name) {
 }
 
 function mechanismTable(rows) {
-  // What each cell's episodes did with the task's objects (report.cells.mechanism, #43); cells whose trials
+  // What each cell's episodes did with the task's objects (report.cells.mechanism); cells whose trials
   // were stored before these fields existed have none and are left out.
   const have = rows.filter((r) => r.mechanism);
   if (!have.length) return [];

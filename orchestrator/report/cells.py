@@ -28,11 +28,11 @@ def fallback_rate(rows: list[dict]) -> float | None:
 
 
 def mechanism(rows: list[dict]) -> dict | None:
-    """What a cell's episodes did with the task's objects, from the fields every trial stores since #43
-    (workers.rollout.EpisodeResult); None where no trial has them (trials stored before). ``trials``: how many
-    have them. Shares are of those trials; distances are means in metres; the PCD deviations are means over the
-    trials of each trial's mean and 90th percentile (action units; PCD trials only); ``fallback_by``: the share
-    of steps whose pick each safeguard decided."""
+    """What a cell's episodes did with the task's objects, from the mechanism fields trials store
+    (workers.rollout.EpisodeResult); None where no trial has them (trials stored before they existed).
+    ``trials``: how many have them. Shares are of those trials; distances are means in metres; the PCD
+    deviations are means over the trials of each trial's mean and 90th percentile (action units; PCD trials
+    only); ``fallback_by``: the share of steps whose pick each safeguard decided."""
     have = [r for r in rows if r.get("closest_gripper_m") is not None]
     if not have:
         return None

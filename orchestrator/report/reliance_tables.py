@@ -61,7 +61,7 @@ RETIRED = ("retired: added after results; its cue weight does not predict the cl
 
 def retired(label: str) -> bool:
     """The check's own settings are the first carry frame (27) and pick_cube's reach, without a control;
-    every other frame and the gripper control came after the record's first results (#27)."""
+    every other frame and the gripper control came after the record's first results."""
     return label not in (f"carry@{CARRY_STEP}", "reach@0")
 
 

@@ -180,7 +180,7 @@ def mechanism_markdown(data: dict) -> str:
     rows = mechanism_rows(data["rows"])
     if not rows:
         return ""
-    return ("\n**What the episodes did with the task's objects** (the trials that store it, #43): grasped: share of "
+    return ("\n**What the episodes did with the task's objects** (the trials that store it): grasped: share of "
             "episodes that grasped the source object, first grasp: its mean step; held at end: still grasped after "
             "the last step; distances: means over the episodes (closest the gripper came to the source object, and "
             "the source object's distance to its target at the end); |PCD - base|: per episode the mean and 90th "

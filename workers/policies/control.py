@@ -1,4 +1,4 @@
-"""The synthetic control (#26): a policy whose reliance on the object and on the cue is set by hand.
+"""The synthetic control: a policy whose reliance on the object and on the cue is set by hand.
 
 It sees what every policy sees (the camera image, the instruction, proprioception; never object poses
 from the simulator) and reasons like the scripted expert with two beliefs about where the place target is:
@@ -248,5 +248,6 @@ def write_control_checkpoint(directory: str | Path, family: str, cfg: ControlCon
         raise ValueError(f"family must be one of {FAMILIES}, got {family!r}")
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
+    # the note's text is part of the checkpoint, so of its hash and every trial id of the control: kept as written
     body = {"family": family, "config": asdict(cfg), "note": "synthetic control (#26): a config and no weights"}
     (directory / CONFIG_FILE).write_text(json.dumps(body, indent=2, sort_keys=True) + "\n")

@@ -5,7 +5,7 @@ The modules are attached to the owning network under fixed names (encoder, propr
 context), so every family's checkpoints have the same keys for this part. ``attach_vit_encoder``
 swaps the CNN for a SigLIP vision tower (transformers' ``SiglipVisionModel``, the flow family's
 tower, under the name ``vision``): the diffusion family takes either (``DiffusionPolicyConfig.encoder``),
-so that #9 can tell what the image encoder does from what the action head does.
+so that a study can tell what the image encoder does from what the action head does.
 """
 
 from __future__ import annotations

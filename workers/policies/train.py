@@ -96,7 +96,7 @@ def transplant_vision(net: torch.nn.Module, checkpoint: str) -> int:
     """Copy the image encoder of ``checkpoint`` (any family with the same encoder: every family attaches
     it under the same names) into ``net`` and freeze it; the rest of ``net`` trains from fresh weights.
     A vision encoder that already finds the objects, as a pretrained vision tower does for π0 and OpenVLA
-    (#29: the sample families trained from scratch on the Bridge scenes ignored the image). Returns the
+    (the sample families trained from scratch on the Bridge scenes ignored the image). Returns the
     number of tensors copied."""
     from workers.policies import checkpoint_family  # the registry imports this module's package
 
@@ -125,7 +125,7 @@ def distill_vision(net: torch.nn.Module, cfg, images: torch.Tensor, gen: torch.G
     CNN sees, then freeze it: a linear readout of the tower's patch tokens learns to give the CNN's
     spatial-softmax keypoints (where things are) on the demo frames, for ``cfg.distill_steps`` batches; the
     readout is dropped. The transplant's counterpart for a network whose tower cannot take the CNN's weights
-    (#29: the flow policy trained from scratch on the Bridge scenes ignored the image, as the diffusion policy
+    (the flow policy trained from scratch on the Bridge scenes ignored the image, as the diffusion policy
     did before it took the CNN). Returns the distillation's loss and the share of the keypoints' variance it
     explains on frames it never trained on (``HELD_OUT``, or a fifth of a smaller set)."""
     from workers.policies import checkpoint_family  # the registry imports this module's package
@@ -195,7 +195,7 @@ def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None)
     """The network to train: fresh from ``model_cfg`` (default: the demos' shapes), or, with
     ``cfg.init``, warm-started from that checkpoint of the same family (its config and weights; the
     demos must have its image size, proprio size and views). Fine-tuning a policy that already reads
-    the objects is how #9's attempt 8 moves it onto scenes where the cue matters."""
+    the objects is how the cue study's attempt 8 moves it onto scenes where the cue matters."""
     fields = {f.name for f in dataclasses.fields(config_cls)}
     encoder = getattr(cfg, "encoder", None)
     if encoder and "encoder" not in fields:
@@ -219,7 +219,7 @@ def build_net(cfg, data: dict, family: str, config_cls, net_cls, model_cfg=None)
         raise ValueError(f"a fine-tune keeps its checkpoint's encoder; drop the encoder choice ({encoder!r}) or init")
     net = load_net(cfg.init, family, config_cls, net_cls)
     if prediction and prediction != net.cfg.prediction:
-        # the same weights, the denoiser retrained toward the other target (#9, attempt 20)
+        # the same weights, the denoiser retrained toward the other target (the cue study's attempt 20)
         state = net.state_dict()
         net = net_cls(dataclasses.replace(net.cfg, prediction=prediction))
         net.load_state_dict(state, strict=True)

@@ -79,7 +79,7 @@ class PolicyServer:
                  max_batch: int = DEFAULT_MAX_BATCH, max_samples: int = DEFAULT_MAX_SAMPLES,
                  work_quantum: int | None = DEFAULT_WORK_QUANTUM, allowed_origins: tuple[str, ...] = ()):
         """``work_quantum=None`` runs each request as one job (first come, first served by request: what the
-        server did before #44; the fairness benchmark's "before")."""
+        server did before work quanta; the fairness benchmark's "before")."""
         self.policy, self.host, self.port = policy, host, port
         self.max_samples, self.work_quantum, self.allowed_origins = max_samples, work_quantum, tuple(allowed_origins)
         self.allowed_hosts = allowed_hosts(host)

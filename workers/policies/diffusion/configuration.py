@@ -20,7 +20,7 @@ class DiffusionPolicyConfig:
     Octo's choice) or ``sample`` (the clean action chunk, Diffusion Policy's other option). Written as
     an error on the clean chunk, the epsilon loss weighs each noise level by its signal-to-noise ratio,
     which is near 0 at the high noise levels where the sample's coarse shape (e.g. which way to carry)
-    is decided; the sample loss weighs every level alike (#9, attempt 20)."""
+    is decided; the sample loss weighs every level alike (the cue study's attempt 20)."""
 
     image_size: int = 128
     horizon: int = 4
