@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.methods import method
+from orchestrator.report.forest import forest, verdict
 from workers.remote.hosts import allowed_hosts, host_allowed
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -115,13 +116,26 @@ class Dashboard:
             sweeps = {sw["name"]: sw for sw in store.sweeps()}
             if name in sweeps:
                 data = study_data(store, sweeps[name])
-                return {**data, "chart": chart_series(data)}
+                return {**data, "chart": chart_series(data), "forest": forest(data["rows"]),
+                        "verdict": verdict(data["rows"])}
         finally:
             store.close()
         for data in report_data(self.store_path):  # older stores
             if data["name"] == name:
-                return {**data, "chart": chart_series(data)}
+                return {**data, "chart": chart_series(data), "forest": forest(data["rows"]),
+                        "verdict": verdict(data["rows"])}
         raise NotFound(name)
+
+    def verdicts(self) -> dict[str, str]:
+        """Each study's one-line answer (orchestrator.report.forest.verdict), for the landing page: fetched once
+        a page load, not polled, and computed again only when the store file has changed."""
+        stat = self.store_path.stat()
+        key = (stat.st_mtime_ns, stat.st_size)
+        if getattr(self, "_verdicts", (None, None))[0] != key:
+            from orchestrator.report.data import report_data
+
+            self._verdicts = (key, {d["name"]: verdict(d["rows"]) for d in report_data(self.store_path)})
+        return self._verdicts[1]
 
     def pooled(self) -> dict:
         """Every paired PCD cell pooled by alpha (the report's pooled_by_alpha table)."""
@@ -291,6 +305,8 @@ class Handler(BaseHTTPRequestHandler):
                 return self._json(self.app.summary())
             if head == "api" and len(rest) == 2 and rest[0] == "study":
                 return self._json(self.app.study(rest[1]))
+            if head == "api" and rest == ["verdicts"]:
+                return self._json(self.app.verdicts())
             if head == "api" and rest == ["pooled"]:
                 return self._json(self.app.pooled())
             if head == "api" and rest == ["reliance"]:
@@ -364,7 +380,7 @@ def export_static(store_path: str | Path, out_dir: str | Path) -> Path:
             shutil.copy2(f, dest)
     summary = app.summary()
     data = {"summary": summary, "studies": {s["name"]: app.study(s["name"]) for s in summary["studies"]},
-            "episodes": app.episodes(), "reliance": app.reliance(), "pooled": app.pooled()}
+            "episodes": app.episodes(), "reliance": app.reliance(), "pooled": app.pooled(), "verdicts": app.verdicts()}
     # JSON in a data file the page loads with a <script> tag (no inline script: the CSP stays strict).
     text = to_json(data).replace("</", "<\\/")
     (out / "static" / "static-data.js").write_text(f"window.PCD_STATIC = {text};\n")

@@ -1,4 +1,4 @@
-"""Screenshots of the dashboard for the docs: `python scripts/screenshots.py STORE OUT_DIR [trial_id]`.
+"""Screenshots of the dashboard for the docs: `python scripts/screenshots.py STORE OUT_DIR [trial_id] [--widths W,W]`.
 Starts the dashboard on a free loopback port, opens the overview, every study, the object-reliance
 page (when the store has checks) and (optionally) one
 episode in headless Chromium, and saves full-page PNGs."""
@@ -13,8 +13,14 @@ from dashboards.app import Dashboard, serve_in_thread
 
 
 def main() -> None:
-    store, out = sys.argv[1], Path(sys.argv[2])
-    trial = sys.argv[3] if len(sys.argv) > 3 else None
+    args = sys.argv[1:]
+    widths = [1500]
+    if "--widths" in args:  # window widths, each shot named <page>_<width>.png
+        i = args.index("--widths")
+        widths = [int(w) for w in args[i + 1].split(",")]
+        del args[i:i + 2]
+    store, out = args[0], Path(args[1])
+    trial = args[2] if len(args) > 2 else None
     out.mkdir(parents=True, exist_ok=True)
     from playwright.sync_api import sync_playwright
 
@@ -29,13 +35,14 @@ def main() -> None:
     try:
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
-            for name, route in pages:
-                page = browser.new_page(viewport={"width": 1500, "height": 900})
+            for (name, route), width in ((p, w) for p in pages for w in widths):
+                page = browser.new_page(viewport={"width": width, "height": 900})
                 page.goto(url + "/" + route)
                 page.wait_for_selector(f"body[data-ready='{route}']")
                 page.wait_for_timeout(500)
-                page.screenshot(path=str(out / f"{name}.png"), full_page=True)
-                print(out / f"{name}.png")
+                shot = out / (f"{name}.png" if widths == [1500] else f"{name}_{width}.png")
+                page.screenshot(path=str(shot), full_page=True)
+                print(shot)
             browser.close()
     finally:
         stop()

@@ -75,6 +75,23 @@ def test_study_table_and_chart_carry_the_numbers(fixture, browser, tmp_path):
     assert errors == []
 
 
+def test_a_study_page_leads_with_its_forest_and_the_overview_gives_each_verdict(fixture, browser):
+    import json
+    import urllib.request
+
+    page, errors = open_page(browser, fixture["url"] + "/#/study/toy_alpha", "#/study/toy_alpha")
+    assert page.evaluate("[...document.querySelector('main').children].slice(0, 3).map(e => e.id || e.className)") \
+        == ["study-title", "verdict", "forest-box"]
+    assert page.evaluate("document.getElementById('forest').height") > 0
+    data = json.load(urllib.request.urlopen(fixture["url"] + "/api/study/toy_alpha"))
+    assert [(f["facet"], round(f["diff"]), f["lost"], f["won"]) for f in data["forest"]] == [
+        ("α=0.5", 20, 0, 2), ("α=1", 20, 2, 4)]
+    assert data["verdict"] == "0 of 2 arm cells better than the base, 0 worse (Holm p < 0.05)"
+    page, errors2 = open_page(browser, fixture["url"] + "/#/", "#/")
+    assert data["verdict"] in page.inner_text("#studies")
+    assert errors == errors2 == []
+
+
 def test_study_table_names_the_scene_once(fixture, browser):
     headers = "[...document.querySelectorAll('#study-table th')].map(h => h.textContent)"
     page, errors = open_page(browser, fixture["url"] + "/#/study/toy_alpha", "#/study/toy_alpha")

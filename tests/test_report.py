@@ -95,6 +95,34 @@ def test_report_writes_every_format(store, tmp_path):
     assert sorted(int(r["any_k"]) for r in rows) == [6, 8, 8]
     assert (tmp_path / "toy_alpha.png").read_bytes()[:4] == b"\x89PNG"
     assert "<svg" in (tmp_path / "toy_alpha.svg").read_text()[:400]
+    forest = (tmp_path / "toy_alpha_forest.svg").read_text()  # the answer first: each arm against the base
+    assert "<svg" in forest[:400] and "α=0.5" in forest and "Date" not in forest
+    again = tmp_path / "again"
+    write_report(store, again)
+    assert (again / "toy_alpha_forest.svg").read_bytes() == (tmp_path / "toy_alpha_forest.svg").read_bytes()
+
+
+def _cell(method, alpha, annotator, x, diff, p_holm, series="s"):
+    return {"method": method, "alpha": alpha, "annotator": annotator, "x": x, "series": series, "pairs": 100,
+            "p_holm_any": p_holm, "diff_any": None if diff is None else
+            {"diff": diff, "low": diff - 0.1, "high": diff + 0.1, "b": 3, "c": 5}}
+
+
+def test_the_forest_pairs_each_placebo_with_its_arm_marks_holm_and_facets_by_alpha():
+    from orchestrator.report.forest import forest, verdict
+
+    rows = [_cell("pcd", 1.0, "placebo", "PCD α=1 placebo", 0.01, 0.9), _cell("base", 0.0, None, "base", None, None),
+            _cell("cfg", 0.0, "gt", "CFG k=0", -0.05, 0.5), _cell("pcd", 0.2, "gt", "PCD α=0.2", -0.30, 0.001),
+            _cell("pcd", 1.0, "gt", "PCD α=1", 0.25, 0.01)]
+    got = forest(rows)
+    assert [(f["facet"], f["arm"], f["placebo"], f["significant"]) for f in got] == [
+        ("α=0.2", "PCD α=0.2", False, True), ("α=1", "PCD α=1", False, True), ("α=1", "PCD α=1", True, False),
+        ("CFG", "CFG k=0", False, False)]
+    assert got[0]["diff"] == pytest.approx(-30) and got[0]["low"] == pytest.approx(-40)
+    line = verdict(rows)
+    assert line.startswith("1 of 3 arm cells better than the base, 1 worse (Holm p < 0.05)")
+    assert "largest: PCD α=0.2 · s -30 pts [-40, -20]" in line
+    assert verdict([rows[1]]) == "no arm cell has base trials on the same seeds yet"
 
 
 def test_cli_report_and_a_missing_store(store, tmp_path):

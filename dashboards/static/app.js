@@ -12,6 +12,7 @@ async function api(path) {
     if (path === "/api/episodes") return STATIC.episodes;
     if (path === "/api/reliance") return STATIC.reliance;
     if (path === "/api/pooled") return STATIC.pooled;
+    if (path === "/api/verdicts") return STATIC.verdicts || {};
     const m = path.match(/^\/api\/study\/(.+)$/);
     if (m && STATIC.studies[decodeURIComponent(m[1])]) return STATIC.studies[decodeURIComponent(m[1])];
     throw new Error("not in this static export: " + path);
@@ -50,12 +51,15 @@ function progressBar(counts, total) {
     `${counts.running || 0} running, ${counts.pending || 0} pending of ${total}`);
 }
 
+let verdicts = null;  // each study's one-line answer: fetched once a page load (the summary itself is polled)
+
 async function overview() {
   const s = await api("/api/summary");
   document.getElementById("store").textContent = s.store;
   const rows = s.studies.map((st) => el("tr", {},
     el("td", {}, el("a", { href: "#/study/" + encodeURIComponent(st.name) }, st.name)),
-    el("td", {}, st.study), el("td", {}, st.title), el("td", {}, progressBar(st.counts, st.total))));
+    el("td", {}, st.study), el("td", {}, st.title), el("td", {}, progressBar(st.counts, st.total)),
+    el("td", { class: "verdict", "data-sweep": st.name }, verdicts ? verdicts[st.name] || "" : "…")));
   const outside = Object.entries(s.outside || {});
   const left = outside.length ? el("p", { id: "outside", class: "muted" },
     `and ${outside.reduce((n, [, v]) => n + v, 0)} trials that no sweep's config holds any more (an earlier ` +
@@ -63,11 +67,15 @@ async function overview() {
     outside.map(([k, v]) => `${v} ${k}`).join(", ")) : "";
   view(el("h2", {}, "Sweep progress"), el("p", { id: "total-progress" }, progressBar(s.counts, s.total)), left,
     el("h2", {}, "Studies"),
-    el("table", { id: "studies" }, el("tr", {}, ...["sweep", "study", "title", "progress"].map((h) => el("th", {}, h))),
-      ...rows),
+    el("table", { id: "studies" }, el("tr", {}, ...["sweep", "study", "title", "progress", "verdict (Holm, paired)"]
+      .map((h) => el("th", {}, h))), ...rows),
     el("p", { id: "refresh", class: "muted" }, STATIC ? "static export" : finished(s.counts)
       ? "every trial has finished: not refreshing (reload to look again)" : "live: refreshes every 2 s"));
   if (!STATIC && !finished(s.counts)) pollTimer = setTimeout(route, 2000);
+  if (!verdicts) {
+    verdicts = await api("/api/verdicts");
+    for (const td of document.querySelectorAll("td.verdict")) td.textContent = verdicts[td.dataset.sweep] || "";
+  }
 }
 
 function finished(counts) {
@@ -87,6 +95,50 @@ function seriesOf(rows, plot) {
     series.get(r.series).push(r);
   }
   return series;
+}
+
+// The study's answer first: one row per arm cell, arm - base in points with its paired 95% interval, the
+// placebo (grey) under the arm it controls, Holm-significant cells red, one panel per alpha
+// (orchestrator/report/forest.py computes the rows; pcd report draws the same with matplotlib).
+function drawForest(canvas, rows) {
+  const facets = [...new Set(rows.map((r) => r.facet))];
+  const rowH = 18, top = 34, bottom = 34, gap = 24;
+  const width = Math.max(640, canvas.parentElement.clientWidth || 900);
+  const measure = canvas.getContext("2d");
+  measure.font = "11px system-ui, sans-serif";
+  const shown = (t) => t.length > 64 ? t.slice(0, 63) + "…" : t;
+  const labelW = Math.min(width / (2 * facets.length), 12 + Math.max(...rows.map((r) => measure.measureText(shown(r.label)).width)));
+  const panelW = Math.max(160, (width - 24 - gap * (facets.length - 1)) / facets.length - labelW);  // 24: the last tick
+  const most = Math.max(1, ...facets.map((f) => rows.filter((r) => r.facet === f).length));
+  const dpr = window.devicePixelRatio || 1;
+  canvas.width = width * dpr; canvas.height = (top + bottom + rowH * most) * dpr;
+  canvas.style.width = width + "px"; canvas.style.height = (top + bottom + rowH * most) + "px";
+  const ctx = canvas.getContext("2d");
+  ctx.scale(dpr, dpr);
+  ctx.font = "11px system-ui, sans-serif";
+  const lo = Math.min(-5, ...rows.map((r) => r.low)), hi = Math.max(5, ...rows.map((r) => r.high));
+  facets.forEach((facet, k) => {
+    const x0 = k * (labelW + panelW + gap) + labelW;
+    const px = (v) => x0 + ((v - lo) / (hi - lo)) * panelW;
+    const these = rows.filter((r) => r.facet === facet);
+    ctx.fillStyle = "#1d1d1f"; ctx.textAlign = "center"; ctx.fillText(facet, x0 + panelW / 2, 14);
+    ctx.strokeStyle = "#000"; ctx.lineWidth = 1;
+    ctx.beginPath(); ctx.moveTo(px(0), top - 6); ctx.lineTo(px(0), top + rowH * these.length); ctx.stroke();
+    these.forEach((r, i) => {
+      const y = top + rowH * i + rowH / 2;
+      const colour = r.placebo ? "#999" : r.significant ? "#d62728" : "#1f77b4";
+      ctx.fillStyle = "#333"; ctx.textAlign = "right";
+      ctx.fillText(shown(r.label), x0 - 6, y + 4);
+      ctx.strokeStyle = colour; ctx.lineWidth = 2;
+      ctx.beginPath(); ctx.moveTo(px(r.low), y); ctx.lineTo(px(r.high), y); ctx.stroke();
+      ctx.fillStyle = colour; ctx.beginPath(); ctx.arc(px(r.diff), y, r.significant ? 4.5 : 3.5, 0, 2 * Math.PI);
+      ctx.fill();
+    });
+    ctx.fillStyle = "#555"; ctx.textAlign = "center";
+    const yAxis = top + rowH * these.length + 14;
+    for (const v of [lo, 0, hi]) ctx.fillText(`${v > 0 ? "+" : ""}${Math.round(v)}`, px(v), yAxis);
+    ctx.fillText("points vs base (paired 95% CI)", x0 + panelW / 2, yAxis + 14);
+  });
 }
 
 function drawChart(canvas, data, rows) {
@@ -217,13 +269,16 @@ async function study(name) {
     drawChart(canvas, data, rows);
   }
   for (const sel of Object.values(selects)) sel.addEventListener("change", render);
-  view(el("h2", { id: "study-title" }, data.title), el("p", { class: "muted" }, `sweep ${data.name}: `,
+  const forest = (data.forest || []).length ? el("canvas", { id: "forest" }) : null;
+  view(el("h2", { id: "study-title" }, data.title), el("p", { id: "verdict" }, data.verdict || ""),
+    forest ? el("div", { class: "forest-box" }, forest) : "", el("p", { class: "muted" }, `sweep ${data.name}: `,
     progressBar(data.counts, data.total)), filterBox, el("div", { class: "chart-box" }, canvas), tableBox,
     el("p", { class: "muted" }, "Success: share of episodes, Wilson 95% intervals; gain: relative to the base cell " +
       "(same task, scene, policy); paired diff: method - base in points on the seeds they share, Newcombe's paired " +
       "95% interval, (b-/c+) the pairs lost / won; p: exact McNemar test on those seeds, and Holm-adjusted over " +
       "the study's cells."), ...cueCost(data.cue_cost || []), ...mechanismTable(data.rows));
   render();
+  if (forest) drawForest(forest, data.forest);
 }
 
 function mechanismTable(rows) {
@@ -263,13 +318,13 @@ function cueCost(rows) {
   const heads = ["task", "policy", "training scene", "cue broken", "pairs", "success: training → broken",
     "paired diff, points [95% CI]", "won training / broken only", "McNemar p"];
   const pts = (x) => `${x >= 0 ? "+" : ""}${(100 * x).toFixed(1)}`;
-  return [el("h3", {}, "What breaking the cue costs the base policy"),
+  return [el("h3", {}, "What breaking the cue costs the base policy"), el("div", { class: "table-scroll" },
     el("table", { id: "cue-cost" }, el("tr", {}, ...heads.map((h) => el("th", {}, h))),
       ...rows.map((r) => el("tr", {}, el("td", {}, r.task), el("td", {}, r.policy), el("td", {}, r.scene),
         el("td", {}, r.broken), el("td", { class: "num" }, r.pairs),
         el("td", { class: "num" }, `${(100 * r.train_rate).toFixed(1)}% → ${(100 * r.broken_rate).toFixed(1)}%`),
         el("td", { class: "num" }, `${pts(r.diff)} [${pts(r.low)}, ${pts(r.high)}]`),
-        el("td", { class: "num" }, `${r.b} / ${r.c}`), el("td", { class: "num" }, r.p.toPrecision(2)))))];
+        el("td", { class: "num" }, `${r.b} / ${r.c}`), el("td", { class: "num" }, r.p.toPrecision(2))))))];
 }
 
 // -- episodes ------------------------------------------------------------------------------------

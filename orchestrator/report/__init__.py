@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from orchestrator.report import reliance_tables
+from orchestrator.report import forest, reliance_tables
 from orchestrator.report.data import pooled_data, report_data
 from orchestrator.report.figures import plot
 from orchestrator.report.provenance import mixed_cells, warning_lines
@@ -41,6 +41,7 @@ def write_report(store_path: str | Path, out_dir: str | Path) -> list[Path]:
             stem.with_suffix(suffix).write_text(text)
             written.append(stem.with_suffix(suffix))
         if data["rows"]:
+            written += forest.plot(data["rows"], stem)  # the answer first: each arm against its base, paired
             written += plot(data, stem)
     checks = reliance_tables.reliance_data(store_path)
     if checks:
