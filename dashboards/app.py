@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import json
 import re
+import shutil
 import threading
 import urllib.parse
 from collections.abc import Callable
@@ -28,7 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.methods import method
+from orchestrator.report.data import pooled_data, report_data, study_data
+from orchestrator.report.figures import chart_series
 from orchestrator.report.forest import forest, verdict
+from orchestrator.report.reliance_tables import HEADERS, SETTING_HEADERS, reliance_data, setting_rows, table_rows
+from orchestrator.report.tables import POOLED_HEADERS, pooled_table_rows
+from orchestrator.store import ResultStore
+from orchestrator.studies import setting, sweep_title
 from workers.remote.hosts import allowed_hosts, host_allowed
 
 STATIC = Path(__file__).resolve().parent / "static"
@@ -72,22 +79,15 @@ class Dashboard:
     """The data behind the pages, read from the store (read-only) on every request: live."""
 
     def __init__(self, store_path: str | Path):
-        from orchestrator.store import ResultStore
-
         self.store_path = Path(store_path).resolve()
         ResultStore(self.store_path, readonly=True).close()  # fail now, clearly, if it is not there
         self.artifacts = self.store_path.with_suffix(".artifacts")
 
     def _store(self):
-        from orchestrator.store import ResultStore
-
         return ResultStore(self.store_path, readonly=True)
 
     def summary(self) -> dict:
         """Progress only (polled every 2 s): counts per sweep, no aggregation."""
-        from orchestrator.report.data import report_data
-        from orchestrator.studies import sweep_title
-
         store = self._store()
         try:
             counts, outside = dict(store.counts(current=True)), dict(store.outside())
@@ -108,9 +108,6 @@ class Dashboard:
                 "outside": outside}
 
     def study(self, name: str) -> dict:
-        from orchestrator.report.data import report_data, study_data
-        from orchestrator.report.figures import chart_series
-
         store = self._store()
         try:
             sweeps = {sw["name"]: sw for sw in store.sweeps()}
@@ -132,29 +129,16 @@ class Dashboard:
         stat = self.store_path.stat()
         key = (stat.st_mtime_ns, stat.st_size)
         if getattr(self, "_verdicts", (None, None))[0] != key:
-            from orchestrator.report.data import report_data
-
             self._verdicts = (key, {d["name"]: verdict(d["rows"]) for d in report_data(self.store_path)})
         return self._verdicts[1]
 
     def pooled(self) -> dict:
         """Every paired PCD cell pooled by alpha (the report's pooled_by_alpha table)."""
-        from orchestrator.report.data import pooled_data
-        from orchestrator.report.tables import POOLED_HEADERS, pooled_table_rows
-
         rows = pooled_data(self.store_path)
         return {"headers": POOLED_HEADERS, "rows": pooled_table_rows(rows), "data": rows}
 
     def reliance(self) -> dict:
         """The stored object-reliance checks (`pcd reliance`), as the report tables them."""
-        from orchestrator.report.reliance_tables import (
-            HEADERS,
-            SETTING_HEADERS,
-            reliance_data,
-            setting_rows,
-            table_rows,
-        )
-
         checks = reliance_data(self.store_path)
         row_flags = [bool(r["flag"]) for r in checks for _ in r["fits"]]  # every row of a flagged policy
         return {"headers": HEADERS, "rows": table_rows(checks), "row_flags": row_flags,
@@ -164,8 +148,6 @@ class Dashboard:
     def episodes(self) -> list[dict]:
         """Finished episodes sorted by cell (task, scene, policy, method, setting), then seed; ``cell`` names
         the cell for the page's filter."""
-        from orchestrator.studies import setting
-
         store = self._store()
         try:
             out = []
@@ -227,7 +209,7 @@ class Dashboard:
             return {k: data[k].astype(np.float32) for k in data.files}
 
     def frame_png(self, trial_id: str, camera: str, kind: str, step: int) -> bytes:
-        import cv2
+        import cv2  # lazy: OpenCV is only needed to encode an episode's frames
 
         if not TRIAL_ID.match(trial_id) or kind not in FRAME_KINDS:
             raise NotFound(trial_id)
@@ -368,7 +350,6 @@ def serve_in_thread(store_path: str | Path) -> tuple[str, Callable[[], None]]:
 def export_static(store_path: str | Path, out_dir: str | Path) -> Path:
     """A copy of the dashboard that needs no server (to share): the same page and scripts, with every
     study's data embedded. The episode viewer needs the live app (frames are not copied)."""
-    import shutil
 
     app = Dashboard(store_path)
     out = Path(out_dir)

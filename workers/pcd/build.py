@@ -10,6 +10,12 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from workers.contract import is_token_policy
+from workers.pcd.config import KDEConfig, PCDWindow, TokenContrastConfig, contrast_dims_of
+from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+from workers.pcd.token_agent import PCDTokenAgent
+from workers.policies.families import FAMILIES, contract
+
 # The decoder presets and each one's arithmetic version, bumped when a preset's arithmetic changes so that
 # trials run under the old arithmetic are never merged with new ones (a trial stores it: preset_version):
 # reference 2 = the corrected reference (independent token decodes, Octo ddof 0, π0's own preset); exact
@@ -27,9 +33,6 @@ def build_decoder(family: str, alpha: float = 1.0, preset: str = "default", *,
     the preset's value; ``token`` (default: the family's contract) overrides the family's. ``alpha`` and
     ``cfg_weight`` are taken as given: a trial's method has already set them (0 where it does not contrast or
     guide: orchestrator.axes)."""
-    from workers.pcd.config import KDEConfig, TokenContrastConfig, contrast_dims_of
-    from workers.pcd.sample_agent import SampleDecoding
-    from workers.policies.families import FAMILIES, contract
 
     if preset not in PRESETS:
         raise ValueError(f"unknown decoder preset {preset!r} (choices: {', '.join(PRESETS)})")
@@ -62,8 +65,6 @@ def trial_decoder(spec):
 
 def trial_window(spec):
     """When PCD acts in a trial's episode (``pcd_steps``, ``gripper_phase``); None = at every step."""
-    from workers.pcd.config import PCDWindow
-
     if spec.pcd_steps is None and spec.gripper_phase is None:
         return None
     return PCDWindow(steps=spec.pcd_steps, gripper_phase=spec.gripper_phase or "always")
@@ -71,16 +72,11 @@ def trial_window(spec):
 
 def policy_decoder(policy, alpha: float, seed: int = 0):
     """The default-preset decoder for a loaded policy at ``alpha`` (0: the base policy)."""
-    from workers.contract import is_token_policy
-
     return build_decoder(getattr(policy, "family", "remote"), alpha, seed=seed, token=is_token_policy(policy))
 
 
 def agent_for(policy):
     """The PCD agent that fits the policy's contract: PCDTokenAgent for token policies, PCDSampleAgent for
     sample policies (diffusion, flow, a served π0)."""
-    from workers.contract import is_token_policy
-    from workers.pcd.sample_agent import PCDSampleAgent
-    from workers.pcd.token_agent import PCDTokenAgent
 
     return PCDTokenAgent(policy) if is_token_policy(policy) else PCDSampleAgent(policy)
