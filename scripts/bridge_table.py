@@ -1,222 +1,45 @@
-"""The SIMPLER Bridge study's tables (#29, configs/studies/bridge.yaml), compactly, from its store:
+"""The SIMPLER Bridge study's tables for RESULTS.md, as `pcd report` writes them (bridge_tables.md, and with
+``--summary`` bridge_summary.md): the study kind owns them (orchestrator/report/study_reports/bridge.py, which
+says what each table holds); this prints them.
 
-1. each family's base success per task on the training scenes and on each Bridge shift (any-step success,
-   Wilson 95% interval, seeds finished);
-2. PCD with GT masks (alpha 0.2, 1) and the placebo mask against the base on the training scenes, paired on
-   the seeds both finished: paired difference with Newcombe's 95% interval, pairs lost / won, exact McNemar
-   p, Holm over the study's PCD cells; final-step difference beside it;
-3. each shifted scene's base against the training scenes' base, paired on seeds the same way (Holm over the
-   shift cells, a family of its own).
+    python scripts/bridge_table.py [--store results/bridge.sqlite] [--summary] [--every-checkpoint]
 
-Seed k is SIMPLER's episode k mod 24 (docs/bridge.md), so the seeds of one cell repeat its 24 placements.
-The "placements" column is the repeat-proof check: per placement, the arm's success rate over its seeds
-against the base's, and an exact sign test over the placements where they differ (won / lost placements).
-
-    python scripts/bridge_table.py [--store results/bridge.sqlite] [--summary]
-
-``--summary`` prints one row per task and policy instead (base; per arm the difference, Holm p, sign test; then
-per shift the base's success and its difference from the training scenes).
-
-A partial run prints what it has: the sweep is episode-major, so every cell grows together. Only the trials of
-the checkpoints the study config names now count (their weights hash); a store also holding trials of an
-earlier checkpoint under the same policy name (#29: the sample policies were retrained) keeps them as a record,
-and ``--every-checkpoint`` lists them apart, each policy named with its weights hash.
+``--every-checkpoint`` tables every trial in the store instead of the sweep's, each policy named with its weights
+hash, so the trials of an earlier checkpoint under the same policy name (the retrained sample policies) are
+listed apart.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-EPISODES = 24  # SIMPLER's placements per Bridge task (workers.simulators.tasks.simpler.simpler_episode)
-
-
-def _pts(d) -> str:
-    return f"{100 * d.diff:+.1f} [{100 * d.low:+.1f}, {100 * d.high:+.1f}]"
-
-
-def _rate(got: list[bool]) -> str:
-    from orchestrator.report.stats import wilson
-
-    if not got:
-        return "-"
-    w = wilson(sum(got), len(got))
-    return f"{100 * w.rate:.0f}% [{100 * w.low:.0f}, {100 * w.high:.0f}] ({len(got)})"
-
-
-def base_table(results) -> list[str]:
-    cells: dict = defaultdict(list)
-    for s, r in results:
-        if s.method == "base":
-            cells[(s.task, s.policy, s.shift)].append(bool(r["success_any"]))
-    shifts = sorted({k[2] for k in cells}, key=lambda x: (x != "train", x))
-    rows = [f"| task | policy | {' | '.join(shifts)} |", "| --- | --- |" + " --- |" * len(shifts)]
-    for task, policy in sorted({k[:2] for k in cells}):
-        out = [_rate(cells.get((task, policy, shift), [])) for shift in shifts]
-        rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
-    return rows
-
-
-def placement_sign_test(pairs: list[tuple[int, bool, bool]]) -> tuple[int, int, float]:
-    """(placements where the arm's rate is above the base's, below it, exact two-sided sign-test p)."""
-    from scipy.stats import binomtest
-
-    per: dict = defaultdict(lambda: [0, 0, 0])
-    for seed, b, a in pairs:
-        cell = per[seed % EPISODES]
-        cell[0] += b
-        cell[1] += a
-        cell[2] += 1
-    won = sum(a > b for b, a, _ in per.values())
-    lost = sum(a < b for b, a, _ in per.values())
-    return won, lost, (binomtest(won, won + lost).pvalue if won + lost else 1.0)
-
-
-def pcd_cells(results, arm) -> list[dict]:
-    """One dict per (task, policy, arm) PCD cell, paired with the base on the seeds both finished: the paired
-    any-step and final-step differences, McNemar p, Holm p over every cell given, the placement sign test."""
-    return paired_cells(results, lambda s: arm(s) if s.method == "pcd" else None)
-
-
-def shift_cells(results) -> list[dict]:
-    """pcd_cells' comparison for the scenes: each shifted scene's base against the training scenes' base."""
-    return paired_cells(results, lambda s: s.shift if s.method == "base" and s.shift != "train" else None)
-
-
-def paired_cells(results, label) -> list[dict]:
-    """Every trial that ``label`` names (``label(spec)``: the cell's name, or None for a trial outside the
-    comparison) paired with the training scenes' base of its task, policy and seed; one dict per cell."""
-    from orchestrator.report.cells import fallback_rate
-    from orchestrator.report.stats import holm, mcnemar_p, paired_difference
-
-    base = {(s.task, s.policy, s.seed): r for s, r in results if s.method == "base" and s.shift == "train"}
-    cells: dict = defaultdict(list)
-    for s, r in results:
-        b, name = base.get((s.task, s.policy, s.seed)), label(s)
-        if name is not None and b is not None:
-            cells[(s.task, s.policy, name)].append((s.seed, b, r))
-    keys = sorted(cells)
-    any_pairs = {k: [(bool(b["success_any"]), bool(r["success_any"])) for _, b, r in cells[k]] for k in keys}
-    ps = [mcnemar_p(any_pairs[k]) for k in keys]
-    out = []
-    for k, p, p_holm in zip(keys, ps, holm(ps), strict=True):
-        pairs = any_pairs[k]
-        d = paired_difference(pairs)
-        won, lost, sign_p = placement_sign_test([(seed, x, y) for (seed, _, _), (x, y) in zip(cells[k], pairs,
-                                                                                            strict=True)])
-        out.append(dict(task=k[0], policy=k[1], arm=k[2], diff=d, p=p, holm=p_holm, won=won, lost=lost,
-                        sign_p=sign_p, rate=sum(y for _, y in pairs) / d.n, base_rate=sum(x for x, _ in pairs) / d.n,
-                        fallback=fallback_rate([r for _, _, r in cells[k]]),
-                        final=paired_difference([(bool(b["success_final"]), bool(r["success_final"]))
-                                                 for _, b, r in cells[k]])))
-    return out
-
-
-def paired_table(cells: list[dict], what: str = "arm", base: str = "base") -> list[str]:
-    rows = [f"| task | policy | {what} | pairs | success any-step ({what} vs {base}) | paired diff, points [95% CI] | "
-            "lost / won | McNemar p | Holm p | placements won / lost (sign p) | final-step diff |",
-            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for c in cells:
-        d = c["diff"]
-        rows.append(f"| {c['task']} | {c['policy']} | {c['arm']} | {d.n} | {100 * c['rate']:.0f}% vs "
-                    f"{100 * c['base_rate']:.0f}% | {_pts(d)} | {d.b} / {d.c} | {c['p']:.2g} | {c['holm']:.2g} "
-                    f"| {c['won']} / {c['lost']} ({c['sign_p']:.2g}) | {_pts(c['final'])} |")
-    return rows
-
-
-def summary_table(results, arm) -> list[str]:
-    """One row per task and policy: the base on the training scenes, then each arm's paired difference with its
-    Holm p (over every PCD cell of the table), the placement sign test, and the share of its steps a
-    default-preset safeguard decided (pcd_fallback): the closing note's table."""
-    return _summary(results, pcd_cells(results, arm), "base (seeds)",
-                    lambda c: f"{_pts(c['diff'])}; Holm p {c['holm']:.2g}; placements {c['won']} / {c['lost']} "
-                              f"({c['sign_p']:.2g}); {c['diff'].n} pairs; safeguards {_fallback(c['fallback'])}")
-
-
-def _fallback(rate: float | None) -> str:
-    """The share of a PCD cell's steps whose pick a default-preset safeguard decided (pcd_fallback)."""
-    return "-" if rate is None else f"{100 * rate:.1f}%"
-
-
-def shift_summary_table(results) -> list[str]:
-    """One row per task and policy: the training scenes' base, then per shift its base success and its paired
-    difference from the training scenes (Holm over the shift cells)."""
-    return _summary(results, shift_cells(results), "train (seeds)",
-                    lambda c: f"{100 * c['rate']:.0f}%: {_pts(c['diff'])}; Holm p {c['holm']:.2g}; {c['diff'].n} pairs")
-
-
-def _summary(results, cells: list[dict], first: str, text) -> list[str]:
-    """The training scenes' base per task and policy, then one column per cell name (``text(cell)`` in it)."""
-    by_key = {(c["task"], c["policy"], c["arm"]): c for c in cells}
-    names = sorted({c["arm"] for c in cells})
-    base: dict = defaultdict(list)
-    for s, r in results:
-        if s.method == "base" and s.shift == "train":
-            base[(s.task, s.policy)].append(bool(r["success_any"]))
-    rows = [f"| task | policy | {first} | {' | '.join(names)} |", "| --- | --- | --- |" + " --- |" * len(names)]
-    for task, policy in sorted(base, key=lambda k: (k[1], k[0])):
-        out = [_rate(base[(task, policy)])]
-        for name in names:
-            c = by_key.get((task, policy, name))
-            out.append(text(c) if c else "-")
-        rows.append(f"| {task} | {policy} | {' | '.join(out)} |")
-    return rows
-
-
-def by_checkpoint(results, config: str, every: bool) -> list:
-    """The trials of the config's current checkpoints, or (``every``) all of them with each policy named
-    ``policy @hash``, so no cell mixes two checkpoints' trials."""
-    import dataclasses
-
-    import yaml
-
-    from orchestrator.config import is_remote
-    from orchestrator.grid import weights_sha
-
-    if every:
-        return [(dataclasses.replace(s, policy=f"{s.policy} {s.weights_tag}"), r) for s, r in results]
-    policies = yaml.safe_load(Path(config).read_text())["policies"]
-    current = {name: weights_sha(path if is_remote(path) else str(ROOT / path)) for name, path in policies.items()}
-    return [(s, r) for s, r in results if current.get(s.policy) == s.policy_sha]
+from orchestrator.report.study_reports import bridge  # noqa: E402
+from orchestrator.report.study_reports.bridge import by_checkpoint  # noqa: E402, F401 (the shift study's scripts)
+from orchestrator.store import ResultStore  # noqa: E402
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--store", default=str(ROOT / "results" / "bridge.sqlite"))
-    ap.add_argument("--sweep", default="study_bridge")
     ap.add_argument("--config", default=str(ROOT / "configs" / "studies" / "bridge.yaml"),
-                    help="the study config whose checkpoints count")
+                    help="with --every-checkpoint: the study config (its checkpoints)")
     ap.add_argument("--every-checkpoint", action="store_true",
                     help="every checkpoint's trials, each policy named with its weights hash")
     ap.add_argument("--summary", action="store_true",
                     help="one row per task and policy: base, then each arm's difference, Holm p and sign test")
     args = ap.parse_args()
-    from orchestrator.store import ResultStore
-    from orchestrator.studies import STUDIES
-
-    store = ResultStore(args.store, readonly=True)
-    # the sweep's members are the trials of its config as it is now; an earlier checkpoint's are only in the store
-    results = store.results() if args.every_checkpoint else store.results(args.sweep)
-    store.close()
-    results = by_checkpoint(results, args.config, args.every_checkpoint)
-    arm = STUDIES.get("bridge").x_of
-    if args.summary:
-        print("\n".join(summary_table(results, arm)))
-        print("\nThe shifted scenes' base against the training scenes' (success; paired difference, points):\n")
-        print("\n".join(shift_summary_table(results)))
-        return
-    print("Base success (any-step, Wilson 95%, seeds):\n")
-    print("\n".join(base_table(results)))
-    print("\nPCD and the placebo against the base, training scenes, paired on seeds:\n")
-    print("\n".join(paired_table(pcd_cells(results, arm))))
-    print("\nEach shifted scene's base against the training scenes' base, paired on seeds (Holm over these cells):\n")
-    print("\n".join(paired_table(shift_cells(results), what="scene", base="train")))
-
+    if args.every_checkpoint:
+        store = ResultStore(args.store, readonly=True)
+        out = bridge.render(by_checkpoint(store.results(), args.config, every=True))
+        store.close()
+    else:
+        out = bridge.tables(args.store)
+    sys.stdout.write(out["bridge_summary.md" if args.summary else "bridge_tables.md"])
 
 if __name__ == "__main__":
     main()

@@ -1,11 +1,8 @@
-"""The positive control's table for RESULTS.md (#26): per cell, the committed prediction beside what the
-study measured, the paired difference to the base with its 95% interval and the McNemar p (raw and Holm).
-The numbers are `pcd report`'s (orchestrator/report/), printed compactly.
+"""The positive control's table for RESULTS.md, as `pcd report` writes it (positive_control_tables.md, and with
+``--summary`` positive_control_summary.md): the study kind owns it
+(orchestrator/report/study_reports/positive_control.py); this prints it.
 
     python scripts/positive_control_table.py [--store results/positive_control.sqlite] [--summary]
-
-``--summary`` prints RESULTS.md's short form: one row per task, decoder and pi_c, the base, PCD at alpha 0.2
-and 1 (every task object masked) and the placebo, predicted -> measured.
 """
 
 from __future__ import annotations
@@ -17,7 +14,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-DECODER = {"control_token": "token", "control_sample": "KDE-PM"}
+from orchestrator.report.study_reports import positive_control  # noqa: E402
 
 
 def main() -> None:
@@ -25,49 +22,8 @@ def main() -> None:
     ap.add_argument("--store", default=str(ROOT / "results" / "positive_control.sqlite"))
     ap.add_argument("--summary", action="store_true")
     args = ap.parse_args()
-    from orchestrator.report.data import report_data
-
-    (data,) = [d for d in report_data(args.store) if d["study"] == "positive_control"]
-    print(f"{data['episodes']} episodes, {data['counts']}\n")
-    if args.summary:
-        return summary(data["rows"])
-    print("| task | π_c | decoder | arm | predicted | measured (any step) | paired diff, points [95% CI] (lost/won) "
-          "| McNemar p | Holm p |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for r in sorted(data["rows"], key=lambda r: (r["task"], r["family"], r["policy"], r["method"] != "base")):
-        a, d = r["any_step"], r["diff_any"]
-        pi = r["policy"].rsplit("_pc", 1)[-1]
-        diff = "-" if d is None else (f"{100 * d['diff']:+.0f} [{100 * d['low']:+.0f}, {100 * d['high']:+.0f}] "
-                                      f"({d['b']}/{d['c']})")
-        print(f"| {r['task']} | {int(pi) / 100:g} | {DECODER.get(r['family'], r['family'])} | {r['x']} | "
-              + ("-" if r["predicted"] is None else f"{100 * r['predicted']:.0f}%")
-              + f" | {100 * a['rate']:.0f}% ({a['k']}/{a['n']}) | {diff} | "
-              + ("-" if r["p_any"] is None else f"{r['p_any']:.2g}") + " | "
-              + ("-" if r["p_holm_any"] is None else f"{r['p_holm_any']:.2g}") + " |")
-
-
-def _cell(r: dict | None, diff: bool = True) -> str:
-    if r is None:
-        return "-"
-    pred = "" if r["predicted"] is None else f"{100 * r['predicted']:.0f} -> "
-    text = f"{pred}{100 * r['any_step']['rate']:.0f}%"
-    d = r["diff_any"]
-    if diff and d is not None:
-        text += f" ({100 * d['diff']:+.0f} [{100 * d['low']:+.0f}, {100 * d['high']:+.0f}]"
-        text += f", Holm p {r['p_holm_any']:.2g})" if r["p_holm_any"] < 0.05 else ")"
-    return text
-
-
-def summary(rows: list[dict]) -> None:
-    by = {(r["task"], r["family"], r["policy"], r["x"]): r for r in rows}
-    print("| task | decoder | π_c | base: predicted -> measured | PCD α=0.2 | PCD α=1 | placebo α=1 |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    for task, family, policy in sorted({k[:3] for k in by}):
-        pi = int(policy.rsplit("_pc", 1)[-1]) / 100
-        cells = [by.get((task, family, policy, x)) for x in ("base", "PCD α=0.2 all", "PCD α=1 all",
-                                                              "PCD α=1 all placebo")]
-        print(f"| {task} | {DECODER.get(family, family)} | {pi:g} | {_cell(cells[0], diff=False)} | "
-              + " | ".join(_cell(c) for c in cells[1:]) + " |")
+    out = positive_control.tables(args.store)
+    sys.stdout.write(out["positive_control_summary.md" if args.summary else "positive_control_tables.md"])
 
 
 if __name__ == "__main__":

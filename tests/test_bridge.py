@@ -332,16 +332,20 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
     row = next(line for line in summary.splitlines() if line.startswith("| bridge_carrot_plate | diffusion_bridge |"))
     assert row.count("Holm p") == 3 and row.count("; 1 pairs") == 3, row
     assert "| task | policy | train (seeds) | bridge_dim |" in summary, summary
-    # a trial of an earlier checkpoint under the same policy name counts only when asked for, named apart
+    assert out == (tmp_path / "r" / "bridge_tables.md").read_text()  # the study kind's own table, in the report
+    assert summary == (tmp_path / "r" / "bridge_summary.md").read_text()
+    # a trial of an earlier checkpoint under the same policy name (another trial id, no longer the sweep's) counts
+    # only when asked for, named apart
     db = sqlite3.connect(store)
-    tid, spec = db.execute("SELECT trial_id, spec FROM trials WHERE spec LIKE '%bridge_dim%'").fetchone()
-    db.execute("UPDATE trials SET spec=? WHERE trial_id=?", (json.dumps({**json.loads(spec), "policy_sha": "0" * 16}),
-                                                             tid))
+    cols = [c[1] for c in db.execute("PRAGMA table_info(trials)")]
+    row = dict(zip(cols, db.execute("SELECT * FROM trials WHERE spec LIKE '%bridge_dim%'").fetchone(), strict=True))
+    row.update(trial_id="f" * 16, spec=json.dumps({**json.loads(row["spec"]), "policy_sha": "0" * 16}))
+    db.execute(f"INSERT INTO trials ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})", list(row.values()))
     db.commit()
     db.close()
-    assert "bridge_dim" not in table()
+    assert "@00000000" not in table()
     every = table("--every-checkpoint")
-    assert "diffusion_bridge @00000000" in every and "bridge_dim" in every
+    assert "diffusion_bridge @00000000" in every
 
 
 SHIFT_STUDY = ROOT / "configs" / "preregistered" / "bridge_shift.yaml"

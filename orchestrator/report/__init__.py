@@ -23,6 +23,7 @@ from orchestrator.report import forest, reliance_tables
 from orchestrator.report.data import pooled_data, report_data
 from orchestrator.report.figures import plot
 from orchestrator.report.provenance import mixed_cells, warning_lines
+from orchestrator.report.study_reports import study_tables
 from orchestrator.report.tables import csv_text, latex, markdown, pooled_markdown
 from orchestrator.store import ResultStore
 
@@ -43,6 +44,10 @@ def write_report(store_path: str | Path, out_dir: str | Path) -> list[Path]:
         if data["rows"]:
             written += forest.plot(data["rows"], stem)  # the answer first: each arm against its base, paired
             written += plot(data, stem)
+    # the tables a study kind owns (the ones RESULTS.md cites), beside the generic ones
+    for name, text in study_tables(store_path, {d["study"] for d in studies}).items():
+        (out_dir / name).write_text(text)
+        written.append(out_dir / name)
     checks = reliance_tables.reliance_data(store_path)
     if checks:
         stem = out_dir / "object_reliance"

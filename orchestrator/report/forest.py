@@ -76,7 +76,9 @@ def plot(rows: list[dict], out_stem: Path) -> list[Path]:
         return []
     facets = list(dict.fromkeys(d["facet"] for d in data))
     height = max(2.5, 0.28 * max(sum(d["facet"] == f for d in data) for f in facets) + 1.2)
-    fig, axes = plt.subplots(1, len(facets), figsize=(5.5 * len(facets), height), squeeze=False, sharex=True)
+    label_in = 0.055 * max(len(d["label"]) for d in data)  # inches of tick labels at 7 pt, so tight_layout fits
+    fig, axes = plt.subplots(1, len(facets), figsize=((3.5 + label_in) * len(facets), height), squeeze=False,
+                             sharex=True)
     for ax, facet in zip(axes[0], facets, strict=True):
         these = [d for d in data if d["facet"] == facet][::-1]  # matplotlib's y grows upwards
         for y, d in enumerate(these):
