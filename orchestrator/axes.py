@@ -218,6 +218,22 @@ def knob_axes() -> list[Axis]:
     return [a for a in AXES if a.short]
 
 
+MAX_TRIALS = 1_000_000  # per sweep: expanding more takes minutes and gigabytes before the first trial runs
+
+
+def trial_bound(cfg) -> int:
+    """The sweep's trial count before trials shared by sub-grids are merged (an upper bound on it: an axis
+    for one family contract counts for every policy), cheap to compute: checked before the grid is expanded."""
+    total = 0
+    for g in cfg.grids:
+        per_method = sum(math.prod(len(getattr(g, a.name)) for a in grid_axes()
+                                   if not a.scene and a.name != "method" and a.applies(METHODS.get(m)))
+                         for m in g.method)
+        scenes = math.prod(len(getattr(g, a.name)) for a in grid_axes() if a.scene)
+        total += len(g.tasks or cfg.tasks) * len(g.policies or cfg.policies) * scenes * per_method
+    return total * cfg.episodes
+
+
 MEMBERS = ("tasks", "policies")  # Grid fields that are not axes: which of the config's tasks and policies it holds
 
 

@@ -13,7 +13,6 @@ trials are unioned and shared trials (same content, same id) run once.
 
 from __future__ import annotations
 
-import math
 import re
 from pathlib import Path
 from typing import Literal
@@ -21,7 +20,7 @@ from typing import Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from orchestrator.axes import Grid, choice, grid_axes
+from orchestrator.axes import MAX_TRIALS, Grid, choice, trial_bound
 from orchestrator.methods import METHODS
 from workers.maskers import STAGES, weights_option
 from workers.policies.families import GUIDABLE
@@ -258,22 +257,6 @@ def _narrowed(grids: list[dict], tasks: list[str], policies) -> list[dict]:
         if all(g.get(axis) is None or g[axis] for axis in ("tasks", "policies")):
             out.append(g)
     return out
-
-
-MAX_TRIALS = 1_000_000  # per sweep: expanding more takes minutes and gigabytes before the first trial runs
-
-
-def trial_bound(cfg: SweepConfig) -> int:
-    """The sweep's trial count before trials shared by sub-grids are merged (an upper bound on it: an axis
-    for one family contract counts for every policy), cheap to compute: checked before the grid is expanded."""
-    total = 0
-    for g in cfg.grids:
-        per_method = sum(math.prod(len(getattr(g, a.name)) for a in grid_axes()
-                                   if not a.scene and a.name != "method" and a.applies(METHODS.get(m)))
-                         for m in g.method)
-        scenes = math.prod(len(getattr(g, a.name)) for a in grid_axes() if a.scene)
-        total += len(g.tasks or cfg.tasks) * len(g.policies or cfg.policies) * scenes * per_method
-    return total * cfg.episodes
 
 
 def _format(err: ValidationError, path: Path) -> str:

@@ -125,7 +125,7 @@ def test_serve_refuses_damaged_checkpoints_and_busy_ports(capsys, tmp_path):
 
 
 def test_the_size_cap_bounds_every_shipped_config_from_above():
-    from orchestrator.config import trial_bound
+    from orchestrator.axes import trial_bound
     from orchestrator.grid import expand
     from tests.conftest import ROOT
 

@@ -251,7 +251,8 @@ BRIDGE_STUDY = ROOT / "configs" / "studies" / "bridge.yaml"
 
 STUDY_CHECK = """
 import json, sys
-from orchestrator.config import load_config, trial_bound
+from orchestrator.axes import trial_bound
+from orchestrator.config import load_config
 from orchestrator.grid import expand
 from orchestrator.studies import STUDIES
 arm = STUDIES.get("bridge").x_of
