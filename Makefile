@@ -10,7 +10,7 @@ quickstart: setup
 	@$(ENV) && pcd sweep configs/quickstart.yaml
 
 test: setup
-	@$(ENV) && python -m pytest -q tests
+	@$(ENV) && python -m pytest -q --durations=25 tests
 
 # The fast tier: everything that needs neither rendering, nor a Ray cluster, nor the CLI end to end.
 test-fast: setup
