@@ -6,19 +6,27 @@ killed driver left 'running' go back to pending, and a finished sweep prints its
 
 from __future__ import annotations
 
+import importlib
+import math
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
-from orchestrator.config import SweepConfig
+import psutil
+
+from orchestrator.config import SweepConfig, is_remote
 from orchestrator.grid import axis_sizes, expand
 from orchestrator.methods import METHODS
+from orchestrator.progress import Progress
 from orchestrator.report.cells import reading, summarise
 from orchestrator.report.provenance import mixed_cells, warning_lines
 from orchestrator.report.tables import format_table
 from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore, store_lock
+from orchestrator.tracking import Tracker
 from workers.maskers import STAGES, weights_option
 from workers.provenance import code_version
 
@@ -37,8 +45,6 @@ RESERVED_GB = 2.0  # the driver, Ray's own processes and the policy replicas
 
 def machine_capacity() -> tuple[int, float]:
     """This machine's cores and available memory in GB."""
-    import psutil
-
     return os.cpu_count() or 1, psutil.virtual_memory().available / 1e9
 
 
@@ -65,8 +71,6 @@ def simulator_cap(cfg: SweepConfig, oversubscribe: bool = False) -> tuple[SweepC
 def policy_in_replica(cfg: SweepConfig, checkpoint: str) -> bool:
     """See ``resources.policy_placement``: a remote (ws://) policy is already a server, so it never needs a
     replica; "auto" keeps local checkpoints in the simulator workers on a local run."""
-    from orchestrator.config import is_remote
-
     placement = cfg.resources.policy_placement
     if placement == "auto":
         return bool(os.environ.get("RAY_ADDRESS")) and not is_remote(checkpoint)
@@ -92,9 +96,7 @@ def cpus_needed(cfg: SweepConfig) -> float:
 
 def init_ray(*cfgs: SweepConfig) -> None:
     """Start Ray (or join a cluster) for the sweeps ``cfgs`` of one call, sized for the largest."""
-    import math
-
-    import ray
+    import ray  # lazy: Ray takes a second to import, and a dry run never starts it
 
     needed = max(cpus_needed(c) for c in cfgs)
     if os.environ.get("RAY_ADDRESS"):  # inside `ray job submit` or pointed at a cluster
@@ -217,8 +219,6 @@ def _stop_on_signals() -> None:
     the driver in the background with SIGINT ignored. Called again after ray.init, which installs its own
     SIGTERM handler (a stack dump and exit 1). Which signal it was is kept in ``_LAST_SIGNAL``: an
     exception raised inside ``ray.get`` reaches the caller as a plain KeyboardInterrupt."""
-    import signal
-
     def terminate(signum, frame):
         _LAST_SIGNAL["signum"] = signum
         raise Stopped
@@ -232,9 +232,6 @@ def _stop_on_signals() -> None:
 
 
 def _import_in_background(module: str) -> None:
-    import importlib
-    import threading
-
     threading.Thread(target=importlib.import_module, args=(module,), daemon=True, name=f"import {module}").start()
 
 
@@ -266,9 +263,7 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = N
 
 
 def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: RaySession | None) -> int:
-    from orchestrator.progress import Progress
-    from orchestrator.scheduler import Scheduler
-    from orchestrator.tracking import Tracker
+    from orchestrator.scheduler import Scheduler  # lazy: it imports Ray (a dry run and pcd status never start it)
 
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(cfg.store)

@@ -17,6 +17,7 @@ import functools
 import hashlib
 import importlib.metadata
 import os
+import site
 import subprocess
 from pathlib import Path
 
@@ -47,8 +48,11 @@ def code_version(root: Path = PROJECT_ROOT) -> dict:
 
 @functools.cache
 def packages_hash() -> str:
-    """sha256 over the sorted ``name==version`` of every distribution this interpreter can import."""
-    pins = sorted({f"{(d.metadata['Name'] or '').lower()}=={d.version}" for d in importlib.metadata.distributions()})
+    """sha256 over the sorted ``name==version`` of every distribution installed in this interpreter's
+    site-packages. Not whatever sys.path holds: a Ray worker adds Ray's vendored ``thirdparty_files`` (and
+    ``import ray`` does too), so the driver and its workers would otherwise disagree on one install."""
+    found = importlib.metadata.distributions(path=[*site.getsitepackages(), site.getusersitepackages()])
+    pins = sorted({f"{(d.metadata['Name'] or '').lower()}=={d.version}" for d in found})
     return "sha256:" + hashlib.sha256("\n".join(pins).encode()).hexdigest()
 
 
