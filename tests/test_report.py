@@ -286,3 +286,15 @@ def test_a_report_of_a_store_with_no_finished_trial_says_so(tmp_path, capsys):
     assert main(["report", str(tmp_path / "empty.sqlite"), "--out", str(tmp_path / "r")]) == 0
     assert "no table: the store holds no finished trial yet" in capsys.readouterr().out
     assert "holds no finished trial yet" in (tmp_path / "r" / "README.md").read_text()
+
+
+def test_pcd_report_writes_the_tables_a_study_kind_owns(tmp_path):
+    """The pre-registered test's table (the one RESULTS.md cites) comes out of `pcd report` of its committed store,
+    with the numbers RESULTS.md quotes; a store without that study kind gets no such file."""
+    from tests.conftest import ROOT
+
+    written = {p.name for p in write_report(ROOT / "results" / "preregistered.sqlite", tmp_path / "pre")}
+    assert "preregistered_tables.md" in written and "bridge_tables.md" not in written
+    text = (tmp_path / "pre" / "preregistered_tables.md").read_text()
+    assert "| primary (attempt 13) | PCD α=0.2 | 800 of 800 | 81.6% vs 81.5% | +0.1 [-2.5, +2.8] | 57 / 58 |" in text
+    assert "The cue cost, re-measured on the test's seeds" in text

@@ -14,10 +14,16 @@ DECODER = {"control_token": "token", "control_sample": "KDE-PM"}
 
 
 def tables(store_path: str | Path) -> dict[str, str]:
-    (data,) = [d for d in report_data(store_path) if d["study"] == "positive_control"]
-    head = f"{data['episodes']} episodes, {data['counts']}\n"
-    return {"positive_control_tables.md": "\n".join([head, *full(data["rows"])]) + "\n",
-            "positive_control_summary.md": "\n".join([head, *summary(data["rows"])]) + "\n"}
+    """Per positive-control sweep in the store (one: ``positive_control_tables.md``; several: each named after
+    its sweep, ``positive_control_<sweep>_tables.md``), the full table and the summary."""
+    studies = [d for d in report_data(store_path) if d["study"] == "positive_control"]
+    out = {}
+    for data in studies:
+        stem = "positive_control" if len(studies) == 1 else f"positive_control_{data['name']}"
+        head = f"{data['episodes']} episodes, {data['counts']}\n"
+        out[f"{stem}_tables.md"] = "\n".join([head, *full(data["rows"])]) + "\n"
+        out[f"{stem}_summary.md"] = "\n".join([head, *summary(data["rows"])]) + "\n"
+    return out
 
 
 def full(rows: list[dict]) -> list[str]:
