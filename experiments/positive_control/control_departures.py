@@ -14,9 +14,10 @@ out and its implied xy action lies more than 0.1 from the true one (the contrast
 away from that phantom). The episode is re-run in process and its
 outcome is checked against the study's stored one (the same seed gives the same episode).
 
-    python scripts/control_departures.py chance [--seeds 20000-20099]
-    python scripts/control_departures.py perception --task put_on_plate --policy control_token_pc000 \\
-        --arm "PCD α=1 second" [--seeds 20000-20039] [--store results/positive_control.sqlite]
+    python experiments/positive_control/control_departures.py chance [--seeds 20000-20099]
+    python experiments/positive_control/control_departures.py perception --task put_on_plate \\
+        --policy control_token_pc000 --arm "PCD α=1 second" [--seeds 20000-20039] \\
+        [--store results/positive_control.sqlite]
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 TASKS = {"move_near": ("red_cube", "green_cube", "near"), "put_on_plate": ("red_cube", "plate", "on")}

@@ -1,6 +1,7 @@
 """RESULTS.md's success-vs-alpha figure: one panel per policy family, one curve per policy, task and scene.
 
-    python scripts/results_figures.py experiments/cue_attempts/results.sqlite --out docs/results/success_vs_alpha
+    python experiments/cue_attempts/results_figures.py experiments/cue_attempts/results.sqlite \\
+        --out docs/results/success_vs_alpha
 
 Every point is a cell's any-step success with its Wilson 95% interval; alpha 0 is the base. PCD cells are
 the main setting only: GT masks, beta 0, every task object masked, the default decoder (the arms of the

@@ -7,7 +7,7 @@
 2. **Open loop on the demonstrations** (``--demos``): mean absolute error of the base action against the
    expert's on every third frame of the first episodes of each task, beside the error of always answering 0.
 
-    MS_ASSET_DIR=... python scripts/bridge_first_move.py [--policies ar_bridge diffusion_bridge flow_bridge]
+    MS_ASSET_DIR=... python experiments/bridge/bridge_first_move.py [--policies ar_bridge diffusion_bridge flow_bridge]
         [--seeds 0 1 5 11 17 23] [--demos 3]
 """
 
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 TASKS = ("bridge_carrot_plate", "bridge_spoon_towel", "bridge_stack_cube")
