@@ -16,26 +16,21 @@ class UsageError(ValueError):
     """Bad input found while running a command (a busy port, ...): exit 2 with this message."""
 
 
-def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1 (argparse prints the message and exits 2)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
+def _whole(low: int, high: float, expected: str, out_of_range: str):
+    """An argparse type: an integer in [low, high] (argparse prints the message and exits 2)."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{out_of_range}, got {value}")
+        return value
+    return parse
 
 
-def port(text: str) -> int:
-    """argparse type: a TCP port, 1-65535."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a port number, got {text!r}") from None
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"a port lies in 1-65535, got {value}")
-    return value
+positive_int = _whole(1, float("inf"), "a whole number >= 1", "must be >= 1")
+port = _whole(1, 65535, "a port number", "a port lies in 1-65535")
 
 
 def _cmd_sweep(args) -> int:

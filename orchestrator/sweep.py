@@ -262,9 +262,9 @@ def run_sweep(cfg: SweepConfig, out=sys.stdout, declared: SweepConfig | None = N
         return _run_sweep(cfg, out, declared, session)
 
 
-def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: RaySession | None) -> int:
-    from orchestrator.scheduler import Scheduler  # lazy: it imports Ray (a dry run and pcd status never start it)
-
+def _register(cfg: SweepConfig, declared: SweepConfig | None, out) -> tuple[dict, ResultStore, list[str]]:
+    """The sweep's trials registered and its membership recorded; returns them, the open store and what is left
+    to run (one line says how many)."""
     specs = {s.trial_id: s for s in expand(cfg)}
     store = ResultStore(cfg.store)
     new = store.register(cfg.name, list(specs.values()))
@@ -273,6 +273,13 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
     todo = store.todo(run_order(specs), cfg.resources.max_attempts)
     print(f"sweep '{cfg.name}': {len(specs)} trials ({new} new, {len(specs) - len(todo)} already finished, "
           f"{len(todo)} to run) -> {cfg.store}", file=out, flush=True)
+    return specs, store, todo
+
+
+def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: RaySession | None) -> int:
+    from orchestrator.scheduler import Scheduler  # lazy: it imports Ray (a dry run and pcd status never start it)
+
+    specs, store, todo = _register(cfg, declared, out)
     status = 0
     own = session is None
     session = session or RaySession([cfg])
