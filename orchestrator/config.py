@@ -22,10 +22,17 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from orchestrator.axes import MAX_TRIALS, Grid, choice, trial_bound
 from orchestrator.methods import METHODS
+from orchestrator.studies import STUDIES
 from workers.maskers import STAGES, weights_option
+from workers.policies import POLICY_FAMILIES, check_checkpoint, checkpoint_family
+from workers.policies.base import CheckpointError
 from workers.policies.families import GUIDABLE
+from workers.remote import client as remote_client
 from workers.remote import is_remote
-from workers.runtime import PROJECT_ROOT
+from workers.runtime import PROJECT_ROOT, ensure_render_env
+from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
+from workers.simulators.scenes import load_shift_file
+from workers.simulators.tasks import load_tasks
 from workers.simulators.tasks.cards import CARDS
 
 
@@ -119,8 +126,6 @@ class SweepConfig(BaseModel):
     @classmethod
     def _load_shift_files(cls, data):
         if isinstance(data, dict) and data.get("shift_files"):
-            from workers.simulators.scenes import load_shift_file
-
             files = data["shift_files"]
             if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
                 raise ValueError("shift_files must be a list of paths to YAML files")
@@ -168,8 +173,6 @@ class SweepConfig(BaseModel):
         shifted = sorted({s for g in self.grids for s in g.shift if s != "train"})
         if fixed and shifted:
             raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
-        from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
-
         for kind, fits in (("bridge", lambda s: s in BRIDGE_SHIFTS), ("tabletop", lambda s: s not in BRIDGE_SHIFTS)):
             tasks = [t for t in self.tasks if CARDS[t].shifts == kind]
             wrong = [s for s in shifted if not fits(s)]
@@ -183,8 +186,6 @@ class SweepConfig(BaseModel):
     def _study(cls, v):
         if v is None:
             return v
-        from orchestrator.studies import STUDIES
-
         return choice(v, tuple(STUDIES.names()), "study")
 
     def at_scale(self, scale: str | None) -> SweepConfig:
@@ -274,28 +275,21 @@ def _format(err: ValidationError, path: Path) -> str:
 
 def remote_metadata(uri: str) -> dict:
     """A served policy's metadata (asked once per process); an unreachable server is a ConfigError."""
-    from workers.remote.client import RemotePolicyError, remote_metadata
-
     try:
-        return remote_metadata(uri)
-    except RemotePolicyError as err:
+        return remote_client.remote_metadata(uri)
+    except remote_client.RemotePolicyError as err:
         raise ConfigError(str(err)) from err
 
 
 def _checkpoint_family(checkpoint: str) -> str:
     """workers.policies.checkpoint_family, with an unreachable server reported as a config error."""
-    from workers.policies import checkpoint_family
-    from workers.remote.client import RemotePolicyError
-
     try:
         return checkpoint_family(checkpoint)
-    except RemotePolicyError as err:
+    except remote_client.RemotePolicyError as err:
         raise ConfigError(str(err)) from err
 
 
 def _check_methods(cfg: SweepConfig, path: Path) -> None:
-    from workers.policies import POLICY_FAMILIES
-
     guided = sorted({m for g in cfg.grids for m in g.method if METHODS.get(m).guides})  # CFG guides a denoiser
     for name, ckpt in cfg.policies.items():
         family = cfg.family(name)
@@ -317,10 +311,8 @@ def _check_assets(cfg: SweepConfig, path: Path) -> None:
     needing = [t for t in cfg.tasks if CARDS[t].assets]
     if not needing:
         return
-    from workers.runtime import ensure_render_env
-
     ensure_render_env(reexec=False)  # MS_ASSET_DIR must be set before mani_skill is imported
-    from workers.simulators.tasks import load_tasks
+    # lazy: tasks.simpler imports ManiSkill, which must see MS_ASSET_DIR (set just above) when first imported
     from workers.simulators.tasks.simpler import AssetsMissingError, check_assets
 
     for task in needing:
@@ -369,9 +361,6 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT, scale: str | None =
             raise ConfigError(f"{path}: {err}") from err
         raise ConfigError(_format(err, path)) from err
     _check_masker_needs(cfg, path)
-    from workers.policies import check_checkpoint
-    from workers.policies.base import CheckpointError
-
     for name, ckpt in cfg.policies.items():
         if is_remote(ckpt):
             continue  # reached (and its family read) by _check_methods
