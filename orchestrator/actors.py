@@ -11,12 +11,21 @@ import os
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
 import ray
 from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
 
+from orchestrator.spec import TrialSpec
+from workers.batching import BatchingConfig, DynamicBatcher
 from workers.maskers import MASKERS, STAGES, weights_option
+from workers.pcd.build import agent_for, trial_decoder, trial_window
+from workers.policies import load_policy
 from workers.provenance import packages_hash
+from workers.rollout import EpisodeSpec, rollout
+from workers.runtime import StepWatchdog, ensure_render_env, set_threads
+from workers.simulators.base import Observation
+from workers.simulators.scenes import load_shift_file
 from workers.simulators.tasks.simpler import assets_hash as task_assets_hash
 
 CALL_TIMEOUT_S = 60.0
@@ -33,10 +42,6 @@ class PolicyReplicaImpl:
     accepts requests while a batch computes."""
 
     def __init__(self, family: str, checkpoint: str, threads: int = 1, batching: dict | None = None):
-        from workers.batching import BatchingConfig, DynamicBatcher
-        from workers.pcd.build import agent_for
-        from workers.policies import load_policy
-        from workers.runtime import set_threads
 
         set_threads(threads)
         policy = load_policy(family, checkpoint)
@@ -59,8 +64,6 @@ def _rss_mb() -> float:
 
 class MaskerServiceImpl:
     def __init__(self, threads: int = 1):
-        import cv2
-
         cv2.setNumThreads(threads)
         self.sessions: dict[str, object] = {}
 
@@ -83,8 +86,6 @@ def policy_view(obs):
     segmentation and ids (oracle data for maskers; tens of KB a step that a policy never needs)."""
     if obs is None:
         return None
-    from workers.simulators.base import Observation
-
     return Observation(images=obs.images, proprio=obs.proprio, step=obs.step)
 
 
@@ -156,8 +157,6 @@ class SimulatorWorkerImpl:
     ``pcd sweep`` call (``configure`` gives it the next sweep's services and options)."""
 
     def __init__(self, policies: dict, masker, image_size: int = 128, **options):
-        from workers.runtime import StepWatchdog, ensure_render_env, set_threads
-
         ensure_render_env(reexec=False)
         set_threads(1)
         self.image_size = image_size
@@ -170,8 +169,6 @@ class SimulatorWorkerImpl:
     def configure(self, policies: dict, masker, artifacts: str | None = None, masker_options: dict | None = None,
                   frames: bool = False, traces: bool = False, step_timeout_s: float = 120.0,
                   masker_placement: str = "auto", shift_files: list[str] = ()) -> None:
-        from workers.simulators.scenes import load_shift_file
-
         for f in shift_files:  # the config's extra scene shifts, by name, before any trial asks for one
             load_shift_file(f)
         # name -> a PolicyReplica handle, or (family, checkpoint) for a policy this worker loads itself
@@ -184,7 +181,7 @@ class SimulatorWorkerImpl:
 
     def _sim(self, task: str, shift: str):
         if (task, shift) not in self.sims:
-            from workers.simulators.maniskill import ManiSkillSimulator
+            from workers.simulators.maniskill import ManiSkillSimulator  # lazy: ManiSkill, after the render env
 
             self.sims[task, shift] = ManiSkillSimulator(task, image_size=self.image_size, shift=shift)
         return self.sims[task, shift]
@@ -195,17 +192,10 @@ class SimulatorWorkerImpl:
         if not isinstance(where, tuple):
             return RemoteAgent(where)
         if where not in self.local_agents:
-            from workers.pcd.build import agent_for
-            from workers.policies import load_policy
-
             self.local_agents[where] = agent_for(load_policy(*where))
         return self.local_agents[where]
 
     def run_trial(self, spec_json: str) -> dict:
-        from orchestrator.spec import TrialSpec
-        from workers.pcd.build import trial_decoder, trial_window
-        from workers.rollout import EpisodeSpec, rollout
-
         spec = TrialSpec.from_json(spec_json)
         started_at = time.time()
         masker = None
@@ -271,7 +261,7 @@ def save_frames(path: Path, frames: dict) -> None:
 
 def save_trace(path: Path, spec, rows: list[dict]) -> None:
     """One row per step, with the trial id: `pyarrow.parquet.read_table(path)` or pandas reads it."""
-    import pyarrow as pa
+    import pyarrow as pa  # lazy: only sweeps with save_traces write Parquet
     import pyarrow.parquet as pq
 
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -13,8 +13,22 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from orchestrator.config import is_remote, load_config
+from orchestrator.grid import weights_sha
 from orchestrator.report.reliance_tables import KIND, probe_label
-from workers.diagnostics.reliance import CARRY_STEP
+from orchestrator.store import ResultStore
+from workers.diagnostics.reliance import (
+    CARRY_STEP,
+    carry_label,
+    check_carry_step,
+    check_control,
+    collect_probes,
+    diagnose,
+    probe_for,
+)
+from workers.policies import checkpoint_family, load_policy
+from workers.runtime import ensure_render_env, set_threads
+from workers.simulators.scenes import SHIFTS, load_shift_file
 from workers.simulators.tasks.cards import CARDS
 
 
@@ -23,8 +37,6 @@ def result_key(task: str, shift: str, policy: str, sha: str, seeds: int, seed_ba
     """The defaults (carry frame 27, no control) add nothing to the key, so results stored before they
     were choices keep theirs; tasks probed at step 0 (pick_cube: reach) never add the frame. Several
     frames (pooled): ``|carry27-30``."""
-    from workers.diagnostics.reliance import carry_label
-
     label = carry_label(carry_step)
     frame = f"|carry{label}" if CARDS[task].shifts == "tabletop" and label != str(CARRY_STEP) else ""
     extra = "" if control == "none" else f"|{control}"
@@ -40,13 +52,7 @@ def scene_for(task: str, shift: str) -> str:
 def _task_job(store: str, task: str, shift: str, policies: dict[str, str], seeds: int, seed_base: int,
               alphas: tuple[float, ...], threads: int, carry_step=CARRY_STEP,
               control: str = "none", shift_files: tuple[str, ...] = ()) -> list[str]:
-    from orchestrator.grid import weights_sha
-    from orchestrator.store import ResultStore
-    from workers.diagnostics.reliance import carry_label, collect_probes, diagnose, probe_for
-    from workers.policies import checkpoint_family, load_policy
-    from workers.runtime import ensure_render_env, set_threads
-    from workers.simulators.maniskill import ManiSkillSimulator
-    from workers.simulators.scenes import load_shift_file
+    from workers.simulators.maniskill import ManiSkillSimulator  # lazy: ManiSkill, after the render env
 
     ensure_render_env()
     set_threads(threads)
@@ -96,10 +102,6 @@ def run(config_path: str | Path, scale: str | None = None, seeds: int = 100, shi
         alphas: tuple[float, ...] = (0.5, 1.0), seed_base: int = 0, workers: int = 1, threads: int = 1,
         carry_step=CARRY_STEP, control: str = "none", out=print) -> int:
     """Diagnose every task x local policy of the config; returns how many results the store now holds."""
-    from orchestrator.config import is_remote, load_config
-    from orchestrator.store import ResultStore
-    from workers.diagnostics.reliance import check_carry_step, check_control
-    from workers.simulators.scenes import SHIFTS
 
     cfg = load_config(config_path, scale=scale)  # registers the config's shift_files
     SHIFTS.get(shift)  # a clear error for an unknown scene, before any simulator starts
