@@ -210,7 +210,7 @@ class SimulatorWorkerImpl:
             ready_at = time.time()  # env built and policy loaded: the episode starts running
             result = rollout(sim, agent, masker,
                              EpisodeSpec(seed=spec.seed, decoder=trial_decoder(spec), use_masker=masker is not None,
-                                         window=trial_window(spec),
+                                         window=trial_window(spec), max_steps=spec.max_steps,
                                          keep_frames=self.frames,
                                          keep_trace=self.traces), heartbeat=self.watchdog.beat)
         except (RayActorError, GetTimeoutError) as err:

@@ -152,6 +152,9 @@ class Axis:
 _finite = math.isfinite
 AXES: list[Axis] = [
     Axis("shift", str, ("train",), _one_of("shift", _shifts), scene=True),
+    # the config's episode cap (SweepConfig.max_steps, e.g. a smoke scale's): part of the scene, so a capped
+    # trial pairs and pools with capped trials only; unset (the task's own horizon) keeps every stored id
+    Axis("max_steps", int | None, optional=True, grid=False, scene=True),
     Axis("method", str, ("base", "pcd"), _method),
     # only PCD contrasts: every other method decodes at alpha 0, the base policy (the one place it is decided)
     Axis("alpha", float, (1.0,), check_alpha, applies=_contrasts, off=0.0),

@@ -94,6 +94,7 @@ class Scale(BaseModel):
     policies: list[str] | None = Field(default=None, min_length=1)  # a subset of the config's policies
     subgrids: list[int] | None = Field(default=None, min_length=1)  # indices into the config's subgrids
     shifts: list[str] | None = Field(default=None, min_length=1)  # keep only these scenes of each (sub)grid
+    max_steps: int | None = Field(default=None, ge=1)  # cap every episode at this many steps (SweepConfig's)
     store: str | None = None  # default: <store>-<scale>.sqlite beside the full run's store
 
 
@@ -109,6 +110,9 @@ class SweepConfig(BaseModel):
     grid: Grid | None = None
     subgrids: list[Grid] | None = Field(default=None, min_length=1)  # a study's several comparisons
     episodes: int = Field(ge=1)
+    # Episodes end after at most this many steps (None: each task's own horizon). A smoke scale's short cut:
+    # it is part of every trial's scene (id, cell, pairing), and tables show it beside the shift ("<=10 steps").
+    max_steps: int | None = Field(default=None, ge=1)
     seed_base: int = Field(default=0, ge=0)
     resources: Resources = Field(default_factory=Resources)
     save_frames: bool = False  # original / mask / masked frames per episode, in <store>.artifacts/
@@ -196,8 +200,9 @@ class SweepConfig(BaseModel):
             raise ValueError(f"unknown scale {scale!r} (this config has: {', '.join(self.scales) or 'none'})")
         sc = self.scales[scale]
         update: dict = {"store": sc.store or str(Path(self.store).with_name(f"{Path(self.store).stem}-{scale}.sqlite"))}
-        if sc.episodes is not None:
-            update["episodes"] = sc.episodes
+        for key in ("episodes", "max_steps"):
+            if getattr(sc, key) is not None:
+                update[key] = getattr(sc, key)
         if sc.tasks is not None:
             update["tasks"] = sc.tasks
         if sc.policies is not None:

@@ -66,7 +66,7 @@ def _expand_grid(cfg: SweepConfig, g):
             knobs = dict(zip((a.name for a in axes), values, strict=True))
             for episode in range(cfg.episodes):
                 yield TrialSpec(**fixed, **knobs, preset_version=PRESETS[knobs["decoder_preset"]],
-                                episode=episode, seed=cfg.seed_base + episode)
+                                max_steps=cfg.max_steps, episode=episode, seed=cfg.seed_base + episode)
 
 
 def _hashable(v):

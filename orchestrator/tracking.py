@@ -50,17 +50,19 @@ class Tracker:
         )
 
     # who, where, every axis a table's cell groups by (orchestrator.axes), the seed, then what happened
-    AXIS_COLUMNS = [*(a.name for a in AXES if a.scene), *(a.name for a in cell_axes())]
+    SCENE_COLUMNS = [a.name for a in AXES if a.scene]
+    AXIS_COLUMNS = [*SCENE_COLUMNS, *(a.name for a in cell_axes())]
     RESULT_COLUMNS = ["success_any", "success_final", "first_success_step", "steps", "mask_failures", "pcd_fallback"]
-    COLUMNS = ["trial_id", "task", AXIS_COLUMNS[0], "policy", *AXIS_COLUMNS[1:], "seed", *RESULT_COLUMNS,
+    COLUMNS = ["trial_id", "task", *SCENE_COLUMNS, "policy", *(a.name for a in cell_axes()), "seed", *RESULT_COLUMNS,
                "decoder", "policy_ms"]
 
     def trial(self, spec: TrialSpec, result: dict) -> None:
         if self.run is None:
             return
         # a W&B table column holds one type: a tuple (pcd_steps) goes in as its text
-        scene, *axes = (str(v) if isinstance(v := getattr(spec, c), tuple) else v for c in self.AXIS_COLUMNS)
-        row = [spec.trial_id, spec.task, scene, spec.policy_label, *axes, spec.seed,
+        values = [str(v) if isinstance(v := getattr(spec, c), tuple) else v for c in self.AXIS_COLUMNS]
+        scene, axes = values[:len(self.SCENE_COLUMNS)], values[len(self.SCENE_COLUMNS):]
+        row = [spec.trial_id, spec.task, *scene, spec.policy_label, *axes, spec.seed,
                *(bool(result[c]) if c.startswith("success") else result.get(c) for c in self.RESULT_COLUMNS),
                decoder_knobs(spec), result["timings_ms"].get("policy_ms", 0.0)]
         self.rows.append(row)

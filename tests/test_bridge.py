@@ -141,6 +141,7 @@ def test_a_bridge_smoke_sweep_through_a_policy_served_over_openpi(tmp_path):
             policies: {{served: "ws://127.0.0.1:{port}"}}
             grid: {{method: [base, pcd], alpha: [1.0], annotator: [gt], tracker: [gt]}}
             episodes: 1
+            max_steps: 15
             tracking: {{wandb: "off"}}
         """))
         env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
@@ -328,6 +329,7 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
         assert f"| bridge_carrot_plate | diffusion_bridge | {arm} | 1 |" in out, out
     shifted = out.split("Each shifted scene's base against the training scenes' base")[1]  # paired on the seed too
     assert "| bridge_carrot_plate | diffusion_bridge | bridge_dim | 1 |" in shifted and "PCD" not in shifted, out
+    assert out.startswith("Episodes capped at 15 steps")  # the smoke scale's short episodes, said first
     summary = table("--summary")  # one row per task and policy: base, then each arm's paired difference
     assert "| base (seeds) | PCD α=0.2 | PCD α=1 | PCD α=1 placebo |" in summary, summary
     row = next(line for line in summary.splitlines() if line.startswith("| bridge_carrot_plate | diffusion_bridge |"))

@@ -98,6 +98,7 @@ def test_several_configs_run_in_one_ray_session_on_the_same_workers(tmp_path):
             policies: {{ar_pick_cube: {CHECKPOINT}}}
             grid: {{method: [{method}], alpha: [1.0]}}
             episodes: 1
+            max_steps: 10
         """))
     bad = tmp_path / "bad.yaml"
     bad.write_text(paths[0].read_text().replace("episodes: 1", "episodes: 0").replace("name: a", "name: bad"))
@@ -138,6 +139,7 @@ def test_track2mask_stages_run_in_a_sweep(tmp_path):
         grid: {{method: [pcd], alpha: [0.5], annotator: [box, color_detector], tracker: [opencv],
                 inpainter: [ns], beta: [0.4], strategy: [first_then_second], shift: [distractors_few]}}
         episodes: 1
+        max_steps: 15
     """))
     res = pcd("sweep", str(cfg))
     assert res.returncode == 0, res.stderr[-3000:]
@@ -145,7 +147,7 @@ def test_track2mask_stages_run_in_a_sweep(tmp_path):
     assert len(rows) == 2
     for spec, result in rows:
         assert '"tracker":"opencv"' in spec and '"shift":"distractors_few"' in spec
-        assert '"mask_ms"' in result and '"steps": 60' in result
+        assert '"mask_ms"' in result and '"steps": 15' in result
 
 
 def test_weight_loading_stages_run_in_a_sweep(tmp_path):
@@ -181,6 +183,7 @@ def test_weight_loading_stages_run_in_a_sweep(tmp_path):
           lama: {{lama_path: {tmp_path / "lama_stand_in.pt"}}}
           grounding_dino: {{grounding_dino_path: {gdino}, box_threshold: 0.0, text_threshold: 0.0}}
         episodes: 1
+        max_steps: 8
     """))
     res = pcd("sweep", str(cfg))
     assert res.returncode == 0, res.stderr[-3000:]
@@ -211,6 +214,7 @@ def test_a_remote_policy_served_with_the_openpi_protocol_runs_in_a_sweep(tmp_pat
                 policies: {{ar: "{ckpt}"}}
                 grid: {{method: [base, pcd], alpha: [1.0]}}
                 episodes: 1
+                max_steps: 15
                 tracking: {{wandb: "off"}}
             """))
             res = pcd("sweep", str(cfg))

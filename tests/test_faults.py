@@ -22,12 +22,14 @@ from tests.conftest import CHECKPOINT, ROOT
 
 pytestmark = [pytest.mark.sim, pytest.mark.ray]
 KEYS = ("success_any", "success_final", "first_success_step", "steps", "mask_failures")
+# Episodes capped at 25 steps (pick_cube's horizon is 50): still ~3 s each, long enough to fault one mid-episode.
+MAX_STEPS = 25
 
 
 def config(store, **placement):
     return SweepConfig.model_validate(dict(
         name="faults", store=str(store), tasks=["pick_cube"], policies={"ar": str(CHECKPOINT)},
-        grid={"method": ["base", "pcd"], "alpha": [1.0]}, episodes=2,
+        grid={"method": ["base", "pcd"], "alpha": [1.0]}, episodes=2, max_steps=MAX_STEPS,
         resources={"simulators": 1, "max_attempts": 3, **placement}))
 
 
@@ -122,6 +124,7 @@ def sweep_command(tmp_path):
         policies: {{ar: {CHECKPOINT}}}
         grid: {{method: [base, pcd], alpha: [1.0]}}
         episodes: 2
+        max_steps: {MAX_STEPS}
         tracking: {{wandb: "off"}}
     """))
     return store, [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]

@@ -48,6 +48,7 @@ def test_sweep_runs_as_a_ray_job(tmp_path):
             policies: {{ar_pick_cube: {CHECKPOINT}}}
             grid: {{method: [base, pcd], alpha: [1.0]}}
             episodes: 1
+            max_steps: 10
         """))
         submit = [RAY, "job", "submit", "--address", f"http://127.0.0.1:{dash}", "--working-dir", str(ROOT),
                   "--runtime-env-json", json.dumps({"excludes": [".venv", ".cache", "runs", ".git"],

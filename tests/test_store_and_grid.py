@@ -371,3 +371,39 @@ def test_a_replaced_checkpoint_is_never_pooled_paired_or_shown_as_unfinished(tmp
     (pooled_all,) = pooled_by_alpha(store.results())
     assert (pooled_all["pairs"], pooled_all["b"], pooled_all["c"]) == (6, 4, 2)  # old: 2 won; new: 4 lost
     store.close()
+
+
+def test_an_episode_cap_is_part_of_each_trials_scene_and_a_scale_sets_it(tmp_path):
+    """``max_steps`` (a smoke scale's short cut) enters every trial's id, cell and pairing, so a capped trial never
+    pools or pairs with a full-horizon one; unset, every id is what it was; tables show it beside the shift."""
+    from orchestrator.report.cells import summarise
+    from orchestrator.report.tables import csv_text, format_table, markdown
+    from orchestrator.studies import STUDIES
+    from tests.fixture_store import result
+
+    capped = GOOD + "max_steps: 10\nscales: {quick: {max_steps: 4, episodes: 1}}\n"
+    full, cut = expand(load_config(write(tmp_path, GOOD))), expand(load_config(write(tmp_path, capped)))
+    assert all(s.max_steps is None and '"max_steps"' not in s.to_json() for s in full)
+    assert {s.max_steps for s in cut} == {10} and not {s.trial_id for s in full} & {s.trial_id for s in cut}
+    assert {s.pairing for s in full}.isdisjoint({s.pairing for s in cut})
+    assert {s.cell for s in full}.isdisjoint({s.cell for s in cut})
+    quick = expand(load_config(write(tmp_path, capped), scale="quick"))
+    assert {s.max_steps for s in quick} == {4} and {s.episode for s in quick} == {0}
+    main = STUDIES.get("main")
+
+    def data(specs):
+        return {"name": "t", "study": "main", "title": main.title, "x_label": main.x_label,
+                "rows": summarise([(s, result(True)) for s in specs])}
+    assert "train (<=10 steps)" in markdown(data(cut)) and "train (<=10 steps)" in format_table(data(cut)["rows"])
+    assert csv_text(data(cut)).splitlines()[0].count("max_steps") == 1
+    assert "max_steps" not in csv_text(data(full)).splitlines()[0] and "steps)" not in markdown(data(full))
+    with pytest.raises(ConfigError, match="max_steps"):
+        load_config(write(tmp_path, GOOD + "max_steps: 0\n"))
+
+
+def test_the_rollout_stops_at_the_episode_cap():
+    from tests.test_decoder_axes import _Agent, _Sim
+    from workers.rollout import EpisodeSpec, rollout
+
+    assert rollout(_Sim(), _Agent(), None, EpisodeSpec(seed=0, decoder=None)).steps == 6
+    assert rollout(_Sim(), _Agent(), None, EpisodeSpec(seed=0, decoder=None, max_steps=2)).steps == 2

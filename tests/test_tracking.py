@@ -47,7 +47,8 @@ def test_offline_run_logs_trials_table_and_summaries(tmp_path, monkeypatch):
     assert summary["pick_cube/train/p/base/success_final"] == 1.0
     [table] = list(tmp_path.glob("wandb/offline-run-*/files/media/table/trials_*.table.json"))
     data = json.loads(table.read_text())
-    assert data["columns"][:5] == ["trial_id", "task", "shift", "policy", "method"] and len(data["data"]) == 3
+    assert data["columns"][:6] == ["trial_id", "task", "shift", "max_steps", "policy", "method"]
+    assert len(data["data"]) == 3
 
 
 def test_mode_resolution(monkeypatch, tmp_path):

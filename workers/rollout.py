@@ -27,6 +27,7 @@ class EpisodeSpec:
     keep_frames: bool = False  # keep original / mask / masked frames per step (for the episode viewer)
     keep_trace: bool = False  # keep one row per step (action, success, mask ok, timings)
     window: PCDWindow | None = None  # when PCD acts (env-step window, gripper phase); None = every step
+    max_steps: int | None = None  # end the episode after this many steps (None: the task's horizon)
 
 
 @dataclass
@@ -91,7 +92,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         frames.instruction = sim.instruction
     trace: list[dict] | None = [] if spec.keep_trace else None
     mechanism = _Mechanism(getattr(sim, "progress", None))
-    for t in range(sim.max_steps):
+    for t in range(min(sim.max_steps, spec.max_steps or sim.max_steps)):
         if heartbeat is not None:
             heartbeat()
         res, masked = _mask(masker, obs, spec.window, timer) if use_masker else (None, None)

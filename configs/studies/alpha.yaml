@@ -16,6 +16,6 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, policies: [ar_multitask]}
+  smoke: {episodes: 1, max_steps: 15, policies: [ar_multitask]}
   # the study table in BENCHMARKS.md: the shipped pick-cube token policy, 20 paired seeds per cell
   ar_pick_cube: {episodes: 20, policies: [ar_pick_cube], store: runs/study_alpha_ar_pick_cube.sqlite}

@@ -27,7 +27,7 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, tasks: [bridge_carrot_plate], policies: [diffusion_bridge], shifts: [train, bridge_dim]}
+  smoke: {episodes: 1, max_steps: 15, tasks: [bridge_carrot_plate], policies: [diffusion_bridge], shifts: [train, bridge_dim]}
   # the PCD comparison first (the base, PCD and the placebo on the training scenes), into the study's store;
   # the full run then adds the shifted scenes' base
   training_scenes: {shifts: [train], store: results/bridge.sqlite}

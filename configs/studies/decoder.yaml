@@ -23,4 +23,4 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, policies: [diffusion_multitask]}  # token plausibility: tests/test_pcd_tokens.py
+  smoke: {episodes: 1, max_steps: 15, policies: [diffusion_multitask]}  # token plausibility: tests/test_pcd_tokens.py

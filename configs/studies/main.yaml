@@ -20,4 +20,4 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, tasks: [pick_cube], policies: [ar_multitask]}
+  smoke: {episodes: 1, max_steps: 15, tasks: [pick_cube], policies: [ar_multitask]}

@@ -15,4 +15,4 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, policies: [ar_multitask]}
+  smoke: {episodes: 1, max_steps: 15, policies: [ar_multitask]}

@@ -13,6 +13,6 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1}
+  smoke: {episodes: 1, max_steps: 15}
   # the table in BENCHMARKS.md (paired seeds; the full 100 is the study proper)
   measured: {episodes: 10, store: runs/study_multiview.sqlite}

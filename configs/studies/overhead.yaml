@@ -13,4 +13,4 @@ episodes: 20
 resources: {simulators: 1, policy_placement: replica}  # the replica reports its resident memory
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1}
+  smoke: {episodes: 1, max_steps: 15}

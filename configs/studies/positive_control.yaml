@@ -28,4 +28,4 @@ seed_base: 20000  # fresh seeds: no study has run these
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, tasks: [move_near], policies: [control_token_pc060, control_sample_pc075]}
+  smoke: {episodes: 1, max_steps: 15, tasks: [move_near], policies: [control_token_pc060, control_sample_pc075]}

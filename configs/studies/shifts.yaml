@@ -13,4 +13,4 @@ episodes: 100
 resources: {simulators: 2}
 tracking: {wandb: auto}
 scales:
-  smoke: {episodes: 1, tasks: [move_near], policies: [ar_multitask], shifts: [train, dim, distractors_many]}
+  smoke: {episodes: 1, max_steps: 15, tasks: [move_near], policies: [ar_multitask], shifts: [train, dim, distractors_many]}

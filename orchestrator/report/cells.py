@@ -15,7 +15,11 @@ from orchestrator.spec import decoder_knobs
 from orchestrator.studies import Study, setting, study_kind
 
 # A cell row's own fields (and the CSV's first columns): who, where, and every axis a cell groups by.
-CELL_FIELDS = ("task", *(a.name for a in AXES if a.scene), "policy", "family", *(a.name for a in cell_axes()))
+CELL_FIELDS = ("task", *(a.name for a in AXES if a.scene and not a.optional), "policy", "family",
+               *(a.name for a in cell_axes()))
+# Optional scene axes (the episode cap): in a row, and in the CSV's last cell columns only where a row sets one,
+# so the CSV of a store that never set one keeps its columns.
+SCENE_EXTRAS = tuple(a.name for a in AXES if a.scene and a.optional)
 
 
 def fallback_rate(rows: list[dict]) -> float | None:
@@ -127,7 +131,7 @@ def _cell_row(study: Study, members: list, saliency: dict[str, float]) -> dict:
     spec = members[0][0]
     res = [r for _, r in members]
     n, steps = len(res), sum(r["steps"] for r in res)
-    row = {f: getattr(spec, f) for f in CELL_FIELDS}
+    row = {f: getattr(spec, f) for f in (*CELL_FIELDS, *SCENE_EXTRAS)}
     row["policy_label"] = spec.policy_label
     keeps_x = callable(study.x) or study.x in ("shift", "method", "policy")  # axes base cells have too
     row["x"] = study.x_of(spec) if not is_baseline(spec) or keeps_x else "base"

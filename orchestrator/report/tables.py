@@ -7,7 +7,7 @@ import csv
 import io
 
 from orchestrator.methods import method
-from orchestrator.report.cells import BUDGET, CELL_FIELDS, label
+from orchestrator.report.cells import BUDGET, CELL_FIELDS, SCENE_EXTRAS, label
 from orchestrator.studies import STUDIES
 
 
@@ -17,7 +17,8 @@ def format_budget(budget: dict[str, float] | None) -> str:
 
 def scene(row: dict) -> str:
     """The scene, with what stood in for missing simulator assets (docs/bridge.md), so no table hides it."""
-    return row["shift"] + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
+    capped = f" (<={row['max_steps']} steps)" if row.get("max_steps") else ""
+    return row["shift"] + capped + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
 
 
 def _knob(row: dict) -> str:
@@ -209,14 +210,15 @@ def latex(data: dict) -> str:
 def csv_text(data: dict) -> str:
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow([*CELL_FIELDS, "x", "setting", "series", "any_k", "any_n", "any_rate", "any_low", "any_high", "final_k",
+    cells = [*CELL_FIELDS, *(f for f in SCENE_EXTRAS if any(r.get(f) is not None for r in data["rows"]))]
+    w.writerow([*cells, "x", "setting", "series", "any_k", "any_n", "any_rate", "any_low", "any_high", "final_k",
                 "final_rate", "final_low", "final_high", "gain_any", "p_any", "gain_final", "p_final", "diff_any",
                 "diff_any_low", "diff_any_high", "p_holm_any", "predicted", "pairs",
                 "mask_failure_rate", "pcd_fallback", "policy_ms", "step_ms", "policy_rss_mb", "saliency_in_objects",
                 *(f"{k}_ms" for k in BUDGET), "stand_ins"])
     for r in data["rows"]:
         a, f = r["any_step"], r["final_step"]
-        w.writerow([*(r[k] for k in CELL_FIELDS), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
+        w.writerow([*(r.get(k) for k in cells), r["x"], r["setting"], r["series"], a["k"], a["n"], a["rate"],
                     a["low"], a["high"], f["k"], f["rate"], f["low"], f["high"], r["gain_any"], r["p_any"],
                     r["gain_final"], r["p_final"], *_diff_cells(r.get("diff_any")), r.get("p_holm_any"),
                     r.get("predicted"), r["pairs"], r["mask_failure_rate"], r["pcd_fallback"],

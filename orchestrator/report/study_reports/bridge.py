@@ -199,4 +199,9 @@ def render(results) -> dict[str, str]:
     summary = ["\n".join(summary_table(results, arm)),
                "\nThe shifted scenes' base against the training scenes' (success; paired difference, points):\n",
                "\n".join(shift_summary_table(results))]
+    caps = sorted({s.max_steps for s, _ in results if s.max_steps})
+    if caps:  # a smoke run's short episodes (the config's max_steps): these tables pool by task, policy and scene
+        note = (f"Episodes capped at {', '.join(map(str, caps))} steps (the config's max_steps), not the tasks' "
+                "horizons.\n")
+        full, summary = [note, *full], [note, *summary]
     return {"bridge_tables.md": "\n".join(full) + "\n", "bridge_summary.md": "\n".join(summary) + "\n"}
