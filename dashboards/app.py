@@ -8,7 +8,8 @@ digits; every string from configs or the store reaches the page through ``textCo
 never builds HTML from data), and JSON is served as ``application/json`` with ``nosniff``.
 
 Routes: ``/`` (the app), ``/static/<file>``, ``/api/summary`` (live progress), ``/api/study/<name>``,
-``/api/episodes``, ``/api/episode/<id>``, ``/api/reliance`` (object-reliance checks),
+``/api/episodes``, ``/api/episode/<id>``, ``/api/pair/<id>`` (a trial beside its paired base),
+``/api/reliance`` (object-reliance checks),
 ``/frame/<id>/<camera>/<kind>/<step>.png`` (kind: original,
 masked, mask, overlay), ``/artifacts/<path>`` (raw artifact files, e.g. Parquet traces).
 """
@@ -34,6 +35,7 @@ from orchestrator.report.figures import chart_series
 from orchestrator.report.forest import forest, verdict
 from orchestrator.report.reliance_tables import HEADERS, SETTING_HEADERS, reliance_data, setting_rows, table_rows
 from orchestrator.report.tables import POOLED_HEADERS, pooled_table_rows
+from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore
 from orchestrator.studies import setting, sweep_title
 from workers.remote.hosts import allowed_hosts, host_allowed
@@ -154,7 +156,8 @@ class Dashboard:
             for spec, res in store.results(current=True):
                 cell = " / ".join([spec.task, spec.shift, spec.policy_label, spec.method, setting(spec)])
                 out.append({"trial_id": spec.trial_id, "task": spec.task, "shift": spec.shift,
-                            "policy": spec.policy_label, "method": spec.method, "alpha": spec.alpha,
+                            "policy": spec.policy_label, "method": spec.method,
+                            "baseline": method(spec.method).baseline, "alpha": spec.alpha,
                             "annotator": spec.annotator, "setting": setting(spec), "cell": cell, "seed": spec.seed,
                             "success_any": res["success_any"], "success_final": res["success_final"],
                             "steps": res["steps"], "frames": (self.artifacts / f"{spec.trial_id}.npz").is_file()})
@@ -192,7 +195,27 @@ class Dashboard:
                 saliency = json.loads(side.read_text())
         spec, result, status = row
         return {"trial_id": trial_id, "status": status, "spec": json.loads(spec.to_json()), "result": result,
-                "cameras": cameras, "saliency": saliency}
+                "baseline": method(spec.method).baseline, "cameras": cameras, "saliency": saliency}
+
+    def pair(self, trial_id: str) -> dict:
+        """One trial beside the base episode it is paired with (same task, scene, weights and seed): both
+        episodes' pages and, where frames were saved, each step's executed action, for the side-by-side view."""
+        ep = self.episode(trial_id)
+        spec = TrialSpec.from_json(json.dumps(ep["spec"]))
+        if method(spec.method).baseline:
+            raise NotFound(f"{trial_id} is a base trial: open a PCD or CFG trial to see it beside its base")
+        store = self._store()
+        try:
+            base = next((s.trial_id for s, _ in store.results(current=True)
+                         if s.pairing == spec.pairing and method(s.method).baseline), None)
+        finally:
+            store.close()
+        both = {"trial": ep, "base": None if base is None else self.episode(base)}
+        for side in filter(None, both.values()):
+            saved = (self.artifacts / f"{side['trial_id']}.npz").is_file()
+            actions = self._frames(side["trial_id"]).get("action") if saved else None
+            side["actions"] = None if actions is None else actions.tolist()
+        return both
 
     @functools.lru_cache(maxsize=8)  # noqa: B019 - one app per process; frames of the last few episodes
     def _frames(self, trial_id: str) -> dict:
@@ -297,6 +320,8 @@ class Handler(BaseHTTPRequestHandler):
                 return self._json(self.app.episodes())
             if head == "api" and len(rest) == 2 and rest[0] == "episode":
                 return self._json(self.app.episode(rest[1]))
+            if head == "api" and len(rest) == 2 and rest[0] == "pair":
+                return self._json(self.app.pair(rest[1]))
             if head == "frame" and len(rest) == 4 and rest[3].endswith(".png") and rest[3][:-4].isdigit():
                 png = self.app.frame_png(rest[0], rest[1], rest[2], int(rest[3][:-4]))
                 return self._send(200, png, "image/png")
@@ -366,7 +391,7 @@ def export_static(store_path: str | Path, out_dir: str | Path) -> Path:
     text = to_json(data).replace("</", "<\\/")
     (out / "static" / "static-data.js").write_text(f"window.PCD_STATIC = {text};\n")
     page = (STATIC / "index.html").read_text().replace("/static/", "static/")
-    page = page.replace('<script src="static/app.js"></script>',
-                        '<script src="static/static-data.js"></script>\n<script src="static/app.js"></script>')
+    page = page.replace('<script src="static/pair.js"></script>',
+                        '<script src="static/static-data.js"></script>\n<script src="static/pair.js"></script>')
     (out / "index.html").write_text(page)
     return out

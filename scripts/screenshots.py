@@ -1,7 +1,7 @@
 """Screenshots of the dashboard for the docs: `python scripts/screenshots.py STORE OUT_DIR [trial_id] [--widths W,W]`.
 Starts the dashboard on a free loopback port, opens the overview, every study, the object-reliance
 page (when the store has checks) and (optionally) one
-episode in headless Chromium, and saves full-page PNGs."""
+episode, with a PCD trial also beside its base, in headless Chromium, and saves full-page PNGs."""
 
 from __future__ import annotations
 
@@ -31,6 +31,8 @@ def main() -> None:
         pages.append(("object_reliance", "#/reliance"))
     if trial:
         pages.append((f"episode_{trial}", f"#/episode/{trial}"))
+        if not Dashboard(store).episode(trial)["baseline"]:  # and the seed beside its base episode
+            pages.append((f"pair_{trial}", f"#/pair/{trial}"))
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     try:
         with sync_playwright() as p:

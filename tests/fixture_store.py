@@ -86,9 +86,14 @@ def build(path: Path, evil: bool = False, shift_study: bool = False) -> dict:
     original = rng.integers(0, 255, (4, 32, 32, 3), dtype=np.uint8)
     mask = np.zeros((4, 32, 32), bool)
     mask[:, 8:16, 8:16] = True
+    actions = rng.normal(size=(4, 7)).astype(np.float32)
     np.savez_compressed(art / f"{frames_trial}.npz", **{"base_camera/original": original, "base_camera/mask": mask,
-                                                         "base_camera/masked": original[:, ::-1]})
+                                                         "base_camera/masked": original[:, ::-1],
+                                                         "action": actions + 0.5})
+    # its paired base episode (seed 3): the side-by-side view shows both
+    np.savez_compressed(art / f"{specs['base', 0.0, 3].trial_id}.npz",
+                        **{"base_camera/original": original[:, :, ::-1], "action": actions})
     sal = rng.random((4, 32, 32)).astype(np.float16)
     np.savez_compressed(art / f"{frames_trial}.saliency.npz", **{"base_camera/original": sal})
     (art / f"{frames_trial}.saliency.json").write_text(json.dumps({"mass_in_objects": {"original": 0.25}}))
-    return {"frames_trial": frames_trial, "specs": specs}
+    return {"frames_trial": frames_trial, "base_trial": specs["base", 0.0, 3].trial_id, "specs": specs}

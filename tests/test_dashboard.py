@@ -5,7 +5,9 @@ loopback by default, read-only, no file outside the artifact folder, strings esc
 
 import hashlib
 import http.client
+import json
 import shutil
+import urllib.request
 
 import pytest
 
@@ -76,9 +78,6 @@ def test_study_table_and_chart_carry_the_numbers(fixture, browser, tmp_path):
 
 
 def test_a_study_page_leads_with_its_forest_and_the_overview_gives_each_verdict(fixture, browser):
-    import json
-    import urllib.request
-
     page, errors = open_page(browser, fixture["url"] + "/#/study/toy_alpha", "#/study/toy_alpha")
     assert page.evaluate("[...document.querySelector('main').children].slice(0, 3).map(e => e.id || e.className)") \
         == ["study-title", "verdict", "forest-box"]
@@ -147,6 +146,29 @@ def test_episode_viewer_shows_original_masked_and_overlay(fixture, browser, tmp_
     page.dispatch_event("#step-base_camera", "input")
     assert page.get_attribute(".frames img[data-kind='overlay']", "src").endswith("/3.png")
     page.screenshot(path=str(tmp_path / "episode.png"), full_page=True)
+    assert errors == []
+
+
+def test_one_seeds_pcd_episode_beside_its_base_frames_masked_frame_and_actions(fixture, browser, tmp_path):
+    """The side-by-side view: one slider drives the base's frame, PCD's frame, the masked frame and the mask
+    overlay, and the per-step action table gives both episodes' actions and their difference."""
+    trial, base = fixture["frames_trial"], fixture["base_trial"]
+    pair = json.load(urllib.request.urlopen(fixture["url"] + f"/api/pair/{trial}"))
+    assert pair["base"]["trial_id"] == base and pair["base"]["spec"]["seed"] == pair["trial"]["spec"]["seed"] == 3
+    assert _get(fixture["url"], f"/api/pair/{base}", "127.0.0.1") == 404  # a base trial has no base to sit beside
+    page, errors = open_page(browser, fixture["url"] + f"/#/episode/{trial}", f"#/episode/{trial}")
+    page.click("#pair-link")
+    page.wait_for_selector(f"body[data-ready='#/pair/{trial}']")
+    imgs = page.evaluate("[...document.querySelectorAll('.frames img')].map(i => [i.dataset.trial, i.dataset.kind])")
+    assert imgs == [[base, "original"], [trial, "original"], [trial, "masked"], [trial, "overlay"]]
+    page.fill("#pair-slider", "2")
+    page.dispatch_event("#pair-slider", "input")
+    assert all(src.endswith("/2.png") for src in page.evaluate(
+        "[...document.querySelectorAll('.frames img')].map(i => i.src)"))
+    rows = page.evaluate("[...document.querySelectorAll('#pair-step tr')].map(r => r.innerText)")
+    assert len(rows) == 8 and all(r.split("\t")[-1] == "0.5000" for r in rows[1:]), rows
+    assert page.is_visible("#pair-actions")
+    page.screenshot(path=str(tmp_path / "pair.png"), full_page=True)
     assert errors == []
 
 

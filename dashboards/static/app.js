@@ -331,7 +331,7 @@ function cueCost(rows) {
 async function episodes() {
   // Sorted by cell, then seed (the server's order); filtered by cell and by outcome.
   const eps = await api("/api/episodes");
-  const heads = ["trial", "task", "scene", "policy", "method", "setting", "seed", "any-step", "final-step"];
+  const heads = ["trial", "task", "scene", "policy", "method", "setting", "seed", "any-step", "final-step", ""];
   const cells = [...new Set(eps.map((e) => e.cell))];
   const cellSel = el("select", { id: "filter-cell" }, el("option", { value: "" }, "all"),
     ...cells.map((c) => el("option", { value: c }, c)));
@@ -347,7 +347,9 @@ async function episodes() {
         el("td", {}, e.task), el("td", {}, e.shift), el("td", {}, e.policy), el("td", {}, e.method),
         el("td", {}, e.setting), el("td", { class: "num" }, e.seed),
         el("td", { class: e.success_any ? "ok" : "fail" }, e.success_any ? "success" : "fail"),
-        el("td", { class: e.success_final ? "ok" : "fail" }, e.success_final ? "success" : "fail")))));
+        el("td", { class: e.success_final ? "ok" : "fail" }, e.success_final ? "success" : "fail"),
+        el("td", {}, e.frames && !STATIC && !e.baseline ? el("a", { href: "#/pair/" + e.trial_id },
+          "beside its base") : "")))));
   }
   cellSel.addEventListener("change", render);
   outcomeSel.addEventListener("change", render);
@@ -384,6 +386,8 @@ async function episode(trialId) {
       "no saliency computed (pcd saliency STORE)"), el("p", {}, `any-step success: ${label(res.success_any)}, ` +
     `final-step success: ${label(res.success_final)}, steps: ${label(res.steps)}, mask failures: ${label(res.mask_failures)}`),
     ...(blocks.length ? blocks : [el("p", { class: "muted" }, "no frames saved for this trial (sweep save_frames: true)")]),
+    !ep.baseline && blocks.length ? el("p", {}, el("a", { href: "#/pair/" + trialId, id: "pair-link" },
+      "this seed beside its base episode")) : "",
     el("h3", {}, "trial"), spec);
 }
 
@@ -431,6 +435,7 @@ async function route() {
     else if (hash === "#/pooled") await pooled();
     else if (hash === "#/reliance") await reliance();
     else if ((m = hash.match(/^#\/episode\/([0-9a-f]{16})$/))) await episode(m[1]);
+    else if ((m = hash.match(/^#\/pair\/([0-9a-f]{16})$/))) await pair(m[1]);
     else await overview();
   } catch (err) {
     view(el("p", { class: "fail" }, "could not load: " + err.message));
