@@ -2,13 +2,21 @@
 
 Exit codes: 0 ok, 1 some trials failed, 2 bad input (config, paths, names), 130 interrupted (Ctrl-C),
 143 terminated (SIGTERM).
+
+Each command imports the project modules it runs inside its own function, for start-up time: this module
+alone imports in ~0.02 s, every command's modules together in ~7 s (torch, Ray, ManiSkill, matplotlib), and
+`pcd status` or `pcd --help` should not wait for what `pcd sweep` needs.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
+import logging
 import os
+import socket
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 
@@ -141,8 +149,6 @@ def _cmd_dashboard(args) -> int:
 
 
 def _cmd_record(args) -> int:
-    from concurrent.futures import ProcessPoolExecutor
-
     from workers.simulators.recorder import RecordConfig, record
 
     out = args.out or f".cache/demos/{args.task}" + ("" if args.shift == "train" else f"_{args.shift}")
@@ -170,8 +176,6 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_serve(args) -> int:
-    import logging
-
     from workers.policies import check_checkpoint, load_policy
     from workers.remote.server import PolicyServer
     from workers.runtime import set_threads
@@ -194,8 +198,6 @@ def _cmd_serve(args) -> int:
 
 def _check_host(host: str, port: int) -> None:
     """A --host this machine cannot resolve is bad input (exit 2), found before the policy loads."""
-    import socket
-
     try:
         socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)
     except (socket.gaierror, UnicodeError) as err:
@@ -204,8 +206,6 @@ def _check_host(host: str, port: int) -> None:
 
 def _bind_error(err: OSError, host: str, port: int) -> Exception:
     """A port that is taken or not ours to use is bad input (exit 2); any other OSError stays what it is."""
-    import errno
-
     if err.errno in (errno.EADDRINUSE, errno.EACCES, errno.EADDRNOTAVAIL):
         return UsageError(f"cannot listen on {host}:{port}: {err.strerror}")
     return err

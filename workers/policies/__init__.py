@@ -1,9 +1,21 @@
-"""Policy families. ``load_policy(family, checkpoint)`` builds one from a local checkpoint directory."""
+"""Policy families. ``load_policy(family, checkpoint)`` builds one from a local checkpoint directory.
+
+Each family's module is imported by its loader, lazily: the families import torch and their nets, and the
+orchestrator reads checkpoints (family, weights hash, header checks) without them. The remote client
+(websockets, msgpack) is imported where a ``ws://`` policy is met."""
 
 from __future__ import annotations
 
-from workers.policies.families import CONTROL_FAMILIES
+import importlib
+import json
+from pathlib import Path
+
+from safetensors import SafetensorError, safe_open
+
+from workers.policies.base import CONFIG_FILE, WEIGHTS_FILE, CheckpointError, config_from_dict
+from workers.policies.families import CONFIG_CLASSES, CONTROL_FAMILIES, WEIGHT_MARKERS
 from workers.registry import Registry
+from workers.remote import is_remote
 
 POLICY_FAMILIES: Registry = Registry("policy family")
 
@@ -49,12 +61,6 @@ def checkpoint_family(checkpoint: str) -> str:
     """The family a checkpoint was written for: a directory's config.json says (CheckpointError naming the
     directory where config.json is missing, is not JSON, or names no family); a served policy
     (``ws://``) says in its metadata ("remote" where it does not)."""
-    import json
-    from pathlib import Path
-
-    from workers.policies.base import CONFIG_FILE, CheckpointError
-    from workers.remote import is_remote
-
     if is_remote(checkpoint):
         from workers.remote.client import remote_metadata
 
@@ -79,10 +85,6 @@ def check_checkpoint(checkpoint: str) -> str:
     """A local checkpoint, checked without loading it (before Ray starts a sweep, or `pcd serve` its
     server): its config.json names a known family and, for a family with weights, model.safetensors'
     header is whole (a truncated or overwritten file fails here, not in every trial). Returns the family."""
-    from pathlib import Path
-
-    from workers.policies.base import WEIGHTS_FILE, CheckpointError
-
     family = checkpoint_family(checkpoint)
     if family not in POLICY_FAMILIES.names():
         raise CheckpointError(f"checkpoint {checkpoint}: unknown policy family {family!r} "
@@ -92,8 +94,6 @@ def check_checkpoint(checkpoint: str) -> str:
     weights = Path(checkpoint) / WEIGHTS_FILE
     if not weights.is_file():
         raise CheckpointError(f"checkpoint {checkpoint}: no {WEIGHTS_FILE}")
-    from safetensors import SafetensorError, safe_open
-
     try:
         with safe_open(str(weights), "np") as f:  # the header (it must cover the file); "np" keeps torch out
             tops = {k.split(".")[0] for k in f.keys()}  # noqa: SIM118 (a safetensors handle, not a dict)
@@ -106,13 +106,6 @@ def check_checkpoint(checkpoint: str) -> str:
 
 def _check_config_values(checkpoint: str, family: str) -> None:
     """config.json's ``config`` builds the family's config (its own checks: types, ranges, known fields)."""
-    import importlib
-    import json
-    from pathlib import Path
-
-    from workers.policies.base import CONFIG_FILE, CheckpointError, config_from_dict
-    from workers.policies.families import CONFIG_CLASSES
-
     if family not in CONFIG_CLASSES:
         return
     module, name = CONFIG_CLASSES[family]
@@ -128,9 +121,6 @@ def _check_config_values(checkpoint: str, family: str) -> None:
 
 def _check_weights_family(checkpoint: str, family: str, tops: set[str]) -> None:
     """The weights are the family's own: its net's marker module is there, no other family's is."""
-    from workers.policies.base import WEIGHTS_FILE, CheckpointError
-    from workers.policies.families import WEIGHT_MARKERS
-
     if family not in WEIGHT_MARKERS:
         return
     found = [f for f, marker in WEIGHT_MARKERS.items() if marker in tops]
@@ -142,8 +132,6 @@ def _check_weights_family(checkpoint: str, family: str, tops: set[str]) -> None:
 
 def load_policy(family: str, checkpoint: str):
     """A local checkpoint directory, or ``ws://host:port`` for a policy served with openpi's protocol."""
-    from workers.remote import is_remote
-
     if is_remote(checkpoint):
         from workers.remote.client import RemotePolicy
 
