@@ -9,12 +9,14 @@ setup:
 quickstart: setup
 	@$(ENV) && pcd sweep configs/quickstart.yaml
 
+# Two pytest-xdist workers: the suite is CPU-bound on 2 cores, but one worker leaves a core idle whenever a
+# test waits on a subprocess, Ray's start-up or a socket. Each worker's Ray clusters are its own (random ports).
 test: setup
-	@$(ENV) && python -m pytest -q --durations=25 tests
+	@$(ENV) && python -m pytest -q -n 2 --dist worksteal --durations=25 tests
 
 # The fast tier: everything that needs neither rendering, nor a Ray cluster, nor the CLI end to end.
 test-fast: setup
-	@$(ENV) && python -m pytest -q -m "not sim and not e2e and not ray" tests
+	@$(ENV) && python -m pytest -q -n 2 --dist worksteal -m "not sim and not e2e and not ray" tests
 
 lint: setup
 	@$(ENV) && ruff check .

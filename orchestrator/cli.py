@@ -3,9 +3,8 @@
 Exit codes: 0 ok, 1 some trials failed, 2 bad input (config, paths, names), 130 interrupted (Ctrl-C),
 143 terminated (SIGTERM).
 
-Each command imports the project modules it runs inside its own function, for start-up time: this module
-alone imports in ~0.02 s, every command's modules together in ~7 s (torch, Ray, ManiSkill, matplotlib), and
-`pcd status` or `pcd --help` should not wait for what `pcd sweep` needs.
+Each command imports the project modules it runs in its own function, for start-up time: this module imports
+in ~0.02 s, every command's modules in ~7 s (torch, Ray, ManiSkill, matplotlib), which `pcd --help` skips.
 """
 
 from __future__ import annotations
@@ -76,6 +75,8 @@ def _overridden(cfg, args):
         cfg = cfg.model_copy(update={"tracking": cfg.tracking.model_copy(update={"wandb": "off"})})
     if args.simulators:
         cfg = cfg.model_copy(update={"resources": cfg.resources.model_copy(update={"simulators": args.simulators})})
+    if args.max_steps:  # part of every trial's scene: these are other trials than the config's own
+        cfg = cfg.model_copy(update={"max_steps": args.max_steps})
     return cfg
 
 
@@ -240,8 +241,7 @@ def _add_reliance(sub) -> None:
     s.add_argument("--scale", help="one of the config's scales (its tasks, policies and store)")
     s.add_argument("--seeds", type=positive_int, default=100, help="seeded probe scenes per task (default 100)")
     s.add_argument("--seed-base", type=int, default=0)
-    s.add_argument("--shift", default="cue_broken",
-                   help="scene (default cue_broken: object and cue directions independent)")
+    s.add_argument("--shift", default="cue_broken", help="scene (default cue_broken: object and cue apart)")
     s.add_argument("--alphas", default="0.5,1.0", help="PCD alphas to probe, comma-separated")
     s.add_argument("--workers", type=positive_int, default=1, help="tasks diagnosed in parallel processes")
     s.add_argument("--threads", type=positive_int, default=1, help="torch threads per process")
@@ -263,8 +263,7 @@ def _add_reliance(sub) -> None:
 def _add_train(sub) -> None:
     s = sub.add_parser("train", help="train a policy on recorded demonstrations")
     s.add_argument("--family", default="ar")
-    s.add_argument("--demos", default=".cache/demos/pick_cube",
-                   help="demo folder(s), comma-separated for a multi-task policy")
+    s.add_argument("--demos", default=".cache/demos/pick_cube", help="demo folder(s), comma-separated: multi-task")
     s.add_argument("--out", help="default: checkpoints/<family>_pick_cube")
     s.add_argument("--steps", type=positive_int, default=4000)
     s.add_argument("--seed", type=int, default=0)
@@ -309,6 +308,8 @@ def _add_runs(sub) -> None:
     s.add_argument("--no-wandb", action="store_true", help="log nothing to Weights & Biases")
     s.add_argument("--scale", help="a study's named size, e.g. smoke (configs/studies/*.yaml: scales)")
     s.add_argument("--simulators", type=positive_int, help="override resources.simulators (trial ids do not change)")
+    s.add_argument("--max-steps", type=positive_int,
+                   help="cap every episode at N steps (a quick look; other trial ids, tables say so)")
     s.add_argument("--oversubscribe", action="store_true",
                    help="run resources.simulators workers even where this machine's cores or memory hold fewer")
     s.add_argument("--wait", action="store_true",

@@ -36,3 +36,12 @@ def pick_cube_sim():
     sim = ManiSkillSimulator("pick_cube")
     yield sim
     sim.close()
+
+
+def pytest_collection_modifyitems(items):
+    """The longest tests first (marked ``first``: minutes each), then the rest of the files with end-to-end tests,
+    each file's tests together (module fixtures are built once), then the unit tests. Under pytest-xdist's
+    work stealing (`make test`: two workers) the long ones then start at once, and the workers finish together
+    instead of one running the last long test alone."""
+    heavy = {item.module.__name__ for item in items if item.get_closest_marker("e2e")}
+    items.sort(key=lambda item: (item.get_closest_marker("first") is None, item.module.__name__ not in heavy))

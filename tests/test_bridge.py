@@ -5,6 +5,7 @@ where it is absent."""
 
 import json
 import os
+import runpy
 import subprocess
 import sys
 
@@ -296,7 +297,8 @@ def test_the_bridge_study_validates_at_both_scales_with_every_arm():
 @pytest.mark.sim
 @pytest.mark.ray
 @pytest.mark.e2e
-def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
+@pytest.mark.first
+def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path, capsys, monkeypatch):
     """`pcd sweep configs/studies/bridge.yaml --scale smoke` with the shipped diffusion Bridge policy, then `pcd
     report`: every arm lands once, on the stand-in stage, and the study's table names the arms."""
     import sqlite3
@@ -317,11 +319,12 @@ def test_the_bridge_study_runs_at_smoke_scale_and_is_reported(tmp_path):
     for arm in ("base bridge_dim", "PCD α=0.2", "PCD α=1 placebo"):
         assert arm in md, md
 
-    def table(*extra):
-        run = subprocess.run([sys.executable, "scripts/bridge_table.py", "--store", str(store), *extra], cwd=ROOT,
-                             env=env, capture_output=True, text=True, timeout=300)
-        assert run.returncode == 0, run.stderr[-3000:]
-        return run.stdout
+    def table(*extra):  # the script, run in this process (its imports are loaded: seconds less a call)
+        monkeypatch.setattr(sys, "argv", ["bridge_table.py", "--store", str(store), *extra])
+        monkeypatch.setenv("MS_ASSET_DIR", str(SHARED))
+        capsys.readouterr()
+        runpy.run_path(str(ROOT / "scripts" / "bridge_table.py"), run_name="__main__")
+        return capsys.readouterr().out
 
     out = table()  # scripts/bridge_table.py: the base per scene, each PCD arm paired with the base on its seed
     assert "| bridge_carrot_plate | diffusion_bridge | " in out and "(1) | " in out
@@ -389,7 +392,8 @@ def test_the_shift_study_runs_at_smoke_scale_and_stores_the_mechanism(tmp_path):
     env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
     store = tmp_path / "shift.sqlite"
     run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(SHIFT_STUDY), "--scale", "smoke",
-                          "--store", str(store), "--no-wandb"], cwd=ROOT, env=env, capture_output=True, text=True,
+                          "--max-steps", "20", "--store", str(store), "--no-wandb"], cwd=ROOT, env=env,
+                         capture_output=True, text=True,
                          timeout=900)
     assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
     rows = [(json.loads(s), json.loads(r)) for s, r in

@@ -30,6 +30,7 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
         policies: {{ar_pick_cube: {CHECKPOINT}}}
         grid: {{method: [base, pcd], alpha: [1.0], annotator: [gt], tracker: [gt], inpainter: [telea]}}
         episodes: 2
+        max_steps: 20
         save_frames: true
         save_traces: true
     """))
@@ -43,7 +44,7 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     assert all(r.count("/2)") == 2 for r in rows), rows  # any-step and final-step, 2 episodes each
     rows = sqlite3.connect(store).execute("SELECT status, attempts, result FROM trials").fetchall()
     assert len(rows) == 4 and all(r[0] == "ok" and r[1] == 1 for r in rows)
-    assert all('"steps": 50' in r[2] for r in rows), "episodes run the full horizon"
+    assert all('"steps": 20' in r[2] for r in rows), "episodes run to the cap (never stop at success)"
     from workers.provenance import code_version, packages_hash
 
     stamps = [json.loads(p) for (p,) in sqlite3.connect(store).execute("SELECT provenance FROM trials")]
@@ -55,14 +56,14 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     assert always in kinds
     assert always | {"base_camera/mask", "base_camera/masked"} in kinds
     with np.load(next(f for f, k in zip(frames, kinds, strict=True) if len(k) == 7)) as d:
-        assert d["base_camera/masked"].shape == (50, 128, 128, 3) and d["base_camera/mask"][0].any()
-        assert d["base_camera/gt_mask"][0].any() and d["action"].shape == (50, 7) and d["proprio"].shape[0] == 50
+        assert d["base_camera/masked"].shape == (20, 128, 128, 3) and d["base_camera/mask"][0].any()
+        assert d["base_camera/gt_mask"][0].any() and d["action"].shape == (20, 7) and d["proprio"].shape[0] == 20
     import pyarrow.parquet as pq
 
     traces = sorted((tmp_path / "tiny.artifacts" / "traces").glob("*.parquet"))
     assert len(traces) == 4
     steps = pq.read_table(traces[0]).to_pylist()
-    assert len(steps) == 50 and [r["step"] for r in steps] == list(range(50)) and len(steps[0]["action"]) == 7
+    assert len(steps) == 20 and [r["step"] for r in steps] == list(range(20)) and len(steps[0]["action"]) == 7
 
     sal = pcd("saliency", str(store), "--limit", "2")
     assert sal.returncode == 0 and "saliency for 2 episodes" in sal.stdout, sal.stderr[-2000:]
@@ -71,7 +72,7 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     share = json.loads(sidecars[0].read_text())["mass_in_objects"]["original"]
     assert 0 < share < 1
     with np.load(str(sidecars[0]).replace(".json", ".npz")) as d:
-        assert d["base_camera/original"].shape == (50, 128, 128)
+        assert d["base_camera/original"].shape == (20, 128, 128)
 
     second = pcd("sweep", str(cfg))
     assert second.returncode == 0

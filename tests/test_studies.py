@@ -4,6 +4,8 @@ into one store (real ManiSkill episodes with the shipped multi-task policies, lo
 `pcd report` writes every study's table and plots and the dashboard's summary lists them all."""
 
 import io
+import json
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -33,11 +35,14 @@ def test_every_study_kind_has_a_config_that_validates_at_both_scales():
 
 @pytest.mark.e2e
 @pytest.mark.sim
+@pytest.mark.first
 def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
     store = tmp_path / "studies.sqlite"
-    # one call for all of them: one Ray session, the simulator workers handed from study to study
+    # one call for all of them: one Ray session, the simulator workers handed from study to study; --max-steps caps
+    # the pre-registered config's smoke episodes too (the study configs' smoke scales cap theirs at 15 already)
     run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", *map(str, CONFIGS), "--scale", "smoke",
-                          "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True, text=True, timeout=1800)
+                          "--max-steps", "15", "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True,
+                         text=True, timeout=1800)
     assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
     assert all(f"sweep '{load_config(p).name}'" in run.stdout for p in CONFIGS)
     out = subprocess.run([sys.executable, "-m", "orchestrator.cli", "report", str(store), "--out", str(tmp_path / "r")],
@@ -52,6 +57,8 @@ def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
         md = (tmp_path / "r" / f"{s['name']}.md").read_text()
         assert md.count("\n| ") >= 2, s["name"]  # a header and at least one cell
         assert (tmp_path / "r" / f"{s['name']}.svg").is_file()
+    with sqlite3.connect(store) as db:
+        assert {json.loads(spec).get("max_steps") for (spec,) in db.execute("SELECT spec FROM trials")} == {15}
 
 
 def test_results_configs_validate_at_every_scale_and_a_scale_can_pick_subgrids(tmp_path):
