@@ -276,7 +276,8 @@ def test_status_and_report_read_a_store_in_a_read_only_folder(capsys, tmp_path, 
     for name in ("pc.sqlite", "wal.sqlite"):
         assert main(["status", str(ro / name)]) == 0, capsys.readouterr().err
         assert "trials" in capsys.readouterr().out
-        assert main(["report", str(ro / name), "--out", str(tmp_path / f"out-{name}")]) == 0
+    # the report (tables and figures of thousands of trials, ~10 s) once, on the harder case
+    assert main(["report", str(ro / "wal.sqlite"), "--out", str(tmp_path / "out-wal")]) == 0
     assert sorted(p.name for p in src.iterdir()) == ["pc.sqlite", "wal.sqlite"]
 
 

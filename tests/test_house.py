@@ -93,8 +93,9 @@ def test_no_sql_outside_the_results_store():
 
 
 def test_no_project_file_points_outside_the_checkout():
-    """Tests and .ci may read the lab's shared folder; a user's clone has none, so nothing else cites it."""
-    hits = subprocess.run(["git", "grep", "-l", "../shared", "--", ".", ":!tests", ":!.ci"], cwd=ROOT,
+    """Tests and .ci may read the lab's shared folder; a user's clone has none, so nothing else cites it. Text
+    files only (-I): scanning the committed stores and checkpoints whole took 15 s of the fast tier, for none."""
+    hits = subprocess.run(["git", "grep", "-I", "-l", "../shared", "--", ".", ":!tests", ":!.ci"], cwd=ROOT,
                           capture_output=True, text=True).stdout.split()
     assert hits == []
 
