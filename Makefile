@@ -10,7 +10,8 @@ quickstart: setup
 	@$(ENV) && pcd sweep configs/quickstart.yaml
 
 # Two pytest-xdist workers: the suite is CPU-bound on 2 cores, but one worker leaves a core idle whenever a
-# test waits on a subprocess, Ray's start-up or a socket. Each worker's Ray clusters are its own (random ports).
+# test waits on a subprocess, Ray's start-up or a socket. Each worker starts Ray clusters of its own; two
+# workers' clusters side by side passed every test in the four full runs measured (BENCHMARKS.md).
 test: setup
 	@$(ENV) && python -m pytest -q -n 2 --dist worksteal --durations=25 tests
 

@@ -35,7 +35,6 @@ from orchestrator.report.figures import chart_series
 from orchestrator.report.forest import forest, verdict
 from orchestrator.report.reliance_tables import HEADERS, SETTING_HEADERS, reliance_data, setting_rows, table_rows
 from orchestrator.report.tables import POOLED_HEADERS, pooled_table_rows
-from orchestrator.spec import TrialSpec
 from orchestrator.store import ResultStore
 from orchestrator.studies import setting, sweep_title
 from workers.remote.hosts import allowed_hosts, host_allowed
@@ -200,12 +199,12 @@ class Dashboard:
     def pair(self, trial_id: str) -> dict:
         """One trial beside the base episode it is paired with (same task, scene, weights and seed): both
         episodes' pages and, where frames were saved, each step's executed action, for the side-by-side view."""
-        ep = self.episode(trial_id)
-        spec = TrialSpec.from_json(json.dumps(ep["spec"]))
-        if method(spec.method).baseline:
+        ep = self.episode(trial_id)  # NotFound for an unknown id
+        if ep["baseline"]:
             raise NotFound(f"{trial_id} is a base trial: open a PCD or CFG trial to see it beside its base")
         store = self._store()
         try:
+            spec = store.trial(trial_id)[0]
             base = next((s.trial_id for s, _ in store.results(current=True)
                          if s.pairing == spec.pairing and method(s.method).baseline), None)
         finally:
