@@ -10,7 +10,7 @@ mkdir -p "$PCD_CACHE"
 PY=${PYTHON:-python3}
 VENV="$ROOT/.venv"
 STAMP="$VENV/.pcd-setup-stamp"
-want=$(cat requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
+want=$(cat requirements/bootstrap.txt requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
 
 bash scripts/setup_vulkan.sh >/dev/null
 # Headless Chromium for the dashboard's browser tests; without it those tests are skipped (and say so).
@@ -20,17 +20,37 @@ if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$want" ] && [ -x "$VENV/bin/python"
   exit 0
 fi
 
-echo "[setup] creating/updating $VENV (first run: ~3 minutes)" >&2
+echo "[setup] creating/updating $VENV (first run: ~2 minutes)" >&2
 [ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
 pip=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
-"${pip[@]}" install --upgrade pip
-"${pip[@]}" install -r requirements/runtime.txt
-"${pip[@]}" install --no-deps -r requirements/nodeps.txt
+# uv installs the ~180 packages (7 GB, most of it torch's CUDA libraries) in parallel: about a minute, where pip
+# took about three (BENCHMARKS.md, "Set-up"). uv reads none of pip's configuration, so the machine's pip
+# settings (indexes, find-links, constraints, CA bundle) are handed to it, and it weighs every index the way
+# pip does (unsafe-best-match). Without uv (it cannot be installed), pip does the same installs.
+install=("${pip[@]}" install)
+if "${pip[@]}" install -r requirements/bootstrap.txt; then
+  install=("$VENV/bin/uv" pip install -q --python "$VENV/bin/python" --index-strategy unsafe-best-match)
+  while IFS= read -r line; do
+    key=${line%%=*}; key=${key##*.}; value=${line#*=}; value=${value#\'}; value=${value%\'}
+    case $key in
+      index-url) install+=(--index-url "$value") ;;
+      extra-index-url) for v in $value; do install+=(--extra-index-url "$v"); done ;;
+      find-links) for v in $value; do install+=(--find-links "$v"); done ;;
+      constraint) for v in $value; do install+=(--constraint "$v"); done ;;
+      cert) export SSL_CERT_FILE="$value" ;;
+    esac
+  done < <("${pip[@]}" config list 2>/dev/null | sort -u)
+else
+  echo "[setup] uv could not be installed: pip does the installs (slower)" >&2
+  "${pip[@]}" install --upgrade pip
+fi
+"${install[@]}" -r requirements/runtime.txt
+"${install[@]}" --no-deps -r requirements/nodeps.txt
 # sam2 compiles an optional CUDA extension unless told not to; it needs the installed torch to build.
 if ! "$VENV/bin/python" -c "import sam2" 2>/dev/null; then
-  SAM2_BUILD_CUDA=0 "${pip[@]}" install --no-deps --no-build-isolation sam2==1.1.0
+  SAM2_BUILD_CUDA=0 "${install[@]}" --no-deps --no-build-isolation sam2==1.1.0
 fi
-"${pip[@]}" install --no-deps -e .
+"${install[@]}" --no-deps -e .
 
 # Exactly one cv2 provider (see requirements/runtime.txt).
 if "$VENV/bin/python" -m pip show -q opencv-python >/dev/null 2>&1; then
