@@ -1,11 +1,12 @@
 """The default preset's KDE-PM, laid out for speed (the arithmetic is kde.py's; this file only orders it).
 
 One row per action element ([E = T*D, N], samples contiguous), so every reduction runs along a
-contiguous axis and the whole decision is a few dozen numpy calls on arrays of a few thousand values:
+contiguous axis and the whole decision is a few dozen array calls on arrays of a few thousand values:
 - the self-KDE's kernel matrix is symmetric with a unit diagonal, so only its upper triangle is
   exponentiated: a matrix product forms the pair differences (exactly: each entry is one subtraction
   plus exact zeros) and another adds each pair's kernel to both of its samples' sums;
-- the masked KDE at the original samples is one broadcast [E, N, M];
+- the masked KDE is evaluated only on the rows that PCD contrasts (not the gripper's), one broadcast [R, N, M];
+- the kernels' exp runs through torch, whose float64 exp is vectorised where numpy's is not here;
 - no max is subtracted for p_masked: a kernel sum that underflows to 0 lies far below the epsilon
   floor anyway, and whenever the floor acts the caller re-derives the floor-free pick to count it.
 ``benchmarks/kde_pm.py`` times it against a plain torch implementation of the authors' algorithm and
@@ -18,6 +19,7 @@ import functools
 import math
 
 import numpy as np
+import torch
 
 from workers.pcd.contrast import contrast
 
@@ -26,16 +28,13 @@ _TINY = np.finfo(np.float64).tiny
 
 
 @functools.cache
-def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """For the sample pairs i < j: the difference matrix [N, pairs] (+1 at i, -1 at j) and the incidence
-    matrix [pairs, N] (1 at i and at j)."""
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For the sample pairs i < j: i and j, and the incidence matrix [pairs, N] (1 at i and at j)."""
     first, second = np.triu_indices(n, 1)
     at = np.arange(len(first))
-    differences = np.zeros((n, len(first)))
-    differences[first, at], differences[second, at] = 1.0, -1.0
     incidence = np.zeros((len(first), n))
     incidence[at, first], incidence[at, second] = 1.0, 1.0
-    return differences, incidence
+    return first, second, incidence
 
 
 @functools.cache
@@ -54,34 +53,37 @@ def row_bandwidths(rows: np.ndarray, factor: float, ddof: int) -> np.ndarray:
     return np.sqrt(np.add.reduce(dev, axis=1)) * (factor * 1.06 * n ** (-0.2) / math.sqrt(n - ddof))
 
 
+def _gaussian_(z: np.ndarray) -> np.ndarray:
+    """z <- exp(-z^2) in place, through torch's vectorised float64 exp (about twice numpy's here, where numpy has
+    no AVX-512: BENCHMARKS.md, "KDE-PM per call"); the numpy buffer is shared, not copied."""
+    torch.from_numpy(z).square_().neg_().exp_()
+    return z
+
+
 def self_log_kde(xt: np.ndarray, h: np.ndarray) -> np.ndarray:
     """log p of each row's KDE at its own samples: xt [E, N], h [E] (> 0) -> [E, N]."""
     n = xt.shape[1]
-    differences, incidence = _pairs(n)
-    z = xt @ differences
-    z *= (np.sqrt(0.5) / h)[:, None]
-    np.square(z, out=z)
-    np.negative(z, out=z)
-    np.exp(z, out=z)
-    sums = z @ incidence
+    first, second, incidence = _pairs(n)
+    scaled = xt * (np.sqrt(0.5) / h)[:, None]
+    z = scaled[:, first] - scaled[:, second]  # the scaled pair differences
+    sums = _gaussian_(z) @ incidence
     sums += 1.0  # the diagonal: exp(0)
     return np.log(sums) - (np.log(h * n) + _LOG_NORM)[:, None]
 
 
 def cross_log_kde(xt: np.ndarray, mt: np.ndarray, hm: np.ndarray) -> np.ndarray:
-    """log p_masked at the original samples: xt [E, N], mt [E, M], hm [E] (> 0) -> [E, N], with sums
-    that underflow floored at the smallest normal double (far below any epsilon floor)."""
-    z = xt[:, :, None] - mt[:, None, :]
-    z *= (np.sqrt(0.5) / hm)[:, None, None]
-    np.square(z, out=z)
-    np.negative(z, out=z)
-    np.exp(z, out=z)
-    return np.log(np.fmax(z.sum(axis=2), _TINY)) - (np.log(hm * mt.shape[1]) + _LOG_NORM)[:, None]
+    """log p_masked at the original samples: xt [R, N], mt [R, M], hm [R] (> 0) -> [R, N], with sums that
+    underflow floored at the smallest normal double (far below any epsilon floor)."""
+    scale = (np.sqrt(0.5) / hm)[:, None]
+    z = (xt * scale)[:, :, None] - (mt * scale)[:, None, :]
+    sums = _gaussian_(z) @ np.ones(mt.shape[1])  # a matrix-vector product sums rows of 24 faster than .sum
+    return np.log(np.fmax(sums, _TINY)) - (np.log(hm * mt.shape[1]) + _LOG_NORM)[:, None]
 
 
 def stable_cross_log_kde(xt: np.ndarray, mt: np.ndarray, hm: np.ndarray) -> np.ndarray:
     """``cross_log_kde`` with the largest kernel term factored out, so no sum underflows (slower)."""
-    z = (xt[:, :, None] - mt[:, None, :]) * (np.sqrt(0.5) / hm)[:, None, None]
+    scale = (np.sqrt(0.5) / hm)[:, None]
+    z = (xt * scale)[:, :, None] - (mt * scale)[:, None, :]
     e = -(z * z)
     top = e.max(axis=2)
     return top + np.log(np.exp(e - top[:, :, None]).sum(axis=2)) - (np.log(hm * mt.shape[1]) + _LOG_NORM)[:, None]
@@ -106,31 +108,37 @@ class Decision:
         h = np.fmax(h_raw, min_bandwidth)  # fmax: a NaN bandwidth becomes the floor too
         contrasted = contrasted_rows(dims, t, d)
         self.logp = logp = self_log_kde(xt, h[:, 0])
+        dropped = logp < logp.max(axis=1, keepdims=True) + math.log(keep) if keep > 0 else np.zeros_like(logp, bool)
+        # p_masked only on the contrasted rows (the gripper's row never reads it)
+        crow = np.flatnonzero(contrasted)
         if eps is None:
-            self.logp_m = logp_m = stable_cross_log_kde(xt, mt, h[:, 1])
+            logp_m = stable_cross_log_kde(xt[crow], mt[crow], h[crow, 1])
             floor = -math.inf
         else:
-            self.logp_m = logp_m = cross_log_kde(xt, mt, h[:, 1])
+            logp_m = cross_log_kde(xt[crow], mt[crow], h[crow, 1])
             floor = math.log(eps)
-        dropped = logp < logp.max(axis=1, keepdims=True) + math.log(keep) if keep > 0 else np.zeros_like(logp, bool)
-        self.keep = ~dropped
-        star = contrast(logp, np.maximum(logp_m, floor), alpha)
-        np.putmask(star, dropped, -np.inf)
-        rows = np.arange(e)
         base_idx = np.argmax(logp, axis=1)
-        idx = np.where(contrasted, np.argmax(star, axis=1), base_idx)
-        self.base = xt[rows, base_idx].reshape(t, d)
-        self.action = xt[rows, idx].reshape(t, d)
-        # Cheap flags over every row (a NaN fails >=); the caller's exact check then looks at the picks.
+        self.base = xt[np.arange(e), base_idx].reshape(t, d)
+        self.action = _picked(xt, contrast(logp[crow], np.maximum(logp_m, floor), alpha), dropped, crow,
+                              base_idx).reshape(t, d)
+        # Cheap flags (a NaN fails >=); the caller's exact check then looks at the picks.
         self.bandwidth_floored = not h_raw.min() >= min_bandwidth
-        self.eps_floored = bool(logp_m.min() < floor)
-        self._kept = (xt, mt, h, contrasted, base_idx, alpha)
+        self.eps_floored = bool(logp_m.min(initial=math.inf) < floor)
+        self._kept = (xt, mt, h, dropped, crow, base_idx, alpha)
 
     def unfloored_action(self) -> np.ndarray:
         """The pick with no epsilon floor on p_masked (log p_masked computed stably): what the default
         preset would choose if the floor did not exist."""
-        xt, mt, h, contrasted, base_idx, alpha = self._kept
-        logp_m = stable_cross_log_kde(xt, mt, h[:, 1])
-        star = np.where(self.keep, contrast(self.logp, logp_m, alpha), -np.inf)
-        idx = np.where(contrasted, np.argmax(star, axis=1), base_idx)
-        return xt[np.arange(len(idx)), idx].reshape(self.action.shape)
+        xt, mt, h, dropped, crow, base_idx, alpha = self._kept
+        star = contrast(self.logp[crow], stable_cross_log_kde(xt[crow], mt[crow], h[crow, 1]), alpha)
+        return _picked(xt, star, dropped, crow, base_idx).reshape(self.action.shape)
+
+
+def _picked(xt: np.ndarray, star: np.ndarray, dropped: np.ndarray, crow: np.ndarray,
+            base_idx: np.ndarray) -> np.ndarray:
+    """Per row of xt [E, N]: on the contrasted rows ``crow``, the kept sample with the largest p* (``star``
+    [len(crow), N]; first on ties); elsewhere the base pick."""
+    np.putmask(star, dropped[crow], -np.inf)
+    idx = base_idx.copy()
+    idx[crow] = np.argmax(star, axis=1)
+    return xt[np.arange(len(idx)), idx]
