@@ -1,13 +1,15 @@
 """KDE-PM per call: the default preset against a plain torch implementation of the authors' algorithm.
 
-Both sides get the same random inputs (N = 24 samples, T = 4 chunk steps, D = 7 dims, single thread).
-The torch baseline decodes the whole chunk, as the authors' function does; the project decodes the
-step the rollout executes, from one KDE of the original samples. Their executed actions must be
-identical on every input (printed), and the ratio of per-call times is printed, rounds interleaved so
-that machine noise hits both sides alike. The middle row is the project's kernels in the old call
-pattern (base pick and contrast called apart, over the whole chunk), to show what each change buys.
+Both sides get the same random inputs (N = 24 samples, D = 7 dims, one thread for torch and for BLAS) on
+two chunk shapes: T = 4 (this project's policies) and T = 32 (a LeRobot Diffusion Policy's horizon).
+Per shape, three sides, rounds interleaved so that machine noise hits them alike:
+- the torch baseline decodes the whole chunk, as the authors' function does;
+- the project's whole chunk: ``decide`` on all T steps (what per-chunk PCD executes);
+- the project's executed step: ``decide`` on the first step only (what per-step PCD executes).
+The whole chunk's actions must be identical to the baseline's on every input where no default-preset
+safeguard acted (both counts printed), and the ratio of per-call times is printed.
 
-    python benchmarks/kde_pm.py [--inputs 2000] [--rounds 7]
+    python benchmarks/kde_pm.py [--inputs 2000] [--rounds 7] [--chunks 4 32]
 """
 
 from __future__ import annotations
@@ -18,11 +20,12 @@ import time
 
 import numpy as np
 import torch
+from threadpoolctl import threadpool_limits
 
-from workers.pcd import KDEConfig, base_action, decode_samples
+from workers.pcd import KDEConfig
 from workers.pcd.kde import decide
 
-N, T, D = 24, 4, 7
+N, D = 24, 7
 
 
 def torch_kde_pm(x: torch.Tensor, xm: torch.Tensor, alpha: float, factor: float, keep: float) -> torch.Tensor:
@@ -43,14 +46,15 @@ def torch_kde_pm(x: torch.Tensor, xm: torch.Tensor, alpha: float, factor: float,
     return torch.gather(x, 0, pick[None]).squeeze(0)
 
 
-def inputs(count: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+def inputs(count: int, chunk: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
     """Policy-like sample sets: per element a random centre and spread; the masked set shifted and rescaled."""
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(count):
-        mu, sd = rng.uniform(-0.5, 0.5, (1, T, D)), rng.uniform(0.05, 0.3, (1, T, D))
-        x = mu + sd * rng.normal(size=(N, T, D))
-        xm = mu + rng.normal(0, 0.1, (1, T, D)) + sd * rng.uniform(0.7, 1.5, (1, T, D)) * rng.normal(size=(N, T, D))
+        mu, sd = rng.uniform(-0.5, 0.5, (1, chunk, D)), rng.uniform(0.05, 0.3, (1, chunk, D))
+        x = mu + sd * rng.normal(size=(N, chunk, D))
+        shift, spread = rng.normal(0, 0.1, (1, chunk, D)), sd * rng.uniform(0.7, 1.5, (1, chunk, D))
+        xm = mu + shift + spread * rng.normal(size=(N, chunk, D))
         out.append((x, xm))
     return out
 
@@ -62,41 +66,45 @@ def time_per_call(fn, data) -> float:
     return (time.perf_counter() - t0) / len(data) * 1e3
 
 
+def compare(chunk: int, count: int, rounds: int, cfg: KDEConfig) -> None:
+    data = inputs(count, chunk)
+    tdata = [(torch.from_numpy(x), torch.from_numpy(xm)) for x, xm in data]
+    same, fallbacks = 0, 0
+    for (x, xm), (tx, txm) in zip(data, tdata, strict=True):
+        ours = decide(x, xm, cfg)
+        theirs = torch_kde_pm(tx, txm, cfg.alpha, cfg.bandwidth_factor, cfg.keep_threshold).numpy()
+        fallbacks += ours.fallback
+        same += bool(not ours.fallback and np.array_equal(ours.action, theirs))
+    print(f"T = {chunk}: whole chunks identical to the baseline on {same} of the {count - fallbacks} inputs where no "
+          f"safeguard acted (safeguards acted on {fallbacks})")
+    sides = {
+        "torch baseline (authors' algorithm, whole chunk)":
+            lambda x, xm: torch_kde_pm(x, xm, cfg.alpha, cfg.bandwidth_factor, cfg.keep_threshold),
+        "project default, whole chunk": lambda x, xm: decide(x, xm, cfg),
+        "project default, executed step": lambda x, xm: decide(x[:, :1], xm[:, :1], cfg),
+    }
+    times: dict[str, list[float]] = {k: [] for k in sides}
+    for _ in range(rounds):
+        for name, fn in sides.items():
+            times[name].append(time_per_call(fn, tdata if name.startswith("torch") else data))
+    base = statistics.median(times["torch baseline (authors' algorithm, whole chunk)"])
+    print(f"{'side (T = ' + str(chunk) + ')':48s} {'ms / call (median of rounds)':>30s} {'speed-up vs torch':>18s}")
+    for name, ts in times.items():
+        med = statistics.median(ts)
+        print(f"{name:48s} {med:30.3f} {base / med:17.2f}x")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--inputs", type=int, default=2000)
     ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--chunks", type=int, nargs="+", default=[4, 32])
     args = ap.parse_args()
     torch.set_num_threads(1)
     cfg = KDEConfig()  # the default preset: alpha 1, factor 2.0, keep 0.5, ddof 1
-    data = inputs(args.inputs)
-    tdata = [(torch.from_numpy(x), torch.from_numpy(xm)) for x, xm in data]
-
-    same, fallbacks = 0, 0
-    for (x, xm), (tx, txm) in zip(data, tdata, strict=True):
-        ours = decide(x[:, :1], xm[:, :1], cfg)
-        theirs = torch_kde_pm(tx, txm, cfg.alpha, cfg.bandwidth_factor, cfg.keep_threshold)[0].numpy()
-        same += bool(np.array_equal(ours.action[0], theirs))
-        fallbacks += ours.fallback
-    print(f"identical executed actions: {same} / {len(data)} (default-preset safeguards acted on {fallbacks})")
-
-    sides = {
-        "torch baseline (authors' algorithm, whole chunk)":
-            lambda x, xm: torch_kde_pm(x, xm, cfg.alpha, cfg.bandwidth_factor, cfg.keep_threshold),
-        "project default, whole chunk, base and contrast called apart":
-            lambda x, xm: (base_action(x, cfg), decode_samples(x, xm, cfg)),
-        "project default (executed step, one original KDE)":
-            lambda x, xm: decide(x[:, :1], xm[:, :1], cfg),
-    }
-    times: dict[str, list[float]] = {k: [] for k in sides}
-    for _ in range(args.rounds):
-        for name, fn in sides.items():
-            times[name].append(time_per_call(fn, tdata if name.startswith("torch") else data))
-    base = statistics.median(times["torch baseline (authors' algorithm, whole chunk)"])
-    print(f"{'side':58s} {'ms / call (median of rounds)':>30s} {'speed-up vs torch':>18s}")
-    for name, ts in times.items():
-        med = statistics.median(ts)
-        print(f"{name:58s} {med:30.3f} {base / med:17.2f}x")
+    with threadpool_limits(1):  # numpy's BLAS too: two BLAS threads on a busy 2-core box cost 10x here
+        for chunk in args.chunks:
+            compare(chunk, args.inputs, args.rounds, cfg)
 
 
 if __name__ == "__main__":
