@@ -39,7 +39,7 @@ if "${pip[@]}" install -r requirements/bootstrap.txt; then
       constraint) for v in $value; do install+=(--constraint "$v"); done ;;
       cert) export SSL_CERT_FILE="$value" ;;
     esac
-  done < <("${pip[@]}" config list 2>/dev/null | sort -u)
+  done < <("$VENV/bin/python" -m pip --disable-pip-version-check config list 2>/dev/null | sort -u)  # no -q: it hides the list
 else
   echo "[setup] uv could not be installed: pip does the installs (slower)" >&2
   "${pip[@]}" install --upgrade pip
