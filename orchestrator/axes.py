@@ -91,6 +91,13 @@ def _pcd_steps(x) -> tuple[int, int]:
     return int(x[0]), int(x[1])
 
 
+def _chunk_execution(k: int) -> int | None:
+    """Actions executed open loop per decision; 1 (a decision every step, the default) is None: one trial id."""
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ValueError(f"chunk_execution must be a whole number of steps >= 1, got {k!r}")
+    return None if k == 1 else k
+
+
 def _gripper_phase(x: str) -> str | None:
     return None if choice(x, GRIPPER_PHASES, "gripper_phase") == "always" else x  # the default: one trial id
 
@@ -155,6 +162,9 @@ AXES: list[Axis] = [
     # the config's episode cap (SweepConfig.max_steps, e.g. a smoke scale's): part of the scene, so a capped
     # trial pairs and pools with capped trials only; unset (the task's own horizon) keeps every stored id
     Axis("max_steps", int | None, optional=True, grid=False, scene=True),
+    # how many actions of each decided chunk run open loop before the next decision (sample policies; every
+    # method, so a PCD trial pairs with a base trial that executes its chunks alike); unset = 1, every step
+    Axis("chunk_execution", int | None, check=_chunk_execution, contract="sample", optional=True, scene=True),
     Axis("method", str, ("base", "pcd"), _method),
     # only PCD contrasts: every other method decodes at alpha 0, the base policy (the one place it is decided)
     Axis("alpha", float, (1.0,), check_alpha, applies=_contrasts, off=0.0),

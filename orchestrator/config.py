@@ -24,9 +24,9 @@ from orchestrator.axes import MAX_TRIALS, Grid, choice, trial_bound
 from orchestrator.methods import METHODS
 from orchestrator.studies import STUDIES
 from workers.maskers import STAGES, weights_option
-from workers.policies import POLICY_FAMILIES, check_checkpoint, checkpoint_family
+from workers.policies import POLICY_FAMILIES, check_checkpoint, checkpoint_family, checkpoint_horizon
 from workers.policies.base import CheckpointError
-from workers.policies.families import GUIDABLE
+from workers.policies.families import GUIDABLE, contract
 from workers.remote import client as remote_client
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT, ensure_render_env
@@ -311,6 +311,23 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
                               f"'{name}' is a {family!r} policy (no denoiser to guide); use base or pcd")
 
 
+def _check_chunks(cfg: SweepConfig, path: Path) -> None:
+    """chunk_execution runs at most a whole chunk open loop: each sample policy's horizon bounds it."""
+    longest = max((k for g in cfg.grids for k in g.chunk_execution if k), default=None)
+    if longest is None:
+        return
+    for name, ckpt in cfg.policies.items():
+        if contract(cfg.family(name)) != "sample":
+            continue  # a token policy decides every step (the axis sits at its off value there)
+        try:
+            horizon = checkpoint_horizon(ckpt)
+        except remote_client.RemotePolicyError as err:
+            raise ConfigError(str(err)) from err
+        if horizon is not None and longest > horizon:
+            raise ConfigError(f"{path}: field 'grid.chunk_execution': {longest} steps open loop, but policy "
+                              f"'{name}' predicts chunks of {horizon} actions (its horizon)")
+
+
 def _check_assets(cfg: SweepConfig, path: Path) -> None:
     """Tasks on downloaded ManiSkill assets (the SIMPLER ports) need them before anything runs."""
     needing = [t for t in cfg.tasks if CARDS[t].assets]
@@ -374,5 +391,6 @@ def load_config(path: str | Path, root: Path = PROJECT_ROOT, scale: str | None =
         except CheckpointError as err:
             raise ConfigError(f"{path}: field 'policies.{name}': {err}") from err
     _check_methods(cfg, path)
+    _check_chunks(cfg, path)
     _check_assets(cfg, path)
     return cfg

@@ -59,8 +59,11 @@ def _expand_grid(cfg: SweepConfig, g):
     for task, *scene, (policy, ckpt), name in itertools.product(
             tasks, *(getattr(g, a.name) for a in scenes), policies, g.method):
         family, method = cfg.family(policy), METHODS.get(name)
+        # a scene axis of one family contract (chunk_execution) sits at its off value for the other; the
+        # repeats this makes are removed by trial id
         fixed = dict(task=task, policy=policy, family=family, policy_sha=weights_sha(ckpt), method=name,
-                     **{a.name: v for a, v in zip(scenes, scene, strict=True)})
+                     **{a.name: v if a.used_by(method, contract(family)) else a.off
+                        for a, v in zip(scenes, scene, strict=True)})
         grid = [_values(g, a, method, contract(family)) for a in axes]
         for values in itertools.product(*grid):
             knobs = dict(zip((a.name for a in axes), values, strict=True))

@@ -330,3 +330,30 @@ def test_the_exact_preset_is_built_for_every_family():
     assert build_decoder("flow", 0.2, "exact").kde == KDEConfig.exact(alpha=0.2)
     # tokens: the authors' decode, which has no floor
     assert build_decoder("ar", 0.2, "exact") == TokenContrastConfig.reference(alpha=0.2)
+
+
+def test_chunk_execution_returns_the_decided_chunk_and_plans_the_rest_open_loop():
+    """chunk_execution = 3: the first action now and the next two planned, exactly the first three steps of the
+    whole chunk's decode (every element is decoded on its own), each with its base pick; a chunk longer
+    than the policy's is refused, naming both."""
+    from types import SimpleNamespace
+
+    from workers.pcd.kde import decide
+    from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+
+    policy = _TwoClusterPolicy()
+    agent, dec = PCDSampleAgent(policy), SampleDecoding(kde=KDEConfig(alpha=1.0), num_samples=12, chunk_execution=3)
+    orig, masked = SimpleNamespace(step=0, name="original"), SimpleNamespace(step=0, name="masked")
+    first, info = agent.act(orig, masked, "", dec)
+    x = policy.sample_actions([orig, masked], "", 12, 0)
+    whole = decide(x[0], x[1], dec.kde)  # all 4 steps of the chunk
+    planned = info["planned"]
+    assert len(planned) == 2 and info["policy_ms"] > 0 and all(i["policy_ms"] == 0 for _, i in planned)
+    got = np.stack([first, *(a for a, _ in planned)])
+    np.testing.assert_array_equal(got, np.clip(whole.action[:3], -1, 1).astype(np.float32))
+    np.testing.assert_array_equal(np.stack([info["base_action"], *(i["base_action"] for _, i in planned)]),
+                                  np.clip(whole.base[:3], -1, 1).astype(np.float32))
+    assert info["changed_dims"] == 1
+    assert "planned" not in agent.act(orig, masked, "", replace(dec, chunk_execution=1))[1]
+    with pytest.raises(ValueError, match="chunk_execution 5 exceeds the policy's chunk of 4"):
+        agent.act(orig, masked, "", replace(dec, chunk_execution=5))

@@ -4,6 +4,7 @@ import contextlib
 import sqlite3
 import textwrap
 
+import numpy as np
 import pytest
 
 from orchestrator.config import ConfigError, load_config
@@ -399,6 +400,72 @@ def test_an_episode_cap_is_part_of_each_trials_scene_and_a_scale_sets_it(tmp_pat
     assert "max_steps" not in csv_text(data(full)).splitlines()[0] and "steps)" not in markdown(data(full))
     with pytest.raises(ConfigError, match="max_steps"):
         load_config(write(tmp_path, GOOD + "max_steps: 0\n"))
+
+
+def test_chunk_execution_is_a_sample_policys_scene_axis_bounded_by_its_horizon(tmp_path):
+    """chunk_execution (actions run open loop per decision) enters a sample policy's trials' ids, cells and
+    pairing, for every method, so a PCD trial pairs with the base trial that ran its chunks alike; a token
+    policy's trials sit at its off value (no repeats); 1 is the unset default (ids unchanged); a chunk longer
+    than the policy's horizon, and a value below 1, are config errors naming the field."""
+    from orchestrator.report.cells import summarise
+    from orchestrator.report.tables import markdown
+    from orchestrator.studies import STUDIES
+    from tests.fixture_store import result
+
+    diffusion = ROOT / "checkpoints" / "diffusion_multitask"
+    body = GOOD.replace(f"policies: {{ar: {CHECKPOINT}}}", f"policies: {{ar: {CHECKPOINT}, dp: {diffusion}}}")
+    chunked = body.replace("alpha: [0.5, 1.0]}", "alpha: [1.0], chunk_execution: [1, 4]}")
+    specs = expand(load_config(write(tmp_path, chunked)))
+    by = {(s.policy, s.method, s.chunk_execution) for s in specs}
+    assert by == {("ar", "base", None), ("ar", "pcd", None), ("dp", "base", None), ("dp", "pcd", None),
+                  ("dp", "base", 4), ("dp", "pcd", 4)}
+    assert len(specs) == len({s.trial_id for s in specs}) == 6 * 3
+    plain = expand(load_config(write(tmp_path, body.replace("alpha: [0.5, 1.0]}", "alpha: [1.0]}"))))
+    plain = {s.trial_id for s in plain}
+    assert {s.trial_id for s in specs if s.chunk_execution is None} == plain  # 1 is the unset default
+    bases = {s.pairing: s for s in specs if s.method == "base"}
+    for s in specs:
+        if s.method == "pcd":
+            assert bases[s.pairing].chunk_execution == s.chunk_execution
+    main = STUDIES.get("main")
+    rows = summarise([(s, result(True)) for s in specs])
+    text = markdown({"name": "t", "study": "main", "title": main.title, "x_label": main.x_label, "rows": rows})
+    assert "train (4 steps open loop)" in text
+    with pytest.raises(ConfigError, match=r"grid.chunk_execution': 5 steps open loop, but policy 'dp' predicts "
+                                          r"chunks of 4 actions"):
+        load_config(write(tmp_path, chunked.replace("[1, 4]", "[5]")))
+    with pytest.raises(ConfigError, match="chunk_execution must be a whole number of steps >= 1"):
+        load_config(write(tmp_path, chunked.replace("[1, 4]", "[0]")))
+
+
+def test_the_rollout_runs_a_planned_chunk_open_loop_and_masks_every_frame():
+    from tests.test_decoder_axes import _Sim
+    from workers.rollout import EpisodeSpec, rollout
+
+    class Planner:
+        calls: list[int] = []
+
+        def act(self, obs, masked, instruction, decoder):
+            self.calls.append(obs.step)
+            plan = [(np.full(4, k, np.float32), {"policy_ms": 0.0, "changed_dims": 0}) for k in (1, 2)]
+            return np.zeros(4, np.float32), {"policy_ms": 1.0, "changed_dims": 0, "planned": plan}
+
+    class Counting:
+        def __init__(self):
+            self.frames = 0
+
+        def reset(self, obs, instruction, objects):
+            pass
+
+        def mask(self, obs):
+            from types import SimpleNamespace
+            self.frames += 1
+            return SimpleNamespace(ok=True, masked=obs, masks=None, timings={})
+
+    agent, masker = Planner(), Counting()
+    res = rollout(_Sim(), agent, masker, EpisodeSpec(seed=0, decoder=None, keep_frames=False, keep_trace=True))
+    assert agent.calls == [0, 3] and masker.frames == res.steps == 6
+    assert [row["action"][0] for row in res.trace] == [0, 1, 2, 0, 1, 2]
 
 
 def test_the_rollout_stops_at_the_episode_cap():

@@ -47,7 +47,7 @@ def test_offline_run_logs_trials_table_and_summaries(tmp_path, monkeypatch):
     assert summary["pick_cube/train/p/base/success_final"] == 1.0
     [table] = list(tmp_path.glob("wandb/offline-run-*/files/media/table/trials_*.table.json"))
     data = json.loads(table.read_text())
-    assert data["columns"][:6] == ["trial_id", "task", "shift", "max_steps", "policy", "method"]
+    assert data["columns"][:7] == ["trial_id", "task", "shift", "max_steps", "chunk_execution", "policy", "method"]
     assert len(data["data"]) == 3
 
 

@@ -3,7 +3,9 @@
     result = rollout(sim, agent, masker, EpisodeSpec(seed=3, decoder=TokenContrastConfig(alpha=1.0)))
 
 ``agent.act(obs, masked_obs | None, instruction, decoder) -> (action, info)``; ``masker`` may be None
-(the base method). A step whose mask failed gets the base action (the paper's rule) and is counted.
+(the base method). A step whose mask failed gets the base action (the paper's rule) and is counted. An agent
+that decides a chunk to run open loop (``info["planned"]``: the next steps' ``(action, info)``) is not asked
+again until those have run; the masker still sees every frame (a tracker follows the objects through them).
 """
 
 from __future__ import annotations
@@ -92,6 +94,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         frames.instruction = sim.instruction
     trace: list[dict] | None = [] if spec.keep_trace else None
     mechanism = _Mechanism(getattr(sim, "progress", None))
+    planned: list[tuple] = []  # the rest of the last decided chunk, run open loop
     for t in range(min(sim.max_steps, spec.max_steps or sim.max_steps)):
         if heartbeat is not None:
             heartbeat()
@@ -99,8 +102,12 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
         failures += res is not None and not res.ok
         if frames is not None:
             frames.add(obs, res)
-        obs_in, masked = _policy_inputs(sim, obs, masked, timer)
-        action, info = agent.act(obs_in, masked, sim.instruction, spec.decoder)
+        if planned:
+            action, info = planned.pop(0)
+        else:
+            obs_in, masked = _policy_inputs(sim, obs, masked, timer)
+            action, info = agent.act(obs_in, masked, sim.instruction, spec.decoder)
+            planned = list(info.pop("planned", ()))
         if frames is not None:
             frames.actions.append(np.asarray(action, dtype=np.float32))
         timer.add("policy_ms", info.get("policy_ms", 0.0))

@@ -18,7 +18,8 @@ def format_budget(budget: dict[str, float] | None) -> str:
 def scene(row: dict) -> str:
     """The scene, with what stood in for missing simulator assets (docs/bridge.md), so no table hides it."""
     capped = f" (<={row['max_steps']} steps)" if row.get("max_steps") else ""
-    return row["shift"] + capped + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
+    chunks = f" ({row['chunk_execution']} steps open loop)" if row.get("chunk_execution") else ""
+    return row["shift"] + capped + chunks + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
 
 
 def _knob(row: dict) -> str:

@@ -26,7 +26,7 @@ PRESETS: dict[str, int | None] = {"default": None, "reference": 2, "exact": 1}
 def build_decoder(family: str, alpha: float = 1.0, preset: str = "default", *,
                   seed: int = 0, num_samples: int = 24, cfg_weight: float = 0.0, cfg_start: int = 0,
                   token: bool | None = None, plausibility: float | None = None, keep_threshold: float | None = None,
-                  bandwidth_factor: float | None = None, contrast_dims=None):
+                  bandwidth_factor: float | None = None, contrast_dims=None, chunk_execution: int | None = None):
     """Token contrast for token policies, sample decoding for the rest. ``preset="reference"`` is each
     family's own arithmetic: tokens -> OpenVLA's, diffusion -> Octo's, flow -> π0's; ``preset="exact"`` the
     paper's formula with no epsilon floor (workers.pcd.config). A knob left None is
@@ -52,7 +52,7 @@ def build_decoder(family: str, alpha: float = 1.0, preset: str = "default", *,
     knobs = {k: v for k, v in (("keep_threshold", keep_threshold), ("bandwidth_factor", bandwidth_factor))
              if v is not None}
     return SampleDecoding(kde=replace(kde, **dims, **knobs), num_samples=num_samples, seed=seed,
-                          cfg_weight=cfg_weight, cfg_start=cfg_start)
+                          cfg_weight=cfg_weight, cfg_start=cfg_start, chunk_execution=chunk_execution or 1)
 
 
 def trial_decoder(spec):
@@ -60,7 +60,8 @@ def trial_decoder(spec):
     return build_decoder(spec.family, spec.alpha, spec.decoder_preset, seed=spec.seed,
                          num_samples=spec.num_samples, cfg_weight=spec.cfg_weight, cfg_start=spec.cfg_start,
                          plausibility=spec.plausibility, keep_threshold=spec.keep_threshold,
-                         bandwidth_factor=spec.bandwidth_factor, contrast_dims=spec.contrast_dims)
+                         bandwidth_factor=spec.bandwidth_factor, contrast_dims=spec.contrast_dims,
+                         chunk_execution=spec.chunk_execution)
 
 
 def trial_window(spec):

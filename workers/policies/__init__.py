@@ -81,6 +81,20 @@ def checkpoint_family(checkpoint: str) -> str:
     return family
 
 
+def checkpoint_horizon(checkpoint: str) -> int | None:
+    """The action chunk a sample policy predicts (its config's ``horizon``; a served policy's metadata), None
+    where the checkpoint does not say (a token policy, a served policy that does not advertise one)."""
+    if is_remote(checkpoint):
+        from workers.remote.client import remote_metadata
+
+        horizon = remote_metadata(checkpoint).get("horizon")
+    else:
+        checkpoint_family(checkpoint)  # the same errors for a missing or broken config.json
+        meta = json.loads((Path(checkpoint) / CONFIG_FILE).read_text())
+        horizon = (meta.get("config") or {}).get("horizon") if isinstance(meta.get("config"), dict) else None
+    return None if horizon is None else int(horizon)
+
+
 def check_checkpoint(checkpoint: str) -> str:
     """A local checkpoint, checked without loading it (before Ray starts a sweep, or `pcd serve` its
     server): its config.json names a known family and, for a family with weights, model.safetensors'
