@@ -38,10 +38,11 @@ def test_every_study_kind_has_a_config_that_validates_at_both_scales():
 @pytest.mark.first
 def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
     store = tmp_path / "studies.sqlite"
-    # one call for all of them: one Ray session, the simulator workers handed from study to study; --max-steps caps
-    # the pre-registered config's smoke episodes too (the study configs' smoke scales cap theirs at 15 already)
+    # one call for all of them: one Ray session, the simulator workers handed from study to study. --max-steps 6
+    # caps every study's episodes below its smoke scale's 15: each trial still masks, decodes and is stored, and
+    # the test's 89 episodes cost a third of the steps (the suite's longest test: BENCHMARKS.md, "Test suite")
     run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", *map(str, CONFIGS), "--scale", "smoke",
-                          "--max-steps", "15", "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True,
+                          "--max-steps", "6", "--store", str(store), "--no-wandb"], cwd=ROOT, capture_output=True,
                          text=True, timeout=1800)
     assert run.returncode == 0, (run.stdout[-2000:], run.stderr[-3000:])
     assert all(f"sweep '{load_config(p).name}'" in run.stdout for p in CONFIGS)
@@ -58,7 +59,7 @@ def test_all_studies_run_at_smoke_scale_and_are_reported(tmp_path):
         assert md.count("\n| ") >= 2, s["name"]  # a header and at least one cell
         assert (tmp_path / "r" / f"{s['name']}.svg").is_file()
     with sqlite3.connect(store) as db:
-        assert {json.loads(spec).get("max_steps") for (spec,) in db.execute("SELECT spec FROM trials")} == {15}
+        assert {json.loads(spec).get("max_steps") for (spec,) in db.execute("SELECT spec FROM trials")} == {6}
 
 
 def test_results_configs_validate_at_every_scale_and_a_scale_can_pick_subgrids(tmp_path):
