@@ -25,6 +25,7 @@ from workers.pcd.contrast import contrast
 
 _LOG_NORM = np.log(np.sqrt(2 * np.pi))
 _TINY = np.finfo(np.float64).tiny
+_TORCH_FROM = 4096  # kernels: below this many, numpy's three calls cost less than torch's dispatch
 
 
 @functools.cache
@@ -56,6 +57,10 @@ def row_bandwidths(rows: np.ndarray, factor: float, ddof: int) -> np.ndarray:
 def _gaussian_(z: np.ndarray) -> np.ndarray:
     """z <- exp(-z^2) in place, through torch's vectorised float64 exp (about twice numpy's here, where numpy has
     no AVX-512: BENCHMARKS.md, "KDE-PM per call"); the numpy buffer is shared, not copied."""
+    if z.size < _TORCH_FROM:
+        np.square(z, out=z)
+        np.negative(z, out=z)
+        return np.exp(z, out=z)
     torch.from_numpy(z).square_().neg_().exp_()
     return z
 
