@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import ray
-from ray.exceptions import GetTimeoutError, RayActorError, RayTaskError
+from ray.exceptions import ActorUnavailableError, GetTimeoutError, RayActorError, RayTaskError
 
 from orchestrator.spec import TrialSpec
 from workers.batching import BatchingConfig, DynamicBatcher
@@ -29,6 +29,23 @@ from workers.simulators.scenes import load_shift_file
 from workers.simulators.tasks.simpler import assets_hash as task_assets_hash
 
 CALL_TIMEOUT_S = 60.0
+RESTART_WAIT_S = 120.0  # how long a call that may be repeated waits for a service Ray is restarting
+
+
+def when_available(call, get=ray.get, sleep=time.sleep, clock=time.monotonic):
+    """``get(call())``, for a call that may be submitted again: while the service is restarting (Ray's
+    ActorUnavailableError), wait and resubmit, for up to RESTART_WAIT_S. A trial's retries start at once,
+    while a killed service takes seconds to come back; without this, they spent every attempt on a service
+    still restarting (tests/test_faults.py, on a loaded machine: a trial failed after 3 such attempts)."""
+    deadline, delay = clock() + RESTART_WAIT_S, 0.25
+    while True:
+        try:
+            return get(call(), timeout=CALL_TIMEOUT_S)
+        except ActorUnavailableError:
+            if clock() + delay > deadline:
+                raise
+            sleep(delay)
+            delay = min(2 * delay, 5.0)
 
 
 class RetryableTrialError(RuntimeError):
@@ -98,8 +115,9 @@ class RemoteAgent:
 
     def act(self, obs, masked_obs, instruction, decoder):
         t0 = time.perf_counter()
-        action, info = ray.get(self.handle.act.remote(policy_view(obs), policy_view(masked_obs), instruction, decoder),
-                               timeout=CALL_TIMEOUT_S)
+        # a replica is stateless per call, so one Ray is restarting is waited for, at any step
+        action, info = when_available(
+            lambda: self.handle.act.remote(policy_view(obs), policy_view(masked_obs), instruction, decoder))
         wall = 1e3 * (time.perf_counter() - t0)
         compute = info.get("batch_ms", info.get("policy_ms", 0.0))
         info["transport_ms"] = max(0.0, wall - info.get("queue_ms", 0.0) - compute)
@@ -138,8 +156,10 @@ class RemoteMasker:
         self.handle, self.key, self.name, self.options = handle, key, name, options
 
     def reset(self, first_obs, instruction, objects) -> None:
-        ray.get(self.handle.reset.remote(self.key, self.name, self.options, first_obs, instruction, objects),
-                timeout=CALL_TIMEOUT_S)
+        # nothing of the session exists yet, so a service Ray is restarting is waited for (a later call is not:
+        # the restarted service lost the session, and the trial re-runs)
+        when_available(lambda: self.handle.reset.remote(self.key, self.name, self.options, first_obs, instruction,
+                                                        objects))
 
     def mask(self, obs):
         t0 = time.perf_counter()

@@ -54,7 +54,7 @@ def run(store_path, chaos=None, **placement):
         for actor in [a for a in [*policies.values(), masker] if a is not None and not isinstance(a, tuple)]:
             ray.kill(actor, no_restart=True)
     rows = store.db.execute("SELECT trial_id, status, result FROM trials").fetchall()
-    assert len(rows) == len(specs) == 4 and all(r[1] == "ok" for r in rows), rows
+    assert len(rows) == len(specs) == 4 and all(r[1] == "ok" for r in rows), [tuple(r) for r in rows]
     return {tid: {k: r[k] for k in KEYS} for tid, r in ((s.trial_id, res) for s, res in store.results())}, events
 
 
@@ -206,3 +206,37 @@ def test_ctrl_c_stops_cleanly_and_the_same_command_resumes(baseline, tmp_path):
     assert resumed.returncode == 0 and f"{done} already finished" in resumed.stdout
     got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
     assert got == baseline
+
+
+def test_a_repeatable_call_waits_out_a_restarting_service_then_gives_up():
+    """orchestrator.actors.when_available: an ActorUnavailableError (Ray restarting the service) is waited out
+    and the call resubmitted, with a growing pause, until RESTART_WAIT_S; any other error is raised at once."""
+    from ray.exceptions import ActorUnavailableError, GetTimeoutError
+
+    from orchestrator.actors import RESTART_WAIT_S, when_available
+
+    now, pauses, calls = [0.0], [], []
+
+    def sleep(s):
+        pauses.append(s)
+        now[0] += s
+
+    def get_after(failures):
+        def get(ref, timeout):
+            calls.append(ref)
+            if len(calls) <= failures:
+                raise ActorUnavailableError("The actor is restarting.", None)
+            return "done"
+        return get
+
+    assert when_available(lambda: "ref", get=get_after(3), sleep=sleep, clock=lambda: now[0]) == "done"
+    assert len(calls) == 4 and pauses == [0.25, 0.5, 1.0]
+    calls.clear()
+    with pytest.raises(ActorUnavailableError):
+        when_available(lambda: "ref", get=get_after(10**6), sleep=sleep, clock=lambda: now[0])
+    assert sum(pauses[3:]) <= RESTART_WAIT_S and len(calls) > 20
+
+    def timeout(ref, timeout):
+        raise GetTimeoutError("hung")
+    with pytest.raises(GetTimeoutError):
+        when_available(lambda: "ref", get=timeout, sleep=sleep, clock=lambda: now[0])
