@@ -438,6 +438,29 @@ def test_chunk_execution_is_a_sample_policys_scene_axis_bounded_by_its_horizon(t
         load_config(write(tmp_path, chunked.replace("[1, 4]", "[0]")))
 
 
+def test_the_bridge_tables_never_pool_trials_of_another_episode_cap_or_chunk_execution():
+    """The Bridge study's own tables pair on (task, policy, seed): trials of another max_steps or chunk_execution
+    get tables of their own, each headed by what it ran, and a store of one such group reads as before."""
+    from orchestrator.report.study_reports.bridge import render
+    from tests.fixture_store import result
+
+    def base(seed, won, **kw):
+        return spec(method="base", alpha=0.0, annotator=None, tracker=None, inpainter=None, seed=seed, episode=seed,
+                    **kw), result(won)
+
+    full = [base(i, True) for i in range(4)]
+    capped = [base(i, False, max_steps=10) for i in range(4)]
+    chunked = [base(i, i < 2, chunk_execution=4) for i in range(4)]
+    alone = render(full)["bridge_tables.md"]
+    assert "capped" not in alone and "open loop" not in alone and "| 100% [51, 100] (4) |" in alone
+    blocks = render(full + capped + chunked)["bridge_tables.md"].split("Base success (any-step")
+    # in order: the full episodes, the chunked, the capped; each group's note closes the block before it
+    assert len(blocks) == 4 and "| 100% [" in blocks[1] and "| 50% [" in blocks[2] and "| 0% [" in blocks[3]
+    assert blocks[1].rstrip().endswith("runs 4 steps open loop (chunk_execution).")
+    assert blocks[2].rstrip().endswith("capped at 10 steps (the config's max_steps), not the tasks' horizons.")
+    assert render(capped)["bridge_summary.md"].startswith("Episodes capped at 10 steps")
+
+
 def test_the_rollout_runs_a_planned_chunk_open_loop_and_masks_every_frame():
     from tests.test_decoder_axes import _Sim
     from workers.rollout import EpisodeSpec, rollout

@@ -189,7 +189,16 @@ def tables(store_path: str | Path) -> dict[str, str]:
 
 
 def render(results) -> dict[str, str]:
-    """The two tables' text from (spec, result) pairs."""
+    """The two tables' text from (spec, result) pairs. Trials of another episode cap or chunk execution (the
+    optional scene axes) never pool or pair: each such group gets its own tables, headed by what it ran."""
+    groups: dict[tuple, list] = {}
+    for s, r in results:
+        groups.setdefault((s.max_steps or 0, s.chunk_execution or 1), []).append((s, r))
+    parts = [_render_group(group, *key) for key, group in sorted(groups.items())] or [_render_group([], 0, 1)]
+    return {name: "\n".join(part[name] for part in parts) for name in ("bridge_tables.md", "bridge_summary.md")}
+
+
+def _render_group(results, cap: int, chunk: int) -> dict[str, str]:
     arm = STUDIES.get("bridge").x_of
     full = ["Base success (any-step, Wilson 95%, seeds):\n", "\n".join(base_table(results)),
             "\nPCD and the placebo against the base, training scenes, paired on seeds:\n",
@@ -199,9 +208,10 @@ def render(results) -> dict[str, str]:
     summary = ["\n".join(summary_table(results, arm)),
                "\nThe shifted scenes' base against the training scenes' (success; paired difference, points):\n",
                "\n".join(shift_summary_table(results))]
-    caps = sorted({s.max_steps for s, _ in results if s.max_steps})
-    if caps:  # a smoke run's short episodes (the config's max_steps): these tables pool by task, policy and scene
-        note = (f"Episodes capped at {', '.join(map(str, caps))} steps (the config's max_steps), not the tasks' "
-                "horizons.\n")
-        full, summary = [note, *full], [note, *summary]
+    notes = []
+    if cap:  # a smoke run's short episodes (the config's max_steps)
+        notes.append(f"Episodes capped at {cap} steps (the config's max_steps), not the tasks' horizons.\n")
+    if chunk > 1:
+        notes.append(f"Each decided chunk runs {chunk} steps open loop (chunk_execution).\n")
+    full, summary = [*notes, *full], [*notes, *summary]
     return {"bridge_tables.md": "\n".join(full) + "\n", "bridge_summary.md": "\n".join(summary) + "\n"}
