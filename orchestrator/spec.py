@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import field, fields, make_dataclass
+from functools import cached_property
 
 from orchestrator.axes import AXES, cell_axes, knob_axes
 from orchestrator.methods import method_of
@@ -28,8 +29,10 @@ _PARSE = {a.name: a.parse for a in AXES if a.parse}
 class _Spec:
     """What every trial spec does; its fields come from the axis table (see TrialSpec below)."""
 
-    @property
+    @cached_property
     def trial_id(self) -> str:
+        """Hashed once per spec (a frozen dataclass: its fields never change under it); a grid's expansion, the
+        store's registration and the scheduler all ask for it."""
         return hashlib.sha256(self.to_json().encode()).hexdigest()[:16]
 
     @property
