@@ -238,6 +238,8 @@ def test_line_studies_draw_one_series_and_one_base_per_task_scene_and_policy():
 
 def test_the_sweep_prints_a_one_line_reading_of_its_paired_cells():
     """base wins seeds 0-5 of 10; alpha 0.5 wins 0-7 (won 2, lost 0), alpha 1 wins 2-9 (won 4, lost 2)."""
+    from dataclasses import replace
+
     from orchestrator.report.cells import reading
     from tests.fixture_store import SUCCESS, result, spec
 
@@ -247,6 +249,10 @@ def test_the_sweep_prints_a_one_line_reading_of_its_paired_cells():
     assert "pcd alpha 1 +20 pts (won 4, lost 2 of 10 pairs, p 0.69)" in line
     assert "none significant at p < 0.05 with 10 pairs" in line and line.endswith("and why: RESULTS.md.")
     assert reading([(spec("base", 0.0, 0), result(True))]).startswith("Reading: no cell has base trials")
+    # cells of two scenes: each part names its scene (one scene: none does, the table says it once)
+    chunked = [(replace(s, chunk_execution=4), r) for s, r in results]
+    both = reading(results + chunked)
+    assert "[train] pcd alpha 0.5 +20 pts" in both and "[train (4 steps open loop)] pcd alpha 0.5 +20 pts" in both
 
 
 def test_a_sweep_without_a_study_is_titled_by_its_own_grid():

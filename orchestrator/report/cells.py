@@ -251,6 +251,17 @@ def episode_seconds(res: dict) -> float:
     return (res["steps"] * per_step + t.get("reset_ms", 0.0)) / 1e3
 
 
+def scene(row: dict) -> str:
+    """The scene, with what stood in for missing simulator assets (docs/bridge.md), so no table hides it."""
+    capped = f" (<={row['max_steps']} steps)" if row.get("max_steps") else ""
+    chunks = f" ({row['chunk_execution']} steps open loop)" if row.get("chunk_execution") else ""
+    return row["shift"] + capped + chunks + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
+
+
+def _where(spec) -> tuple[str, str, str]:
+    return spec.task, scene({a: getattr(spec, a) for a in ("shift", *SCENE_EXTRAS)}), spec.policy_label
+
+
 def reading(results: list[tuple]) -> str:
     """One line under a sweep's table: each PCD / CFG cell against the base on the seeds they share
     (any-step success, episodes won and lost, exact McNemar p), and what that many pairs can tell."""
@@ -263,11 +274,16 @@ def reading(results: list[tuple]) -> str:
     if not cells:
         return "Reading: no cell has base trials on the same seeds to compare with."
     parts, significant = [], 0
+    specs = {cell: next(s for s, _ in results if s.cell == cell) for cell in cells}
+    # where the cells differ in task, scene or policy, each part names its own ("[move_near, dim]")
+    differs = [len({_where(s)[i] for s in specs.values()}) > 1 for i in range(3)]
     for cell, pairs in sorted(cells.items(), key=lambda kv: tuple(str(x) for x in kv[0])):
-        spec = next(s for s, _ in results if s.cell == cell)
+        spec = specs[cell]
         d, p = paired_difference(pairs), mcnemar_p(pairs)
         significant += p < 0.05
+        where = [w for w, shown in zip(_where(spec), differs, strict=True) if shown]
         what = " ".join(x for x in (
+            f"[{', '.join(where)}]" if where else "",
             method_of(spec).words(spec),
             spec.annotator if spec.annotator not in (None, "gt") else "",
             spec.strategy if spec.strategy not in (None, "all") else "",

@@ -7,19 +7,12 @@ import csv
 import io
 
 from orchestrator.methods import method
-from orchestrator.report.cells import BUDGET, CELL_FIELDS, SCENE_EXTRAS, label
+from orchestrator.report.cells import BUDGET, CELL_FIELDS, SCENE_EXTRAS, label, scene
 from orchestrator.studies import STUDIES
 
 
 def format_budget(budget: dict[str, float] | None) -> str:
     return "-" if budget is None else " / ".join(f"{budget[k]:.1f}" for k in BUDGET)
-
-
-def scene(row: dict) -> str:
-    """The scene, with what stood in for missing simulator assets (docs/bridge.md), so no table hides it."""
-    capped = f" (<={row['max_steps']} steps)" if row.get("max_steps") else ""
-    chunks = f" ({row['chunk_execution']} steps open loop)" if row.get("chunk_execution") else ""
-    return row["shift"] + capped + chunks + (f" ({row['stand_ins']})" if row.get("stand_ins") else "")
 
 
 def _knob(row: dict) -> str:
