@@ -29,7 +29,9 @@ from workers.simulators.scenes import load_shift_file
 from workers.simulators.tasks.simpler import assets_hash as task_assets_hash
 
 CALL_TIMEOUT_S = 60.0
-RESTART_WAIT_S = 120.0  # how long a call that may be repeated waits for a service Ray is restarting
+# how long a call that may be repeated waits for a service Ray is restarting: under the step watchdog's 120 s
+# (resources.step_timeout_s), so a wait inside a step never reads as a hung worker
+RESTART_WAIT_S = 60.0
 
 
 def when_available(call, get=ray.get, sleep=time.sleep, clock=time.monotonic):
@@ -115,7 +117,7 @@ class RemoteAgent:
 
     def act(self, obs, masked_obs, instruction, decoder):
         t0 = time.perf_counter()
-        # a replica is stateless per call, so one Ray is restarting is waited for, at any step
+        # a replica keeps no state between calls, so a restarting one is waited for at any step
         action, info = when_available(
             lambda: self.handle.act.remote(policy_view(obs), policy_view(masked_obs), instruction, decoder))
         wall = 1e3 * (time.perf_counter() - t0)

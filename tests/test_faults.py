@@ -234,7 +234,7 @@ def test_a_repeatable_call_waits_out_a_restarting_service_then_gives_up():
     calls.clear()
     with pytest.raises(ActorUnavailableError):
         when_available(lambda: "ref", get=get_after(10**6), sleep=sleep, clock=lambda: now[0])
-    assert sum(pauses[3:]) <= RESTART_WAIT_S and len(calls) > 20
+    assert RESTART_WAIT_S - 5 < sum(pauses[3:]) <= RESTART_WAIT_S  # it waited about the whole allowance
 
     def timeout(ref, timeout):
         raise GetTimeoutError("hung")

@@ -5,7 +5,9 @@
 ``agent.act(obs, masked_obs | None, instruction, decoder) -> (action, info)``; ``masker`` may be None
 (the base method). A step whose mask failed gets the base action (the paper's rule) and is counted. An agent
 that decides a chunk to run open loop (``info["planned"]``: the next steps' ``(action, info)``) is not asked
-again until those have run; the masker still sees every frame (a tracker follows the objects through them).
+again until those have run, so the rule then holds per decision: a chunk decided on a failed mask is the base
+pick, and a mask that fails while a chunk runs is counted but changes nothing. The masker still sees every
+frame (a tracker follows the objects through them).
 """
 
 from __future__ import annotations

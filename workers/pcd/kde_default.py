@@ -3,8 +3,8 @@
 One row per action element ([E = T*D, N], samples contiguous), so every reduction runs along a
 contiguous axis and the whole decision is a few dozen array calls on arrays of a few thousand values:
 - the self-KDE's kernel matrix is symmetric with a unit diagonal, so only its upper triangle is
-  exponentiated: a matrix product forms the pair differences (exactly: each entry is one subtraction
-  plus exact zeros) and another adds each pair's kernel to both of its samples' sums;
+  exponentiated: the pair differences come by index (one subtraction each) and a matrix product adds
+  each pair's kernel to both of its samples' sums;
 - the masked KDE is evaluated only on the rows that PCD contrasts (not the gripper's), one broadcast [R, N, M];
 - the kernels' exp runs through torch, whose float64 exp is vectorised where numpy's is not here;
 - no max is subtracted for p_masked: a kernel sum that underflows to 0 lies far below the epsilon
@@ -56,7 +56,7 @@ def row_bandwidths(rows: np.ndarray, factor: float, ddof: int) -> np.ndarray:
 
 def _gaussian_(z: np.ndarray) -> np.ndarray:
     """z <- exp(-z^2) in place, through torch's vectorised float64 exp (about twice numpy's here, where numpy has
-    no AVX-512: BENCHMARKS.md, "KDE-PM per call"); the numpy buffer is shared, not copied."""
+    no AVX-512: BENCHMARKS.md, "KDE-PM per call, whole chunks"); the numpy buffer is shared, not copied."""
     if z.size < _TORCH_FROM:
         np.square(z, out=z)
         np.negative(z, out=z)

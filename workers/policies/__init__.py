@@ -57,15 +57,8 @@ def _load_control_sample(checkpoint: str):
 
 
 
-def checkpoint_family(checkpoint: str) -> str:
-    """The family a checkpoint was written for: a directory's config.json says (CheckpointError naming the
-    directory where config.json is missing, is not JSON, or names no family); a served policy
-    (``ws://``) says in its metadata ("remote" where it does not)."""
-    if is_remote(checkpoint):
-        from workers.remote.client import remote_metadata
-
-        return str(remote_metadata(checkpoint).get("family", "remote"))
-
+def _checkpoint_meta(checkpoint: str) -> dict:
+    """A local checkpoint's config.json, or a CheckpointError naming what is wrong with it."""
     path = Path(checkpoint) / CONFIG_FILE
     if not path.is_file():
         where = (f"checkpoint {checkpoint}: no {CONFIG_FILE}" if Path(checkpoint).is_dir()
@@ -75,7 +68,18 @@ def checkpoint_family(checkpoint: str) -> str:
         meta = json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise CheckpointError(f"checkpoint {checkpoint}: {CONFIG_FILE} is not valid JSON ({err})") from err
-    family = meta.get("family") if isinstance(meta, dict) else None
+    return meta if isinstance(meta, dict) else {}
+
+
+def checkpoint_family(checkpoint: str) -> str:
+    """The family a checkpoint was written for: a directory's config.json says (CheckpointError naming the
+    directory where config.json is missing, is not JSON, or names no family); a served policy
+    (``ws://``) says in its metadata ("remote" where it does not)."""
+    if is_remote(checkpoint):
+        from workers.remote.client import remote_metadata
+
+        return str(remote_metadata(checkpoint).get("family", "remote"))
+    family = _checkpoint_meta(checkpoint).get("family")
     if not isinstance(family, str):
         raise CheckpointError(f"checkpoint {checkpoint}: {CONFIG_FILE} names no policy family (a 'family' field)")
     return family
@@ -89,9 +93,8 @@ def checkpoint_horizon(checkpoint: str) -> int | None:
 
         horizon = remote_metadata(checkpoint).get("horizon")
     else:
-        checkpoint_family(checkpoint)  # the same errors for a missing or broken config.json
-        meta = json.loads((Path(checkpoint) / CONFIG_FILE).read_text())
-        horizon = (meta.get("config") or {}).get("horizon") if isinstance(meta.get("config"), dict) else None
+        config = _checkpoint_meta(checkpoint).get("config")
+        horizon = config.get("horizon") if isinstance(config, dict) else None
     return None if horizon is None else int(horizon)
 
 
