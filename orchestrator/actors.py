@@ -72,6 +72,9 @@ class PolicyReplicaImpl:
         info["policy_rss_mb"] = _rss_mb()  # the replica's resident memory, shared by the trials it serves
         return action, info
 
+    def observation_window(self) -> int:
+        return int(getattr(self.agent, "observation_window", 1))
+
     def pid(self) -> int:
         return os.getpid()
 
@@ -105,7 +108,8 @@ def policy_view(obs):
     segmentation and ids (oracle data for maskers; tens of KB a step that a policy never needs)."""
     if obs is None:
         return None
-    return Observation(images=obs.images, proprio=obs.proprio, step=obs.step)
+    return Observation(images=obs.images, proprio=obs.proprio, step=obs.step,
+                       history=tuple(policy_view(h) for h in obs.history))
 
 
 class RemoteAgent:
@@ -114,6 +118,14 @@ class RemoteAgent:
 
     def __init__(self, handle):
         self.handle = handle
+        self._window: int | None = None
+
+    @property
+    def observation_window(self) -> int:
+        """How many observations the replica's policy reads a decision (asked once)."""
+        if self._window is None:
+            self._window = int(when_available(lambda: self.handle.observation_window.remote()))
+        return self._window
 
     def act(self, obs, masked_obs, instruction, decoder):
         t0 = time.perf_counter()
@@ -259,6 +271,9 @@ class SimulatorWorkerImpl:
             out["stage"], out["gripper"] = sim.stage, sim.gripper
         out["provenance"] = {"packages": packages_hash(), "assets": task_assets_hash(sim.task)}  # the scheduler
         return out  # moves it beside the result (store.finish)
+
+    def observation_window(self) -> int:
+        return int(getattr(self.agent, "observation_window", 1))
 
     def pid(self) -> int:
         return os.getpid()

@@ -18,6 +18,8 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from workers.policies.lerobot import FAMILY as LEROBOT
+
 
 class UsageError(ValueError):
     """Bad input found while running a command (a busy port, ...): exit 2 with this message."""
@@ -183,6 +185,11 @@ def _cmd_serve(args) -> int:
 
     family = check_checkpoint(args.checkpoint)  # CheckpointError (exit 2) names the file before anything loads
     _check_host(args.host, args.port)
+    if family == LEROBOT:  # lerobot runs in its own venv: this process becomes that venv's server
+        from workers.policies.lerobot.host import exec_serve
+
+        exec_serve(args.checkpoint, args.host, args.port, args.threads,
+                   tuple(f"--allow-origin={o}" for o in args.allow_origin))
     set_threads(args.threads)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     server = PolicyServer(load_policy(family, args.checkpoint), args.host, args.port,

@@ -27,6 +27,9 @@ from workers.maskers import STAGES, weights_option
 from workers.policies import POLICY_FAMILIES, check_checkpoint, checkpoint_family, checkpoint_horizon
 from workers.policies.base import CheckpointError
 from workers.policies.families import GUIDABLE, contract
+from workers.policies.lerobot import FAMILY as LEROBOT
+from workers.policies.lerobot import lerobot_info, unsampled_reason
+from workers.policies.lerobot.host import LeRobotUnavailable, lerobot_python
 from workers.remote import client as remote_client
 from workers.remote import is_remote
 from workers.runtime import PROJECT_ROOT, ensure_render_env
@@ -309,6 +312,20 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
         if family not in GUIDABLE and guided:
             raise ConfigError(f"{path}: field 'grid.method': '{guided[0]}' needs a {' or '.join(GUIDABLE)} policy, but "
                               f"'{name}' is a {family!r} policy (no denoiser to guide); use base or pcd")
+        if family == LEROBOT:
+            _check_lerobot(cfg, path, name, ckpt)
+
+
+def _check_lerobot(cfg: SweepConfig, path: Path, name: str, ckpt: str) -> None:
+    """A LeRobot checkpoint needs the LeRobot venv, and PCD needs a policy that samples (not ACT)."""
+    try:
+        lerobot_python()
+    except LeRobotUnavailable as err:
+        raise ConfigError(f"{path}: field 'policies.{name}': {err}") from err
+    masked = sorted({m for g in cfg.grids for m in g.method if METHODS.get(m).masks})
+    why = unsampled_reason(lerobot_info(ckpt))
+    if masked and why:
+        raise ConfigError(f"{path}: field 'grid.method': '{masked[0]}' on policy '{name}': {why}")
 
 
 def _check_chunks(cfg: SweepConfig, path: Path) -> None:

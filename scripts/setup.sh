@@ -10,7 +10,8 @@ mkdir -p "$PCD_CACHE"
 PY=${PYTHON:-python3}
 VENV="$ROOT/.venv"
 STAMP="$VENV/.pcd-setup-stamp"
-want=$(cat requirements/bootstrap.txt requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
+want=$(cat requirements/bootstrap.txt requirements/runtime.txt requirements/nodeps.txt requirements/openpi-client.txt \
+  requirements/lerobot.txt pyproject.toml scripts/setup.sh | sha256sum | cut -c1-16)
 
 bash scripts/setup_vulkan.sh >/dev/null
 # Headless Chromium for the dashboard's browser tests; without it those tests are skipped (and say so).
@@ -28,18 +29,20 @@ pip=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
 # settings (indexes, find-links, constraints, CA bundle) are handed to it, and it weighs every index the way
 # pip does (unsafe-best-match). Without uv (it cannot be installed), pip does the same installs.
 install=("${pip[@]}" install)
+uv=()  # `uv pip install` and pip's settings, less --python (each venv names its own)
 if "${pip[@]}" install -r requirements/bootstrap.txt; then
-  install=("$VENV/bin/uv" pip install -q --python "$VENV/bin/python" --index-strategy unsafe-best-match)
+  uv=("$VENV/bin/uv" pip install -q --index-strategy unsafe-best-match)
   while IFS= read -r line; do
     key=${line%%=*}; key=${key##*.}; value=${line#*=}; value=${value#\'}; value=${value%\'}
     case $key in
-      index-url) install+=(--index-url "$value") ;;
-      extra-index-url) for v in $value; do install+=(--extra-index-url "$v"); done ;;
-      find-links) for v in $value; do install+=(--find-links "$v"); done ;;
-      constraint) for v in $value; do install+=(--constraint "$v"); done ;;
+      index-url) uv+=(--index-url "$value") ;;
+      extra-index-url) for v in $value; do uv+=(--extra-index-url "$v"); done ;;
+      find-links) for v in $value; do uv+=(--find-links "$v"); done ;;
+      constraint) for v in $value; do uv+=(--constraint "$v"); done ;;
       cert) export SSL_CERT_FILE="$value" ;;
     esac
   done < <("$VENV/bin/python" -m pip --disable-pip-version-check config list 2>/dev/null | sort -u)  # no -q: it hides the list
+  install=("${uv[@]}" --python "$VENV/bin/python")
 else
   echo "[setup] uv could not be installed: pip does the installs (slower)" >&2
   "${pip[@]}" install --upgrade pip
@@ -66,6 +69,16 @@ if ! { { [ -x "$OPENPI_VENV/bin/python" ] || "$PY" -m venv "$OPENPI_VENV"; } &&
        "$OPENPI_VENV/bin/python" -m pip --disable-pip-version-check -q install -r requirements/openpi-client.txt &&
        "$OPENPI_VENV/bin/python" -c "import openpi_client"; }; then
   echo "[setup] openpi-client could not be installed: its interoperability test will be skipped" >&2
+fi
+# LeRobot in a venv of its own: lerobot 0.4.4 pins torch<2.11, this venv has torch 2.14. The LeRobot policy
+# family serves its checkpoints from there (workers/policies/lerobot, docs/policies.md); ~1.5 min with uv, 8 GB.
+LEROBOT_VENV="$ROOT/.venv-lerobot"
+lerobot_install=("$LEROBOT_VENV/bin/python" -m pip --disable-pip-version-check -q install)
+[ ${#uv[@]} -eq 0 ] || lerobot_install=("${uv[@]}" --python "$LEROBOT_VENV/bin/python")
+if ! { { [ -x "$LEROBOT_VENV/bin/python" ] || "$PY" -m venv "$LEROBOT_VENV"; } &&
+       "${lerobot_install[@]}" -r requirements/lerobot.txt &&
+       "$LEROBOT_VENV/bin/python" -c "import lerobot.policies.diffusion.modeling_diffusion, websockets, msgpack"; }; then
+  echo "[setup] lerobot could not be installed: the LeRobot family's tests will be skipped" >&2
 fi
 echo "$want" > "$STAMP"
 echo "[setup] done" >&2

@@ -24,6 +24,9 @@ IMAGE_KEY, STATE_KEY, PROMPT_KEY = "observation/image", "observation/state", "pr
 PCD_PROTOCOL = 1
 BATCH_KEY, STEP_KEY, RESIZE_KEY = "pcd/batch", "pcd/step", "pcd/resize"
 NUM_SAMPLES_KEY, SEED_KEY, PREFIX_KEY = "pcd/num_samples", "pcd/seed", "pcd/prefix"
+# a policy that reads a window of observations (metadata "observation_window" W > 1): each row's W - 1 earlier
+# views, oldest first (uint8 [B, W-1, H, W, 3] and float [B, W-1, P])
+HISTORY_KEY, HISTORY_STATE_KEY = "pcd/history", "pcd/history_state"
 
 
 @runtime_checkable

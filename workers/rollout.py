@@ -7,7 +7,10 @@
 that decides a chunk to run open loop (``info["planned"]``: the next steps' ``(action, info)``) is not asked
 again until those have run, so the rule then holds per decision: a chunk decided on a failed mask is the base
 pick, and a mask that fails while a chunk runs is counted but changes nothing. The masker still sees every
-frame (a tracker follows the objects through them).
+frame (a tracker follows the objects through them). A policy that reads a window of observations
+(``agent.observation_window`` > 1, a LeRobot Diffusion Policy's ``n_obs_steps``) gets its earlier views in
+``obs.history``, the masked observation the masked ones: two histories, kept apart, as LeRobot's PCD port keeps
+two observation queues.
 """
 
 from __future__ import annotations
@@ -97,6 +100,7 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
     trace: list[dict] | None = [] if spec.keep_trace else None
     mechanism = _Mechanism(getattr(sim, "progress", None))
     planned: list[tuple] = []  # the rest of the last decided chunk, run open loop
+    history = _History(int(getattr(agent, "observation_window", 1) or 1))
     for t in range(min(sim.max_steps, spec.max_steps or sim.max_steps)):
         if heartbeat is not None:
             heartbeat()
@@ -106,10 +110,13 @@ def rollout(sim, agent, masker, spec: EpisodeSpec, heartbeat=None) -> EpisodeRes
             frames.add(obs, res)
         if planned:
             action, info = planned.pop(0)
+            if history.size > 1:  # the frames a chunk runs through are the next decision's history
+                history.push(*_policy_inputs(sim, obs, masked, timer))
         else:
             obs_in, masked = _policy_inputs(sim, obs, masked, timer)
-            action, info = agent.act(obs_in, masked, sim.instruction, spec.decoder)
+            action, info = agent.act(*history.attach(obs_in, masked), sim.instruction, spec.decoder)
             planned = list(info.pop("planned", ()))
+            history.push(obs_in, masked)
         if frames is not None:
             frames.actions.append(np.asarray(action, dtype=np.float32))
         timer.add("policy_ms", info.get("policy_ms", 0.0))
@@ -203,6 +210,27 @@ def _mask(masker, obs, window: PCDWindow | None, timer: _Timer):
     if "transport_ms" in res.timings:  # a masker in another process
         timer.add("mask_transport_ms", res.timings["transport_ms"])
     return res, (res.masked if res.ok and _pcd_acts(window, obs) else None)
+
+
+class _History:
+    """The policy's earlier views for a policy that reads ``size`` observations (``agent.observation_window``): the
+    original frames and the masked frames in two histories kept apart. A frame whose mask failed, or where PCD
+    sits out, enters the masked history as its original (the nearest thing to a masked view there is)."""
+
+    def __init__(self, size: int):
+        self.size = size
+        self.past: list[tuple] = []
+
+    def attach(self, obs, masked):
+        if self.size <= 1:
+            return obs, masked
+        originals = tuple(o for o, _ in self.past)
+        return (obs.with_history(originals),
+                None if masked is None else masked.with_history(tuple(m for _, m in self.past)))
+
+    def push(self, obs, masked) -> None:
+        if self.size > 1:
+            self.past = [*self.past, (obs, obs if masked is None else masked)][-(self.size - 1):]
 
 
 def _policy_inputs(sim, obs, masked, timer: _Timer):

@@ -52,6 +52,8 @@ class SampleDecoding:
 class PCDSampleAgent:
     def __init__(self, policy):
         self.policy = policy
+        # observations a decision reads (obs.history holds the earlier ones; workers.rollout fills it)
+        self.observation_window = int(getattr(policy, "observation_window", 1))
 
     def act(self, obs, masked_obs, instruction: str, dec: SampleDecoding) -> tuple[np.ndarray, dict]:
         return self.act_many([(obs, masked_obs, instruction, dec)])[0]

@@ -14,6 +14,8 @@ from safetensors import SafetensorError, safe_open
 
 from workers.policies.base import CONFIG_FILE, WEIGHTS_FILE, CheckpointError, config_from_dict
 from workers.policies.families import CONFIG_CLASSES, CONTROL_FAMILIES, WEIGHT_MARKERS
+from workers.policies.lerobot import FAMILY as LEROBOT
+from workers.policies.lerobot import is_lerobot_config, lerobot_info
 from workers.registry import Registry
 from workers.remote import is_remote
 
@@ -39,6 +41,13 @@ def _load_flow(checkpoint: str):
     from workers.policies.flow.policy import FlowPolicy
 
     return FlowPolicy.from_checkpoint(checkpoint)
+
+
+@POLICY_FAMILIES.register("lerobot")
+def _load_lerobot(checkpoint: str):
+    from workers.policies.lerobot.host import load_lerobot  # the LeRobot venv's server, in a child process
+
+    return load_lerobot(checkpoint)
 
 
 @POLICY_FAMILIES.register("control_token")
@@ -79,7 +88,10 @@ def checkpoint_family(checkpoint: str) -> str:
         from workers.remote.client import remote_metadata
 
         return str(remote_metadata(checkpoint).get("family", "remote"))
-    family = _checkpoint_meta(checkpoint).get("family")
+    meta = _checkpoint_meta(checkpoint)
+    if is_lerobot_config(meta):  # lerobot-train's pretrained_model folder: a "type", no "family"
+        return LEROBOT
+    family = meta.get("family")
     if not isinstance(family, str):
         raise CheckpointError(f"checkpoint {checkpoint}: {CONFIG_FILE} names no policy family (a 'family' field)")
     return family
@@ -92,8 +104,10 @@ def checkpoint_horizon(checkpoint: str) -> int | None:
         from workers.remote.client import remote_metadata
 
         horizon = remote_metadata(checkpoint).get("horizon")
+    elif is_lerobot_config(meta := _checkpoint_meta(checkpoint)):
+        horizon = lerobot_info(checkpoint).n_action_steps  # the chunk it executes (its prediction horizon is longer)
     else:
-        config = _checkpoint_meta(checkpoint).get("config")
+        config = meta.get("config")
         horizon = config.get("horizon") if isinstance(config, dict) else None
     return None if horizon is None else int(horizon)
 

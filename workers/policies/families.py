@@ -37,6 +37,9 @@ FAMILIES: dict[str, Family] = {f.name: f for f in (
            classes=("DiffusionPolicyConfig", "DiffusionPolicyNet"), weight_marker="denoiser"),
     Family("flow", "sample", "pi0", guidable=True, package="workers.policies.flow",
            classes=("FlowPolicyConfig", "FlowPolicyNet"), weight_marker="pi0"),
+    # LeRobot policies (lerobot's own classes, in the LeRobot venv; workers.policies.lerobot): trained with
+    # lerobot's training loop, not `pcd train`; the authors' LeRobot port decodes with the torch path's arithmetic
+    Family("lerobot", "sample", "pi0"),
     Family("control_token", "token", "openvla", control=True),
     Family("control_sample", "sample", "octo", control=True),
 )}

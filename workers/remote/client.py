@@ -25,11 +25,14 @@ import numpy as np
 
 from workers.contract import (
     BATCH_KEY,
+    HISTORY_KEY,
+    HISTORY_STATE_KEY,
     IMAGE_KEY,
     NUM_SAMPLES_KEY,
     PCD_PROTOCOL,
     PREFIX_KEY,
     PROMPT_KEY,
+    RESIZE_KEY,
     SEED_KEY,
     STATE_KEY,
     STEP_KEY,
@@ -54,12 +57,14 @@ class RemotePolicyError(RuntimeError):
 class RemotePolicy:
     def __init__(self, uri: str, timeout_s: float = 30.0, max_reconnects: int = 3,
                  max_message_bytes: int = DEFAULT_MAX_MESSAGE_BYTES, camera: str | None = None,
-                 image_key: str = IMAGE_KEY, state_key: str = STATE_KEY):
+                 image_key: str = IMAGE_KEY, state_key: str = STATE_KEY, resize: bool = False):
+        """``resize``: ask the server to resize frames to its policy's input (``pcd/resize``), for a policy whose
+        input is not the simulator's frame size (a LeRobot policy trained at its own resolution)."""
         if not is_remote(uri):
             raise ValueError(f"remote policy address {uri!r} must start with ws:// or wss://")
         self.uri, self.timeout_s, self.max_reconnects = uri, timeout_s, max_reconnects
         self.max_message_bytes, self.camera = max_message_bytes, camera
-        self.image_key, self.state_key = image_key, state_key
+        self.image_key, self.state_key, self.resize = image_key, state_key, resize
         self._ws = None
         self.metadata = self._connect()
         # the view it is sent: the one asked for, else the one the server names, else the task's main view
@@ -70,6 +75,8 @@ class RemotePolicy:
             self.num_dims, self.num_bins = int(self.metadata["num_dims"]), int(self.metadata["num_bins"])
         self.max_batch = int(self.metadata.get("max_batch") or 1 << 30)  # the server's bound on a request
         self.max_samples = int(self.metadata.get("max_samples") or 1 << 30)  # ... and on samples per image
+        # observations a decision reads: each request then carries the W - 1 earlier views (pcd/history)
+        self.observation_window = int(self.metadata.get("observation_window") or 1)
 
     # -- transport ---------------------------------------------------------------------------------
     def _connect(self) -> dict:
@@ -129,14 +136,26 @@ class RemotePolicy:
 
     # -- requests ----------------------------------------------------------------------------------
     def _request(self, obs_batch, instruction: str, **extra) -> dict:
-        return {self.image_key: np.stack([o.images[self._view(o)] for o in obs_batch]),
-                self.state_key: np.stack([o.proprio for o in obs_batch]).astype(np.float32),
-                PROMPT_KEY: instruction, BATCH_KEY: True, STEP_KEY: int(obs_batch[0].step), **extra}
+        request = {self.image_key: np.stack([o.images[self._view(o)] for o in obs_batch]),
+                   self.state_key: np.stack([o.proprio for o in obs_batch]).astype(np.float32),
+                   PROMPT_KEY: instruction, BATCH_KEY: True, STEP_KEY: int(obs_batch[0].step), **extra}
+        if self.resize:
+            request[RESIZE_KEY] = True
+        if self.observation_window > 1:  # every row's W - 1 earlier views, its first repeated where it has fewer
+            past = [o.window(self.observation_window)[:-1] for o in obs_batch]
+            request[HISTORY_KEY] = np.stack([np.stack([h.images[self._view(h)] for h in row]) for row in past])
+            request[HISTORY_STATE_KEY] = np.stack([np.stack([h.proprio for h in row]) for row in past]
+                                                  ).astype(np.float32)
+        return request
 
     def _view(self, obs) -> str:
         """The camera sent: ``camera`` if set, else the observation's main view (its first: base_camera on the
         tabletop tasks, SIMPLER's 3rd_view_camera on Bridge)."""
-        return self.camera or next(iter(obs.images))
+        view = self.camera or next(iter(obs.images))
+        if view not in obs.images:
+            raise RemotePolicyError(f"the policy at {self.uri} reads the view {view!r}; the observation has "
+                                    f"{', '.join(obs.images)} (serve it with the view it should read)")
+        return view
 
     def _parts(self, obs_batch: list) -> list[list]:
         """The batch in pieces the server takes (its metadata's max_batch)."""

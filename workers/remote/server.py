@@ -12,6 +12,9 @@ chunk per image, so the metadata advertises ``pcd_protocol`` and these optional 
     "pcd/batch": True          "observation/image" is [B, H, W, 3] and "observation/state" [B, P]
     "pcd/num_samples": n, "pcd/seed": s   (sample families) -> "actions" [B, n, H, D], paired noises
     "pcd/prefix": int [B, d]   (token family) -> "logits" float64 [B, bins]: next-token logits
+    "pcd/history": uint8 [B, W-1, H, W, 3], "pcd/history_state": [B, W-1, P]   each row's earlier views, for a
+                               policy that reads W observations (metadata ``observation_window``; a LeRobot
+                               Diffusion Policy's n_obs_steps); without them its first view repeats
 
 What the server refuses (a request that fails gets one line of error text as a text frame, the
 connection is closed, as openpi's server does, and the traceback goes to the server's log, never to
@@ -51,6 +54,8 @@ import numpy as np
 
 from workers.contract import (
     BATCH_KEY,
+    HISTORY_KEY,
+    HISTORY_STATE_KEY,
     IMAGE_KEY,
     NUM_SAMPLES_KEY,
     PCD_PROTOCOL,
@@ -99,7 +104,9 @@ class PolicyServer:
         meta = {"server": "pcd-orchestrator", "pcd_protocol": PCD_PROTOCOL, "family": p.family,
                 "camera": self.camera, "max_batch": self.max_batch, "max_samples": self.max_samples,
                 "image_shape": None if self.image_shape is None else list(self.image_shape),
-                "state_dim": self.state_dim, "resize": "only on request ('pcd/resize': true)"}
+                "state_dim": self.state_dim, "resize": "only on request ('pcd/resize': true)",
+                "observation_window": int(getattr(p, "observation_window", 1))}
+        meta.update(getattr(p, "served_metadata", {}))  # what a family adds of its own (LeRobot: its policy type)
         if is_token_policy(p):
             meta.update(num_dims=int(p.num_dims), num_bins=int(p.num_bins))
         else:
@@ -197,8 +204,33 @@ class PolicyServer:
         if not np.isfinite(states).all():
             raise ValueError("'observation/state' holds NaN or inf")
         step = int(request.get(STEP_KEY, 0))
-        return [Observation(images={self.camera: np.ascontiguousarray(im)}, proprio=s, step=step)
-                for im, s in zip(images, states, strict=True)], batched
+        histories = self._histories(request, images, states, batched)
+        return [Observation(images={self.camera: np.ascontiguousarray(im)}, proprio=s, step=step, history=h)
+                for im, s, h in zip(images, states, histories, strict=True)], batched
+
+    def _histories(self, request: dict, images: np.ndarray, states: np.ndarray, batched: bool) -> list[tuple]:
+        """Each row's earlier views (``pcd/history``), checked like the current ones; () for none."""
+        if HISTORY_KEY not in request:
+            return [()] * len(images)
+        past, past_state = request[HISTORY_KEY], request.get(HISTORY_STATE_KEY)
+        if not isinstance(past, np.ndarray) or past.dtype != np.uint8:
+            raise ValueError("'pcd/history' must be a uint8 array [B, W-1, H, W, 3]")
+        past = past if batched else past[None]
+        if past.ndim != 5 or len(past) != len(images) or past.shape[-1] != 3:
+            raise ValueError(f"'pcd/history' has shape {list(past.shape)}; expected [{len(images)}, W-1, H, W, 3]")
+        try:
+            past_state = np.asarray(past_state, np.float32)
+        except (TypeError, ValueError):
+            raise ValueError("'pcd/history_state' must be an array of numbers") from None
+        past_state = past_state if batched else past_state[None]
+        if past_state.shape != (*past.shape[:2], states.shape[1]) or not np.isfinite(past_state).all():
+            raise ValueError(f"'pcd/history_state' must be finite numbers [{len(images)}, {past.shape[1]}, "
+                             f"{states.shape[1]}], got shape {list(past_state.shape)}")
+        resize = bool(request.get(RESIZE_KEY, False))
+        frames = [self._sized(row, resize) if len(row) else row for row in past]
+        return [tuple(Observation(images={self.camera: np.ascontiguousarray(im)}, proprio=s, step=0)
+                      for im, s in zip(row, row_state, strict=True))
+                for row, row_state in zip(frames, past_state, strict=True)]
 
     def _sized(self, images: np.ndarray, resize: bool) -> np.ndarray:
         """The images at the checkpoint's input size: as sent, or resized where the request asked."""

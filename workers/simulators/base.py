@@ -16,6 +16,9 @@ class Observation:
     ``segmentation``: camera name -> int [H, W] simulator ids; for oracle maskers and mask scoring only,
     never given to a policy. ``object_ids``: task-object name -> segmentation ids.
     ``robot_ids``: segmentation ids of the robot's links (the robot is never masked).
+    ``history``: the policy's earlier views, oldest first, for a policy that reads a window of observations
+    (a LeRobot Diffusion Policy's ``n_obs_steps``); the rollout fills it, a masked observation's with the masked
+    frames, so the two histories stay apart.
     """
 
     images: dict[str, np.ndarray]
@@ -24,11 +27,23 @@ class Observation:
     segmentation: dict[str, np.ndarray] = field(default_factory=dict)
     object_ids: dict[str, tuple[int, ...]] = field(default_factory=dict)
     robot_ids: tuple[int, ...] = ()
+    history: tuple[Observation, ...] = ()
 
     def with_images(self, images: dict[str, np.ndarray]) -> Observation:
         return Observation(images=images, proprio=self.proprio, step=self.step,
                            segmentation=self.segmentation, object_ids=self.object_ids,
-                           robot_ids=self.robot_ids)
+                           robot_ids=self.robot_ids, history=self.history)
+
+    def with_history(self, history: tuple[Observation, ...]) -> Observation:
+        return Observation(images=self.images, proprio=self.proprio, step=self.step,
+                           segmentation=self.segmentation, object_ids=self.object_ids,
+                           robot_ids=self.robot_ids, history=tuple(history))
+
+    def window(self, size: int) -> list[Observation]:
+        """The last ``size`` views, oldest first, this one last; where the history is shorter (an episode's first
+        steps) its oldest view repeats, as LeRobot fills its observation queue at an episode's start."""
+        views = [*self.history, self][-size:]
+        return [views[0]] * (size - len(views)) + views
 
 
 def policy_view(obs: Observation, size: int) -> Observation:

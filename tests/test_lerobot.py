@@ -1,0 +1,241 @@
+"""The LeRobot family: lerobot's own classes in the LeRobot venv, served to this venv over the policy-server
+protocol, with the observation window's two histories (original and masked) kept apart.
+
+The LeRobot checkpoints here have RANDOM weights (tests/lerobot_side.py builds them with lerobot's classes and
+saves them as lerobot-train does): they exercise loading, sampling, the protocol and the sweep, not task skill.
+The tests that need the LeRobot venv skip, saying so, where scripts/setup.sh could not make it."""
+
+import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tests.conftest import ROOT
+from workers.pcd.config import KDEConfig
+from workers.pcd.kde import decide
+from workers.pcd.sample_agent import PCDSampleAgent, SampleDecoding
+from workers.policies import CheckpointError, check_checkpoint, checkpoint_family, checkpoint_horizon, load_policy
+from workers.remote.client import RemotePolicy
+from workers.remote.server import PolicyServer, serve_in_thread
+from workers.rollout import EpisodeSpec, rollout
+from workers.simulators.base import Observation
+
+LEROBOT_PY = ROOT / ".venv-lerobot" / "bin" / "python"
+# the LeRobot venv's server is a subprocess that takes ~25 s to load lerobot: not the fast tier
+needs_lerobot = [pytest.mark.e2e, pytest.mark.skipif(
+    not LEROBOT_PY.exists(), reason="scripts/setup.sh creates .venv-lerobot (lerobot 0.4.4 and its torch)")]
+
+
+def _needs_lerobot(test):
+    for mark in needs_lerobot:
+        test = mark(test)
+    return test
+INSTR = "put the spoon on the plate"
+
+
+def _obs(step: int, value: int, size: int = 128) -> Observation:
+    return Observation(images={"base_camera": np.full((size, size, 3), value, np.uint8)},
+                       proprio=np.full(5, value / 255, np.float32), step=step)
+
+
+@pytest.fixture(scope="module")
+def lerobot_checkpoints(tmp_path_factory):
+    if not LEROBOT_PY.exists():
+        pytest.skip("scripts/setup.sh creates .venv-lerobot (lerobot 0.4.4 and its torch)")
+    out = tmp_path_factory.mktemp("lerobot")
+    done = subprocess.run([str(LEROBOT_PY), str(ROOT / "tests" / "lerobot_side.py"), str(out), "diffusion", "act"],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return {"diffusion": str(out / "diffusion"), "act": str(out / "act")}
+
+
+@pytest.fixture(scope="module")
+def served_dp(lerobot_checkpoints):
+    policy = load_policy("lerobot", lerobot_checkpoints["diffusion"])
+    yield policy
+    policy.stop()
+
+
+# -- without lerobot: the window's histories, on the wire and in the rollout --------------------------------
+class _WindowPolicy:
+    """Records the windows it is asked about; its actions say which frame it saw last (a fake, for the protocol)."""
+
+    family = "fake"
+    observation_window = 3
+
+    class cfg:  # noqa: N801 - what the server reads of a policy
+        cameras, image_size, proprio_dim, horizon, action_dim = ("base_camera",), 64, 5, 4, 7
+
+    def __init__(self):
+        self.seen: list[list[list[int]]] = []
+
+    def sample_actions(self, obs_batch, instruction, n, seed):
+        self.seen.append([[int(v.images["base_camera"][0, 0, 0]) for v in o.window(self.observation_window)]
+                          for o in obs_batch])
+        return np.zeros((len(obs_batch), n, 4, 7), np.float32)
+
+
+def test_a_windowed_policy_gets_each_rows_history_over_the_wire_resized():
+    policy = _WindowPolicy()
+    server = PolicyServer(policy, port=0)
+    stop = serve_in_thread(server)
+    try:
+        client = RemotePolicy(f"ws://127.0.0.1:{server.port}", resize=True)
+        assert client.observation_window == 3
+        original = _obs(2, 30).with_history((_obs(0, 10), _obs(1, 20)))
+        masked = _obs(2, 31).with_history((_obs(1, 21),))  # one earlier view: the oldest repeats
+        client.sample_actions([original, masked], INSTR, 2, 0)
+        client.sample_actions([_obs(0, 5)], INSTR, 2, 0)  # no history at all: the episode's first step
+        client.close()
+    finally:
+        stop()
+    assert policy.seen == [[[10, 20, 30], [21, 21, 31]], [[5, 5, 5]]]
+
+
+def test_the_server_refuses_a_history_that_does_not_fit_its_rows():
+    from workers.contract import HISTORY_KEY, HISTORY_STATE_KEY
+
+    server = PolicyServer(_WindowPolicy(), port=0)
+    request = {"observation/image": np.zeros((2, 64, 64, 3), np.uint8), "observation/state": np.zeros((2, 5)),
+               "pcd/batch": True, "pcd/num_samples": 2, HISTORY_KEY: np.zeros((1, 2, 64, 64, 3), np.uint8),
+               HISTORY_STATE_KEY: np.zeros((1, 2, 5))}
+    with pytest.raises(ValueError, match=r"'pcd/history' has shape \[1, 2, 64, 64, 3\]; expected \[2, W-1"):
+        server.plan(request)
+    request[HISTORY_KEY] = np.zeros((2, 2, 64, 64, 3), np.uint8)
+    request[HISTORY_STATE_KEY] = np.full((2, 2, 5), np.nan)
+    with pytest.raises(ValueError, match="'pcd/history_state' must be finite numbers"):
+        server.plan(request)
+
+
+class _Sim:
+    instruction, task_objects, max_steps = INSTR, ("spoon",), 6
+
+    def reset(self, seed):
+        self.t = 0
+        return _obs(0, 0, 16)
+
+    def step(self, action):
+        self.t += 1
+        return _obs(self.t, 10 * self.t, 16), False, False
+
+
+class _Masker:
+    """Masked frames are the original + 1; the mask fails on step 3."""
+
+    def reset(self, obs, instruction, objects):
+        pass
+
+    def mask(self, obs):
+        class Result:
+            ok = obs.step != 3
+            masks = {}
+            timings = {}
+            masked = obs.with_images({c: im + 1 for c, im in obs.images.items()})
+        return Result()
+
+
+class _ChunkAgent:
+    """Decides a chunk of 2 every other step and records the windows it saw."""
+
+    observation_window = 2
+
+    def __init__(self):
+        self.windows = []
+
+    def act(self, obs, masked, instruction, decoder):
+        first = lambda o: None if o is None else [int(v.images["base_camera"][0, 0, 0]) for v in o.window(2)]  # noqa: E731
+        self.windows.append((first(obs), first(masked)))
+        info = {"planned": [(np.zeros(7, np.float32), {})]}
+        return np.zeros(7, np.float32), info
+
+
+def test_the_rollout_keeps_the_original_and_masked_histories_apart_through_open_loop_steps():
+    agent = _ChunkAgent()
+    rollout(_Sim(), agent, _Masker(), EpisodeSpec(seed=0, decoder=None))
+    # decisions at steps 0, 2, 4; each sees the step before it (run open loop) and itself. Step 3's mask
+    # failed: its frame enters the masked history as the original (30, not 31)
+    assert agent.windows == [([0, 0], [1, 1]), ([10, 20], [11, 21]), ([30, 40], [30, 41])]
+
+
+def test_kde_pm_picks_the_same_sample_under_a_per_dimension_affine_map():
+    """Why contrasting unnormalised LeRobot actions decodes as the authors' port does on normalised ones."""
+    rng = np.random.default_rng(3)
+    x, xm = rng.normal(size=(24, 16, 7)), rng.normal(size=(24, 16, 7)) + 0.3
+    scale, shift = rng.uniform(0.2, 5.0, size=7), rng.normal(size=7)
+    cfg = KDEConfig(alpha=1.0, bandwidth_factor=1.0, keep_threshold=0.5, std_ddof=1, safe=False)  # the torch path
+    a, b = decide(x, xm, cfg).action, decide(x * scale + shift, xm * scale + shift, cfg).action
+    np.testing.assert_allclose(a * scale + shift, b, rtol=1e-9, atol=1e-9)
+
+
+# -- with lerobot -------------------------------------------------------------------------------------------
+@_needs_lerobot
+def test_a_lerobot_checkpoint_is_recognised_checked_and_refused_when_damaged(lerobot_checkpoints, tmp_path):
+    dp = lerobot_checkpoints["diffusion"]
+    assert checkpoint_family(dp) == "lerobot" and check_checkpoint(dp) == "lerobot"
+    assert checkpoint_horizon(dp) == 16  # the executed chunk (n_action_steps), not the 32-step prediction
+    broken = tmp_path / "broken"
+    broken.mkdir()
+    (broken / "config.json").write_text(Path(dp, "config.json").read_text())
+    (broken / "model.safetensors").write_bytes(Path(dp, "model.safetensors").read_bytes()[:1000])  # truncated
+    with pytest.raises(CheckpointError, match="model.safetensors is damaged"):
+        check_checkpoint(str(broken))
+
+
+@_needs_lerobot
+def test_a_lerobot_diffusion_policy_samples_paired_chunks_from_its_window(served_dp):
+    assert served_dp.metadata["lerobot_type"] == "diffusion" and served_dp.observation_window == 2
+    now = _obs(1, 120).with_history((_obs(0, 60),))
+    twin = _obs(1, 120).with_history((_obs(0, 60),))
+    other_past = _obs(1, 120).with_history((_obs(0, 200),))
+    x = served_dp.sample_actions([now, twin, other_past], INSTR, 24, 7)
+    assert x.shape == (3, 24, 16, 7) and np.isfinite(x).all()
+    np.testing.assert_allclose(x[0], x[1], atol=1e-5)  # same window, same noises: paired
+    assert np.abs(x[0] - x[2]).max() > 1e-3  # the earlier view is read
+    np.testing.assert_allclose(served_dp.sample_actions([now], INSTR, 24, 7)[0], x[0], atol=1e-4)  # seeded
+    assert np.abs(served_dp.sample_actions([now], INSTR, 24, 8)[0] - x[0]).max() > 1e-3
+
+    agent = PCDSampleAgent(served_dp)
+    assert agent.observation_window == 2
+    masked = _obs(1, 30).with_history((_obs(0, 30),))
+    action, info = agent.act(now, masked, INSTR, SampleDecoding(kde=KDEConfig(alpha=1.0), chunk_execution=16))
+    assert action.shape == (7,) and len(info["planned"]) == 15
+    assert info["changed_dims"] > 0  # random weights: the masked window moves some picks
+
+
+@pytest.mark.sim
+@pytest.mark.ray
+@_needs_lerobot
+def test_pcd_sweep_runs_a_lerobot_checkpoint_base_and_pcd_and_refuses_pcd_on_act(lerobot_checkpoints, tmp_path):
+    store = tmp_path / "lr.sqlite"
+    cfg = tmp_path / "lr.yaml"
+    cfg.write_text(textwrap.dedent(f"""
+        name: lerobot_tiny
+        store: {store}
+        tasks: [put_on_plate]
+        policies: {{dp: {lerobot_checkpoints['diffusion']}}}
+        grid: {{method: [base, pcd], alpha: [1.0], chunk_execution: [16], annotator: [gt], tracker: [gt],
+                inpainter: [telea]}}
+        episodes: 1
+        max_steps: 18
+    """))
+    run = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg), "--no-wandb"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-3000:]
+    import sqlite3
+
+    rows = sqlite3.connect(store).execute("SELECT status, spec, result FROM trials").fetchall()
+    assert sorted(json.loads(s)["method"] for _, s, _ in rows) == ["base", "pcd"]
+    assert all(status == "ok" for status, _, _ in rows), rows
+    results = [json.loads(r) for _, _, r in rows]
+    assert all(r["steps"] == 18 for r in results)
+
+    act = tmp_path / "act.yaml"
+    act.write_text(cfg.read_text().replace(lerobot_checkpoints["diffusion"], lerobot_checkpoints["act"]))
+    refused = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(act), "--dry-run"], cwd=ROOT,
+                             capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2
+    assert "'pcd' on policy 'dp': a LeRobot 'act' policy acts deterministically" in refused.stderr
