@@ -186,10 +186,9 @@ def _cmd_serve(args) -> int:
     family = check_checkpoint(args.checkpoint)  # CheckpointError (exit 2) names the file before anything loads
     _check_host(args.host, args.port)
     if family == LEROBOT:  # lerobot runs in its own venv: this process becomes that venv's server
-        from workers.policies.lerobot.host import exec_serve
-
-        exec_serve(args.checkpoint, args.host, args.port, args.threads,
-                   tuple(f"--allow-origin={o}" for o in args.allow_origin))
+        return _in_lerobot("workers.policies.lerobot.serve", args.checkpoint, "--host", args.host, "--port",
+                           str(args.port), "--threads", str(args.threads),
+                           *(f"--allow-origin={o}" for o in args.allow_origin), threads=args.threads)
     set_threads(args.threads)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     server = PolicyServer(load_policy(family, args.checkpoint), args.host, args.port,
@@ -355,6 +354,19 @@ def _add_record(sub) -> None:
     s.add_argument("--workers", type=positive_int, default=2)
     s.add_argument("--noise", type=float, default=0.1)
     s.set_defaults(func=_cmd_record)
+    # workers.policies.lerobot.dataset in the LeRobot venv, given these arguments (it has its own --help)
+    s = sub.add_parser("export-lerobot", add_help=False,
+                       help="recorded demonstrations as a LeRobotDataset (lerobot's writer, in the LeRobot venv)")
+    s.add_argument("rest", nargs=argparse.REMAINDER)
+    s.set_defaults(func=lambda args: _in_lerobot("workers.policies.lerobot.dataset", *args.rest))
+
+
+def _in_lerobot(module: str, *args: str, threads: int = 1) -> int:
+    """This process becomes ``python -m module args`` in the LeRobot venv (lerobot pins another torch)."""
+    from workers.policies.lerobot.host import exec_in_lerobot, lerobot_command
+
+    exec_in_lerobot(*lerobot_command(module, *args, threads=threads))
+    return 0
 
 
 def _add_serving(sub) -> None:

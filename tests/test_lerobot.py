@@ -6,6 +6,7 @@ saves them as lerobot-train does): they exercise loading, sampling, the protocol
 The tests that need the LeRobot venv skip, saying so, where scripts/setup.sh could not make it."""
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -26,7 +27,8 @@ from workers.simulators.base import Observation
 
 LEROBOT_PY = ROOT / ".venv-lerobot" / "bin" / "python"
 # the LeRobot venv's server is a subprocess that takes ~25 s to load lerobot: not the fast tier
-needs_lerobot = [pytest.mark.e2e, pytest.mark.skipif(
+# (marked first: the module's fixture, export + lerobot-train + an ACT build, takes ~2 min; its tests start at once)
+needs_lerobot = [pytest.mark.e2e, pytest.mark.first, pytest.mark.skipif(
     not LEROBOT_PY.exists(), reason="scripts/setup.sh creates .venv-lerobot (lerobot 0.4.4 and its torch)")]
 
 
@@ -35,6 +37,11 @@ def _needs_lerobot(test):
         test = mark(test)
     return test
 INSTR = "put the spoon on the plate"
+# the reproduction's Diffusion Policy (docs/policies.md), less the pretrained ResNet18 (no download here)
+TINY_RECIPE = ("--policy.type=diffusion", "--policy.device=cpu", "--policy.push_to_hub=false",
+               "--policy.pretrained_backbone_weights=null", "--policy.down_dims=[64,128,256]",
+               "--policy.crop_shape=[84,84]", "--policy.n_obs_steps=2", "--policy.horizon=32",
+               "--policy.n_action_steps=16", "--policy.noise_scheduler_type=DDIM", "--policy.num_inference_steps=10")
 
 
 def _obs(step: int, value: int, size: int = 128) -> Observation:
@@ -42,15 +49,44 @@ def _obs(step: int, value: int, size: int = 128) -> Observation:
                        proprio=np.full(5, value / 255, np.float32), step=step)
 
 
+def _demos(out: Path, lengths=(40, 36)) -> Path:
+    """Demonstrations in `pcd record`'s format (workers/simulators/recorder.py), with random frames and actions:
+    the export and training code's input, not skill."""
+    out.mkdir(parents=True)
+    rng = np.random.default_rng(0)
+    for i, steps in enumerate(lengths):
+        np.savez_compressed(out / f"episode_{i:06d}.npz",
+                            images=rng.integers(0, 255, (steps, 128, 128, 3), dtype=np.uint8),
+                            camera=np.str_("base_camera"), masks=np.zeros((steps, 2, 128, 128), bool),
+                            mask_names=np.array(["spoon", "plate"]), proprio=rng.random((steps, 5)).astype(np.float32),
+                            actions=rng.uniform(-1, 1, (steps, 7)).astype(np.float32), seed=np.int64(100_000 + i),
+                            instruction=np.str_(INSTR), task=np.str_("put_on_plate"), shift=np.str_("train"),
+                            scene=np.str_("{}"))
+    return out
+
+
 @pytest.fixture(scope="module")
 def lerobot_checkpoints(tmp_path_factory):
+    """A Diffusion Policy trained for 2 steps by lerobot-train on demonstrations `pcd export-lerobot` wrote (the
+    whole data path), and an ACT built with random weights; both made in the LeRobot venv, side by side."""
     if not LEROBOT_PY.exists():
         pytest.skip("scripts/setup.sh creates .venv-lerobot (lerobot 0.4.4 and its torch)")
     out = tmp_path_factory.mktemp("lerobot")
-    done = subprocess.run([str(LEROBOT_PY), str(ROOT / "tests" / "lerobot_side.py"), str(out), "diffusion", "act"],
-                          capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-3000:]
-    return {"diffusion": str(out / "diffusion"), "act": str(out / "act")}
+    built = subprocess.Popen([str(LEROBOT_PY), str(ROOT / "tests" / "lerobot_side.py"), str(out), "act"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    demos, dataset = _demos(out / "demos"), out / "dataset"
+    export = subprocess.run([sys.executable, "-m", "orchestrator.cli", "export-lerobot", str(demos), str(dataset)],
+                            cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert export.returncode == 0, export.stderr[-3000:]
+    assert "wrote 2 episodes, 76 frames" in export.stdout
+    train = subprocess.run([str(LEROBOT_PY), "-m", "lerobot.scripts.lerobot_train", "--dataset.repo_id=local/dataset",
+                            f"--dataset.root={dataset}", *TINY_RECIPE, "--steps=2", "--batch_size=4", "--num_workers=0",
+                            "--save_freq=2", "--eval_freq=0", "--wandb.enable=false", f"--output_dir={out / 'train'}"],
+                           capture_output=True, text=True, timeout=600, env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert train.returncode == 0, train.stderr[-3000:]
+    assert built.wait(600) == 0, built.stderr.read()[-3000:]
+    return {"diffusion": str(out / "train" / "checkpoints" / "000002" / "pretrained_model"), "act": str(out / "act"),
+            "dataset": str(dataset), "demos": str(demos)}
 
 
 @pytest.fixture(scope="module")
@@ -239,3 +275,27 @@ def test_pcd_sweep_runs_a_lerobot_checkpoint_base_and_pcd_and_refuses_pcd_on_act
                              capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2
     assert "'pcd' on policy 'dp': a LeRobot 'act' policy acts deterministically" in refused.stderr
+
+
+@_needs_lerobot
+def test_exported_demonstrations_read_back_through_lerobots_own_dataset_class(lerobot_checkpoints):
+    code = textwrap.dedent(f"""
+        import json
+        from lerobot.datasets.lerobot_dataset import LeRobotDataset
+        d = LeRobotDataset("local/dataset", root={lerobot_checkpoints['dataset']!r})
+        last = d[d.meta.total_frames - 1]
+        print(json.dumps({{"episodes": d.meta.total_episodes, "frames": d.meta.total_frames, "fps": d.fps,
+                          "image": list(d[0]["observation.images.base_camera"].shape),
+                          "action0": d[0]["action"].tolist(), "state_last": last["observation.state"].tolist(),
+                          "episode_last": int(last["episode_index"]), "task": d[0]["task"]}}))
+    """)
+    read = subprocess.run([str(LEROBOT_PY), "-c", code], capture_output=True, text=True, timeout=300,
+                          env={**os.environ, "HF_HUB_OFFLINE": "1"})
+    assert read.returncode == 0, read.stderr[-3000:]
+    got = json.loads(read.stdout.strip().splitlines()[-1])
+    with np.load(Path(lerobot_checkpoints["demos"]) / "episode_000000.npz") as first, \
+            np.load(Path(lerobot_checkpoints["demos"]) / "episode_000001.npz") as second:
+        np.testing.assert_array_equal(np.float32(got["action0"]), first["actions"][0])
+        np.testing.assert_array_equal(np.float32(got["state_last"]), second["proprio"][-1])
+    assert (got["episodes"], got["frames"], got["fps"], got["image"]) == (2, 76, 10, [3, 96, 96])
+    assert got["episode_last"] == 1 and got["task"] == INSTR

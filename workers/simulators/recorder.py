@@ -6,6 +6,7 @@ episode, so parallel recorders need no shared writer and a rename makes each fil
 | key | dtype, shape | what |
 | --- | --- | --- |
 | images | uint8 [T, H, W, 3] | the policy camera's RGB |
+| camera | str | that camera's name (demos recorded before it existed lack it) |
 | images_<camera> | uint8 [T, H, W, 3] | each further view's RGB (multi-view tasks, e.g. images_hand_camera) |
 | masks_<camera> | bool [T, K, H, W] | that view's ground-truth masks |
 | masks | bool [T, K, H, W] | ground-truth mask of each task object (``mask_names`` order) |
@@ -95,7 +96,8 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
         return None
     views = {f"{kind}_{c}": np.stack(v) for c, (imgs, ms) in extra.items() for kind, v in (("images", imgs),
                                                                                            ("masks", ms))}
-    return dict(images=np.stack(frames), masks=np.stack(masks), mask_names=np.array(nouns), **views,
+    return dict(images=np.stack(frames), camera=np.str_(cam), masks=np.stack(masks), mask_names=np.array(nouns),
+                **views,
                 proprio=np.stack(proprio), actions=np.stack(actions), seed=np.int64(seed),
                 instruction=np.str_(sim.instruction), task=np.str_(sim.task.name), shift=np.str_(sim.shift),
                 scene=np.str_(scene_json(sim)))

@@ -40,14 +40,18 @@ def lerobot_python() -> str:
     return path
 
 
+def lerobot_command(module: str, *args: str, threads: int = 1) -> tuple[list[str], dict]:
+    """(argv, environment) that run ``python -m module args`` in the LeRobot venv, with this project importable."""
+    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
+    env = {**os.environ, "PYTHONPATH": path, "OMP_NUM_THREADS": str(threads)}
+    return [lerobot_python(), "-m", module, *args], env
+
+
 def serve_command(checkpoint: str, host: str = "127.0.0.1", port: int = 0, threads: int = 1,
                   extra: tuple[str, ...] = ()) -> tuple[list[str], dict]:
     """(argv, environment) that serve ``checkpoint`` from the LeRobot venv."""
-    path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH", "")) if p)
-    env = {**os.environ, "PYTHONPATH": path, "OMP_NUM_THREADS": str(threads)}
-    argv = [lerobot_python(), "-m", "workers.policies.lerobot.serve", str(checkpoint), "--host", host,
-            "--port", str(port), "--threads", str(threads), *extra]
-    return argv, env
+    return lerobot_command("workers.policies.lerobot.serve", str(checkpoint), "--host", host, "--port", str(port),
+                           "--threads", str(threads), *extra, threads=threads)
 
 
 class LeRobotRemotePolicy(RemotePolicy):
@@ -106,8 +110,7 @@ def _ready_line(process: subprocess.Popen, timeout_s: float, log: deque) -> str 
     return box[0] if box else None
 
 
-def exec_serve(checkpoint: str, host: str, port: int, threads: int, extra: tuple[str, ...] = ()) -> None:
-    """``pcd serve`` for a LeRobot checkpoint: this process becomes the LeRobot venv's server."""
-    argv, env = serve_command(checkpoint, host, port, threads, extra)
+def exec_in_lerobot(argv: list[str], env: dict) -> None:
+    """Become ``argv`` (a LeRobot-venv command: ``pcd serve`` for a LeRobot checkpoint, ``pcd export-lerobot``)."""
     sys.stdout.flush()
     os.execve(argv[0], argv, env)
