@@ -193,7 +193,9 @@ AXES: list[Axis] = [
     Axis("gripper_phase", str | None, check=_gripper_phase, applies=_contrasts, optional=True, short="grip"),
     # bumped with a preset's arithmetic (workers.pcd.build.PRESETS), so old and new arithmetic never pool
     Axis("preset_version", int | None, optional=True, grid=False),
-    Axis("num_samples", int, (24,), _rule(lambda n: n >= 2, "num_samples must be >= 2 (KDE-PM needs a spread)"),
+    # 1 is the policy as it runs without PCD (one sampled chunk, LeRobot's own base), for base arms only: PCD and CFG
+    # need a spread (orchestrator.config refuses them 1)
+    Axis("num_samples", int, (24,), _rule(lambda n: n >= 1, "num_samples must be >= 1"),
          contract="sample", off=0, cell=False),
 ]
 

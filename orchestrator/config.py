@@ -298,6 +298,12 @@ def _checkpoint_family(checkpoint: str) -> str:
 
 
 def _check_methods(cfg: SweepConfig, path: Path) -> None:
+    for g in cfg.grids:  # one sample is the policy's own decision: nothing for KDE-PM or CFG to work on
+        spreadless = [m for m in g.method if METHODS.get(m).contrasts or METHODS.get(m).guides]
+        if spreadless and min(g.num_samples) < 2:
+            raise ConfigError(f"{path}: field 'grid.num_samples': {min(g.num_samples)} sample with method "
+                              f"'{spreadless[0]}', which needs >= 2 (a spread for KDE-PM); give the one-sample base "
+                              "a sub-grid of its own")
     guided = sorted({m for g in cfg.grids for m in g.method if METHODS.get(m).guides})  # CFG guides a denoiser
     for name, ckpt in cfg.policies.items():
         family = cfg.family(name)

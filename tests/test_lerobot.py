@@ -1,8 +1,9 @@
 """The LeRobot family: lerobot's own classes in the LeRobot venv, served to this venv over the policy-server
 protocol, with the observation window's two histories (original and masked) kept apart.
 
-The LeRobot checkpoints here have RANDOM weights (tests/lerobot_side.py builds them with lerobot's classes and
-saves them as lerobot-train does): they exercise loading, sampling, the protocol and the sweep, not task skill.
+The LeRobot checkpoints here are as good as RANDOM weights: a Diffusion Policy lerobot-train trained for 2 steps on
+random demonstrations, and an ACT with random weights (workers/policies/lerobot/scratch.py). They exercise export,
+training, loading, sampling, the protocol and the sweep, not task skill.
 The tests that need the LeRobot venv skip, saying so, where scripts/setup.sh could not make it."""
 
 import json
@@ -72,8 +73,8 @@ def lerobot_checkpoints(tmp_path_factory):
     if not LEROBOT_PY.exists():
         pytest.skip("scripts/setup.sh creates .venv-lerobot (lerobot 0.4.4 and its torch)")
     out = tmp_path_factory.mktemp("lerobot")
-    built = subprocess.Popen([str(LEROBOT_PY), str(ROOT / "tests" / "lerobot_side.py"), str(out), "act"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    built = subprocess.Popen([str(LEROBOT_PY), "-m", "workers.policies.lerobot.scratch", str(out), "act"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     demos, dataset = _demos(out / "demos"), out / "dataset"
     export = subprocess.run([sys.executable, "-m", "orchestrator.cli", "export-lerobot", str(demos), str(dataset)],
                             cwd=ROOT, capture_output=True, text=True, timeout=600)
@@ -207,6 +208,27 @@ def test_kde_pm_picks_the_same_sample_under_a_per_dimension_affine_map():
     np.testing.assert_allclose(a * scale + shift, b, rtol=1e-9, atol=1e-9)
 
 
+def test_one_sample_is_the_base_policys_own_decision_and_pcd_is_refused_one(tmp_path):
+    """num_samples 1: the policy as LeRobot runs it (one sampled chunk), for a base arm; PCD needs a spread."""
+    from orchestrator.config import ConfigError, load_config
+    from orchestrator.grid import expand
+    from workers.pcd.kde import base_action
+
+    x = np.random.default_rng(0).normal(size=(1, 16, 7))
+    for cfg in (KDEConfig(alpha=0.0), KDEConfig(alpha=0.0, safe=False)):
+        np.testing.assert_array_equal(base_action(x, cfg), x[0])
+    path = tmp_path / "one.yaml"
+    path.write_text(f"name: one\nstore: {tmp_path / 'one.sqlite'}\ntasks: [pick_cube]\n"
+                    f"policies: {{d: {ROOT / 'checkpoints' / 'diffusion_pick_cube'}}}\n"
+                    "subgrids:\n- {method: [base], num_samples: [1]}\n- {method: [base, pcd], alpha: [1.0]}\n"
+                    "episodes: 2\n")
+    assert {t.num_samples for t in expand(load_config(path))} == {1, 24}
+    path.write_text(path.read_text().replace("- {method: [base], num_samples: [1]}\n", "")
+                    .replace("alpha: [1.0]}", "alpha: [1.0], num_samples: [1]}"))
+    with pytest.raises(ConfigError, match="1 sample with method 'pcd', which needs >= 2"):
+        load_config(path)
+
+
 # -- with lerobot -------------------------------------------------------------------------------------------
 @_needs_lerobot
 def test_a_lerobot_checkpoint_is_recognised_checked_and_refused_when_damaged(lerobot_checkpoints, tmp_path):
@@ -246,13 +268,16 @@ def test_a_lerobot_diffusion_policy_samples_paired_chunks_from_its_window(served
 @pytest.mark.ray
 @_needs_lerobot
 def test_pcd_sweep_runs_a_lerobot_checkpoint_base_and_pcd_and_refuses_pcd_on_act(lerobot_checkpoints, tmp_path):
+    from workers.policies.lerobot.half import half_copy
+
+    half = str(half_copy(lerobot_checkpoints["diffusion"], tmp_path / "dp16"))  # as checkpoints/ holds them
     store = tmp_path / "lr.sqlite"
     cfg = tmp_path / "lr.yaml"
     cfg.write_text(textwrap.dedent(f"""
         name: lerobot_tiny
         store: {store}
         tasks: [put_on_plate]
-        policies: {{dp: {lerobot_checkpoints['diffusion']}}}
+        policies: {{dp: {half}}}
         grid: {{method: [base, pcd], alpha: [1.0], chunk_execution: [16], annotator: [gt], tracker: [gt],
                 inpainter: [telea]}}
         episodes: 1
@@ -270,7 +295,7 @@ def test_pcd_sweep_runs_a_lerobot_checkpoint_base_and_pcd_and_refuses_pcd_on_act
     assert all(r["steps"] == 18 for r in results)
 
     act = tmp_path / "act.yaml"
-    act.write_text(cfg.read_text().replace(lerobot_checkpoints["diffusion"], lerobot_checkpoints["act"]))
+    act.write_text(cfg.read_text().replace(half, lerobot_checkpoints["act"]))
     refused = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(act), "--dry-run"], cwd=ROOT,
                              capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2

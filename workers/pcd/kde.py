@@ -84,8 +84,11 @@ def _keep(logp: np.ndarray, cfg: KDEConfig) -> np.ndarray:
 
 
 def base_action(x: np.ndarray, cfg: KDEConfig) -> np.ndarray:
-    """The KDE mode pick of the original samples alone (what α = 0 returns)."""
+    """The KDE mode pick of the original samples alone (what α = 0 returns); one sample is its own pick (the policy
+    as it runs without PCD)."""
     x = _prepare(x, cfg)
+    if len(x) == 1:
+        return x[0]
     if cfg.safe:
         if not np.all(np.isfinite(x)):
             raise ValueError("policy samples are not finite")

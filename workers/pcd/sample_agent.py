@@ -41,8 +41,9 @@ class SampleDecoding:
     chunk_execution: int = 1
 
     def __post_init__(self) -> None:
-        if self.num_samples < 2:
-            raise ValueError(f"num_samples must be >= 2 (KDE needs a spread), got {self.num_samples}")
+        if self.num_samples < 1 or (self.num_samples < 2 and (self.kde.contrasts or self.cfg_weight > 0)):
+            raise ValueError(f"num_samples must be >= 2 for PCD and CFG (KDE needs a spread), >= 1 for the base; got "
+                             f"{self.num_samples}")
         if self.cfg_weight < 0 or self.cfg_start < 0:
             raise ValueError("cfg_weight and cfg_start must be >= 0")
         if self.chunk_execution < 1:

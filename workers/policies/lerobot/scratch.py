@@ -1,10 +1,9 @@
-"""Run with the LeRobot venv's Python by tests/test_lerobot.py: builds LeRobot checkpoints with RANDOM weights
-(no training; they exercise the loading and sampling code, and their actions mean nothing), saved the way
-``lerobot-train`` saves a ``pretrained_model`` folder (``save_pretrained`` of the policy and of its pre- and
-post-processor pipelines).
+"""LeRobot checkpoints with RANDOM weights, for the tests and benchmarks (no training: they exercise the loading
+and sampling code, and their actions mean nothing), saved the way ``lerobot-train`` saves a ``pretrained_model``
+folder (``save_pretrained`` of the policy and of its pre- and post-processor pipelines). In the LeRobot venv:
 
-    python tests/lerobot_side.py OUT diffusion act   # OUT/diffusion: the recipe's Diffusion Policy shape;
-                                                     # OUT/act: a small ACT (deterministic at inference)
+    python -m workers.policies.lerobot.scratch OUT diffusion act   # OUT/diffusion: the recipe's Diffusion Policy
+                                                                   # shape; OUT/act: a small ACT (deterministic)
 """
 
 import sys
