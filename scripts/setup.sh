@@ -77,7 +77,7 @@ lerobot_install=("$LEROBOT_VENV/bin/python" -m pip --disable-pip-version-check -
 [ ${#uv[@]} -eq 0 ] || lerobot_install=("${uv[@]}" --python "$LEROBOT_VENV/bin/python")
 if ! { { [ -x "$LEROBOT_VENV/bin/python" ] || "$PY" -m venv "$LEROBOT_VENV"; } &&
        "${lerobot_install[@]}" -r requirements/lerobot.txt &&
-       "$LEROBOT_VENV/bin/python" -c "import lerobot.policies.diffusion.modeling_diffusion, websockets, msgpack"; }; then
+       "$LEROBOT_VENV/bin/python" -c "import lerobot.policies.diffusion.modeling_diffusion, lerobot.policies.smolvla.modeling_smolvla, websockets, msgpack"; }; then
   echo "[setup] lerobot could not be installed: the LeRobot family's tests will be skipped" >&2
 fi
 echo "$want" > "$STAMP"

@@ -69,11 +69,11 @@ def _demos(out: Path, lengths=(40, 36)) -> Path:
 @pytest.fixture(scope="module")
 def lerobot_checkpoints(tmp_path_factory):
     """A Diffusion Policy trained for 2 steps by lerobot-train on demonstrations `pcd export-lerobot` wrote (the
-    whole data path), and an ACT built with random weights; both made in the LeRobot venv, side by side."""
+    whole data path), and an ACT and a tiny SmolVLA with random weights; made in the LeRobot venv, side by side."""
     if not LEROBOT_PY.exists():
         pytest.skip("scripts/setup.sh creates .venv-lerobot (lerobot 0.4.4 and its torch)")
     out = tmp_path_factory.mktemp("lerobot")
-    built = subprocess.Popen([str(LEROBOT_PY), "-m", "workers.policies.lerobot.scratch", str(out), "act"],
+    built = subprocess.Popen([str(LEROBOT_PY), "-m", "workers.policies.lerobot.scratch", str(out), "act", "smolvla"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     demos, dataset = _demos(out / "demos"), out / "dataset"
     export = subprocess.run([sys.executable, "-m", "orchestrator.cli", "export-lerobot", str(demos), str(dataset)],
@@ -87,7 +87,7 @@ def lerobot_checkpoints(tmp_path_factory):
     assert train.returncode == 0, train.stderr[-3000:]
     assert built.wait(600) == 0, built.stderr.read()[-3000:]
     return {"diffusion": str(out / "train" / "checkpoints" / "000002" / "pretrained_model"), "act": str(out / "act"),
-            "dataset": str(dataset), "demos": str(demos)}
+            "smolvla": str(out / "smolvla"), "dataset": str(dataset), "demos": str(demos)}
 
 
 @pytest.fixture(scope="module")
@@ -300,6 +300,10 @@ def test_pcd_sweep_runs_a_lerobot_checkpoint_base_and_pcd_and_refuses_pcd_on_act
                              capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2
     assert "'pcd' on policy 'dp': a LeRobot 'act' policy acts deterministically" in refused.stderr
+    act.write_text(act.read_text().replace("method: [base, pcd]", "method: [base]"))  # as base it runs
+    accepted = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(act), "--dry-run"], cwd=ROOT,
+                              capture_output=True, text=True, timeout=300)
+    assert accepted.returncode == 0, accepted.stderr[-2000:]
 
 
 @_needs_lerobot
@@ -324,3 +328,23 @@ def test_exported_demonstrations_read_back_through_lerobots_own_dataset_class(le
         np.testing.assert_array_equal(np.float32(got["state_last"]), second["proprio"][-1])
     assert (got["episodes"], got["frames"], got["fps"], got["image"]) == (2, 76, 10, [3, 96, 96])
     assert got["episode_last"] == 1 and got["task"] == INSTR
+
+
+@_needs_lerobot
+def test_a_flow_matching_lerobot_policy_samples_through_the_same_path(lerobot_checkpoints):
+    """SmolVLA with RANDOM weights on a tiny local SmolVLM (workers/policies/lerobot/scratch.py): lerobot's classes,
+    its saved tokenizer and processors, served like the Diffusion Policy; the noises are ours, paired and seeded."""
+    policy = load_policy("lerobot", lerobot_checkpoints["smolvla"])
+    try:
+        assert policy.metadata["lerobot_type"] == "smolvla" and policy.observation_window == 1
+        obs, masked = _obs(0, 120), _obs(0, 30)
+        x = policy.sample_actions([obs, masked], INSTR, 6, 3)
+        assert x.shape == (2, 6, 8, 7) and np.isfinite(x).all()
+        np.testing.assert_allclose(policy.sample_actions([obs], INSTR, 6, 3)[0], x[0], atol=1e-5)  # paired, seeded
+        assert np.abs(x[0] - x[1]).max() > 1e-4  # the image is read
+        assert np.abs(policy.sample_actions([obs], INSTR, 6, 4)[0] - x[0]).max() > 1e-3
+        action, info = PCDSampleAgent(policy).act(obs, masked, INSTR, SampleDecoding(kde=KDEConfig(alpha=1.0),
+                                                                                   num_samples=6, chunk_execution=8))
+        assert action.shape == (7,) and len(info["planned"]) == 7
+    finally:
+        policy.stop()
