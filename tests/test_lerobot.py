@@ -300,7 +300,8 @@ def test_pcd_sweep_runs_a_lerobot_checkpoint_base_and_pcd_and_refuses_pcd_on_act
                              capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2
     assert "'pcd' on policy 'dp': a LeRobot 'act' policy acts deterministically" in refused.stderr
-    act.write_text(act.read_text().replace("method: [base, pcd]", "method: [base]"))  # as base it runs
+    act.write_text(act.read_text().replace("method: [base, pcd]", "method: [base]")  # as base it runs
+                   .replace("chunk_execution: [16]", "chunk_execution: [8]"))  # (its whole chunk: 8 actions)
     accepted = subprocess.run([sys.executable, "-m", "orchestrator.cli", "sweep", str(act), "--dry-run"], cwd=ROOT,
                               capture_output=True, text=True, timeout=300)
     assert accepted.returncode == 0, accepted.stderr[-2000:]
