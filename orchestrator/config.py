@@ -176,16 +176,19 @@ class SweepConfig(BaseModel):
     def _one_grid_form(self):
         if self.grid is not None and self.subgrids is not None:
             raise ValueError("give either 'grid' or 'subgrids', not both")
-        fixed = [t for t in self.tasks if not CARDS[t].shifts]
-        shifted = sorted({s for g in self.grids for s in g.shift if s != "train"})
-        if fixed and shifted:
-            raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
-        for kind, fits in (("bridge", lambda s: s in BRIDGE_SHIFTS), ("tabletop", lambda s: s not in BRIDGE_SHIFTS)):
-            tasks = [t for t in self.tasks if CARDS[t].shifts == kind]
-            wrong = [s for s in shifted if not fits(s)]
-            if tasks and wrong:
-                which = "SIMPLER's Bridge shifts" if kind == "bridge" else "the tabletop shifts"
-                raise ValueError(f"tasks {tasks} take {which} only, but the grid asks for {wrong}")
+        for g in self.grids:  # each (sub-)grid's shifts against the tasks it runs on
+            grid_tasks = [t for t in self.tasks if g.tasks is None or t in g.tasks]
+            fixed = [t for t in grid_tasks if not CARDS[t].shifts]
+            shifted = sorted({s for s in g.shift if s != "train"})
+            if fixed and shifted:
+                raise ValueError(f"tasks {fixed} have no scene shifts, but the grid asks for {shifted}")
+            for kind, fits in (("bridge", BRIDGE_SHIFTS.__contains__),
+                               ("tabletop", lambda s: s not in BRIDGE_SHIFTS)):
+                tasks = [t for t in grid_tasks if CARDS[t].shifts == kind]
+                wrong = [s for s in shifted if not fits(s)]
+                if tasks and wrong:
+                    which = "SIMPLER's Bridge shifts" if kind == "bridge" else "the tabletop shifts"
+                    raise ValueError(f"tasks {tasks} take {which} only, but the grid asks for {wrong}")
         return self
 
     @field_validator("study")

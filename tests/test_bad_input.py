@@ -373,3 +373,15 @@ def test_on_a_cluster_the_simulator_count_is_checked_against_its_resources(tmp_p
     assert err.count("\n") == 1 and "64 simulator worker(s)" in err and "4 CPUs and 8.0 GB" in err, err
     sweep.init_ray(load_config(_sweep_yaml(tmp_path, 2)))
     assert capsys.readouterr().err == ""
+
+
+def test_each_sub_grid_s_shifts_are_checked_against_its_own_tasks(tmp_path):
+    """A sub-grid's shifts need only fit the tasks it runs on (a study over a fixed and a shifted task)."""
+    path = tmp_path / "two.yaml"
+    path.write_text(f"name: two\nstore: {tmp_path / 'two.sqlite'}\ntasks: [pick_cube, put_on_plate]\n"
+                    f"policies: {{p: {CHECKPOINT}}}\nsubgrids:\n- {{tasks: [pick_cube], shift: [train]}}\n"
+                    "- {tasks: [put_on_plate], shift: [train, dim]}\nepisodes: 1\n")
+    assert load_config(path).name == "two"
+    path.write_text(path.read_text().replace("{tasks: [pick_cube], shift: [train]}", "{shift: [dim]}"))
+    with pytest.raises(ConfigError, match=r"tasks \['pick_cube'\] have no scene shifts"):
+        load_config(path)
