@@ -12,6 +12,9 @@ from workers.runtime import render_env  # noqa: E402
 os.environ.update(render_env())  # subprocesses (pcd CLI, Ray workers) inherit a working render setup
 os.environ.setdefault("RAY_AUTH_MODE", "disabled")
 os.environ.setdefault("WANDB_MODE", "disabled")
+# nothing in the tests downloads models: the LeRobot venv's transformers and huggingface_hub never reach for the
+# network (CI has none but the package registry)
+os.environ.setdefault("HF_HUB_OFFLINE", "1")
 
 CHECKPOINT = ROOT / "checkpoints" / "ar_pick_cube"
 
