@@ -314,6 +314,11 @@ def _check_methods(cfg: SweepConfig, path: Path) -> None:
             if guided:
                 raise ConfigError(f"{path}: field 'grid.method': '{guided[0]}' needs the denoiser (a local diffusion "
                                   f"or flow checkpoint); '{name}' is a remote policy at {ckpt}, a black box")
+            masked = sorted({m for g in cfg.grids for m in g.method if METHODS.get(m).masks})
+            if masked and remote_metadata(ckpt).get("sampled") is False:  # a served LeRobot ACT, say
+                raise ConfigError(f"{path}: field 'grid.method': '{masked[0]}' on policy '{name}': the server at "
+                                  f"{ckpt} says its policy samples no actions (metadata 'sampled': false); run "
+                                  "it with method base")
             continue
         if family not in POLICY_FAMILIES:
             raise ConfigError(f"{path}: field 'policies.{name}': unknown policy family {family!r} in its config.json "

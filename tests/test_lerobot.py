@@ -229,6 +229,31 @@ def test_one_sample_is_the_base_policys_own_decision_and_pcd_is_refused_one(tmp_
         load_config(path)
 
 
+class _Deterministic(_WindowPolicy):
+    """A served policy that says it samples nothing (a LeRobot ACT behind `pcd serve`)."""
+
+    observation_window = 1
+    served_metadata = {"lerobot_type": "act", "sampled": False}
+
+
+def test_a_served_policy_that_samples_nothing_is_refused_pcd_and_runs_as_base(tmp_path):
+    from orchestrator.config import ConfigError, load_config
+
+    server = PolicyServer(_Deterministic(), port=0)
+    stop = serve_in_thread(server)
+    try:
+        path = tmp_path / "served.yaml"
+        path.write_text(f"name: served\nstore: {tmp_path / 's.sqlite'}\ntasks: [pick_cube]\n"
+                        f"policies: {{p: ws://127.0.0.1:{server.port}}}\ngrid: {{method: [base, pcd], alpha: [1.0]}}\n"
+                        "episodes: 1\n")
+        with pytest.raises(ConfigError, match="'pcd' on policy 'p': the server .* samples no actions"):
+            load_config(path)
+        path.write_text(path.read_text().replace("[base, pcd]", "[base]"))
+        assert load_config(path).name == "served"
+    finally:
+        stop()
+
+
 # -- with lerobot -------------------------------------------------------------------------------------------
 @_needs_lerobot
 def test_a_lerobot_checkpoint_is_recognised_checked_and_refused_when_damaged(lerobot_checkpoints, tmp_path):
