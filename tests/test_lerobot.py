@@ -374,3 +374,31 @@ def test_a_flow_matching_lerobot_policy_samples_through_the_same_path(lerobot_ch
         assert action.shape == (7,) and len(info["planned"]) == 7
     finally:
         policy.stop()
+
+
+def test_the_studys_table_script_pairs_each_arm_with_each_base_by_cell_and_seed():
+    """scripts/lerobot_authors_table.py on made-up outcomes: what the pre-registration's tests compute."""
+    from types import SimpleNamespace
+
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import lerobot_authors_table as table
+
+    def spec(method, annotator, num_samples, policy, seed):
+        return SimpleNamespace(method=method, annotator=annotator, num_samples=num_samples, task="bridge_carrot_plate",
+                               policy=policy, shift="train", chunk_execution=16, seed=seed)
+
+    results = []
+    for policy, pcd_wins in (("dp_bcp_50", lambda s: s % 2 == 0), ("dp_bcp_300", lambda s: False)):
+        for s in range(48):
+            results += [(spec("base", None, 1, policy, s), {"success_any": False}),
+                        (spec("base", None, 24, policy, s), {"success_any": s < 12}),
+                        (spec("pcd", "gt", 24, policy, s), {"success_any": pcd_wins(s)}),
+                        (spec("pcd", "placebo", 24, policy, s), {"success_any": False})]
+    arms = table.by_arm(results)
+    pooled = "\n".join(table.pooled_rows(arms))
+    assert "| PCD | base1 | 1 | 48 | +50.0 [" in pooled and "PCD helps in the authors' setting" in pooled
+    assert "| placebo | base1 | 1 | 48 | +0.0 [" in pooled and "no detectable effect" in pooled
+    cells = "\n".join(table.cell_rows(arms))
+    assert "| dp_bcp_50 | train | 16 | PCD | base1 | 48 | +50.0" in cells
+    assert "12 / 0, 0.000488 |" in cells  # the 12 even placements won twice each; odd ones tie
+    assert "| bridge_carrot_plate | +50.0 | +0.0 | +50.0 [" in "\n".join(table.data_rows(arms))
