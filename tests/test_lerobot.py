@@ -254,6 +254,31 @@ def test_a_served_policy_that_samples_nothing_is_refused_pcd_and_runs_as_base(tm
         stop()
 
 
+def test_a_server_started_for_a_replica_ends_when_the_replica_dies():
+    """The LeRobot server's --exit-with watchdog (workers.policies.lerobot.exit_with), on a stand-in child: its
+    parent dies without cleaning up (os._exit, as a killed replica does), and the child ends on its own."""
+    import time
+
+    child = ("import os, time\nfrom workers.policies.lerobot import exit_with\nexit_with(os.getppid())\n"
+             "print('up', flush=True)\ntime.sleep(60)\n")
+    parent = ("import os, subprocess, sys\n"
+              f"c = subprocess.Popen([sys.executable, '-c', {child!r}], stdout=subprocess.PIPE, "
+              "stderr=subprocess.DEVNULL, text=True)\nc.stdout.readline()\nprint(c.pid, flush=True)\nos._exit(0)\n")
+    done = subprocess.run([sys.executable, "-c", parent], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    status = Path(f"/proc/{int(done.stdout.split()[-1])}/status")
+
+    def alive() -> bool:
+        try:
+            return "zombie" not in status.read_text().lower()
+        except FileNotFoundError:
+            return False
+
+    deadline = time.monotonic() + 15
+    while alive() and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not alive()
+
+
 # -- with lerobot -------------------------------------------------------------------------------------------
 @_needs_lerobot
 def test_a_lerobot_checkpoint_is_recognised_checked_and_refused_when_damaged(lerobot_checkpoints, tmp_path):

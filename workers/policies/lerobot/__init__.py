@@ -12,6 +12,9 @@ with the standard library alone, on either side.
 from __future__ import annotations
 
 import json
+import os
+import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,3 +63,14 @@ def unsampled_reason(info: LeRobotInfo) -> str | None:
     return (f"a LeRobot {info.type!r} policy acts deterministically at inference (no action distribution to "
             f"sample), so PCD cannot contrast it: run it with method base (LeRobot types that sample: "
             f"{', '.join(SAMPLED_TYPES)})")
+
+
+def exit_with(parent: int, every_s: float = 1.0) -> None:
+    """Start a watchdog thread that ends this process once ``parent`` is gone (this process re-parented): a
+    policy replica that is killed (Ray restarting it, a node going away) leaves no LeRobot server behind it."""
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(every_s)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True, name="exit-with-parent").start()

@@ -74,7 +74,7 @@ class LeRobotRemotePolicy(RemotePolicy):
 
 def load_lerobot(checkpoint: str, threads: int = 1) -> LeRobotRemotePolicy:
     """Start a LeRobot server for ``checkpoint`` on a free local port and connect to it."""
-    argv, env = serve_command(checkpoint, threads=threads)
+    argv, env = serve_command(checkpoint, threads=threads, extra=("--exit-with", str(os.getpid())))
     process = subprocess.Popen(argv, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     log: deque[str] = deque(maxlen=40)  # the server's last log lines, for an error that says why
     threading.Thread(target=lambda: log.extend(process.stderr), daemon=True).start()

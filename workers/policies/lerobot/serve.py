@@ -16,7 +16,7 @@ import sys
 
 import torch
 
-from workers.policies.lerobot import READY
+from workers.policies.lerobot import READY, exit_with
 from workers.policies.lerobot.policy import LeRobotPolicy
 from workers.remote.server import PolicyServer
 
@@ -32,7 +32,11 @@ def main(argv: list[str] | None = None) -> int:
                         help="the simulator view it reads (default: its image feature's name: "
                              "observation.images.<camera>)")
     parser.add_argument("--allow-origin", action="append", default=[], help="a browser origin that may connect")
+    parser.add_argument("--exit-with", type=int, default=None, metavar="PID",
+                        help="exit when the process PID (the one that started this server) is gone")
     args = parser.parse_args(argv)
+    if args.exit_with is not None:
+        exit_with(args.exit_with)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", stream=sys.stderr)
     torch.set_num_threads(max(1, args.threads))
     server = PolicyServer(LeRobotPolicy.from_checkpoint(args.checkpoint, camera=args.camera), args.host, args.port,
