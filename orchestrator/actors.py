@@ -272,9 +272,6 @@ class SimulatorWorkerImpl:
         out["provenance"] = {"packages": packages_hash(), "assets": task_assets_hash(sim.task)}  # the scheduler
         return out  # moves it beside the result (store.finish)
 
-    def observation_window(self) -> int:
-        return int(getattr(self.agent, "observation_window", 1))
-
     def pid(self) -> int:
         return os.getpid()
 

@@ -27,6 +27,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "scripts"))
 
 PLACEMENTS = 24  # SIMPLER's Bridge placements per task
 RESAMPLES = 10_000
@@ -59,16 +60,16 @@ def pairs(arms: dict, name: str, base: str, cell: tuple) -> list[tuple[bool, boo
 
 
 def sign_test(cell: tuple, arms: dict, name: str, base: str) -> tuple[int, int, float]:
-    """Placements the arm wins / loses against the base (ties dropped), and the exact two-sided p."""
-    from scipy.stats import binomtest
+    """Placements the arm wins / loses against the base (ties dropped), and the exact two-sided p: the Bridge shift
+    study's sign test (scripts/bridge_shift_table.py) over this cell's placements."""
+    from bridge_shift_table import sign_test as units_sign_test
 
     a, b = arms.get(name, {}).get(cell, {}), arms.get(base, {}).get(cell, {})
-    per: dict = defaultdict(lambda: [0, 0])
+    per: dict = defaultdict(lambda: [0, 0, 0])
     for s in a.keys() & b.keys():
-        per[s % PLACEMENTS][0] += a[s]
-        per[s % PLACEMENTS][1] += b[s]
-    won, lost = sum(x > y for x, y in per.values()), sum(x < y for x, y in per.values())
-    return won, lost, (binomtest(won, won + lost).pvalue if won + lost else 1.0)
+        u = per[s % PLACEMENTS]
+        u[0], u[1], u[2] = u[0] + a[s], u[1] + b[s], u[2] + 1
+    return units_sign_test(list(per.values()))
 
 
 def primary(cell: tuple) -> bool:
