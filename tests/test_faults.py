@@ -115,7 +115,7 @@ def test_killing_the_masker(ray_local, baseline, tmp_path):
 
 
 def sweep_command(tmp_path):
-    """A 4-trial sweep config for the driver tests; returns (store, the pcd command)."""
+    """A 4-trial sweep config for the driver test; returns (store, the pcd command)."""
     store, cfg = tmp_path / "s.sqlite", tmp_path / "faults.yaml"
     cfg.write_text(textwrap.dedent(f"""
         name: faults
@@ -125,40 +125,27 @@ def sweep_command(tmp_path):
         grid: {{method: [base, pcd], alpha: [1.0]}}
         episodes: 2
         max_steps: {MAX_STEPS}
+        resources: {{simulators: 1}}  # one trial at a time: each stop below leaves trials for the next run
         tracking: {{wandb: "off"}}
     """))
     return store, [sys.executable, "-m", "orchestrator.cli", "sweep", str(cfg)]
 
 
-def wait_for_first_result(store, timeout=300):
+def finished(store):
+    try:
+        return sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
+    except sqlite3.OperationalError:  # the driver has created the file but not yet its tables
+        return 0
+
+
+def wait_for_a_new_result(store, before=0, timeout=300):
+    """Block until the store holds more than ``before`` finished trials."""
     deadline = time.time() + timeout
     while time.time() < deadline:
-        try:
-            if store.exists() and sqlite3.connect(store).execute(
-                    "SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0] >= 1:
-                return
-        except sqlite3.OperationalError:  # the driver has created the file but not yet its tables
-            pass
+        if store.exists() and finished(store) > before:
+            return
         time.sleep(0.2)
     raise AssertionError("no trial finished before the fault point")
-
-
-@pytest.mark.e2e
-def test_sigkill_of_the_driver_then_resume(baseline, tmp_path):
-    store, cmd = sweep_command(tmp_path)
-    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              start_new_session=True)
-    wait_for_first_result(store)
-    os.killpg(driver.pid, signal.SIGKILL)  # the driver and every Ray process it started
-    driver.wait()
-    resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert resumed.returncode == 0, resumed.stderr[-2000:]
-    assert "0 new" in resumed.stdout
-    db = sqlite3.connect(store)
-    rows = db.execute("SELECT status FROM trials").fetchall()
-    assert rows == [("ok",)] * 4
-    got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
-    assert got == baseline
 
 
 @pytest.mark.e2e
@@ -174,36 +161,39 @@ def test_removing_a_node_mid_sweep(baseline, tmp_path):
 
 
 @pytest.mark.e2e
-def test_sigterm_stops_like_ctrl_c_exits_143_and_the_same_command_resumes(baseline, tmp_path):
-    """#44: `timeout`, `docker stop`, systemd and cluster schedulers stop a job with SIGTERM. ray.init installs
-    its own handler (a stack dump, exit 1); the sweep's own must win: exit 143, no traceback, trials kept."""
+def test_ctrl_c_sigterm_and_sigkill_of_the_driver_each_keep_the_finished_trials_and_the_same_command_resumes(
+        baseline, tmp_path):
+    """One 4-trial sweep, stopped three ways in turn, each time after one more trial has finished:
+    - Ctrl-C (SIGINT): exit 130, "interrupted";
+    - SIGTERM (`timeout`, `docker stop`, systemd and cluster schedulers stop a job so): ray.init installs its own
+      handler (a stack dump, exit 1) and the sweep's own must win: exit 143, no traceback;
+    - SIGKILL of the driver's process group (the driver and every Ray process it started): nothing runs on the
+      way out.
+    Each time the same command resumes from the trials finished so far, and the last run's results equal an
+    uninterrupted run's. (One sweep for the three: each driver start costs a Ray start and the services.)"""
     store, cmd = sweep_command(tmp_path)
-    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    wait_for_first_result(store)
-    driver.send_signal(signal.SIGTERM)
-    out, err = driver.communicate(timeout=120)
-    assert driver.returncode == 143, (out[-2000:], err[-3000:])
-    assert "terminated (SIGTERM)" in out and "Traceback" not in err and "SIGTERM received" not in err, err[-3000:]
-    done = sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
-    assert 1 <= done < 4 and f"ran {done} of 4 trials" in out, out
+    done = 0
+    for sig, status, said in [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated (SIGTERM)")]:
+        before = done
+        driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        wait_for_a_new_result(store, before)
+        driver.send_signal(sig)
+        out, err = driver.communicate(timeout=120)
+        assert driver.returncode == status, (sig, out[-2000:], err[-3000:])
+        assert "Traceback" not in err and "SIGTERM received" not in err, err[-3000:]
+        done = finished(store)
+        assert before < done < 4, (sig, before, done)
+        assert f"{before} already finished" in out and said in out, out[-2000:]
+        assert f"ran {done - before} of {4 - before} trials" in out, out[-2000:]
+    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
+    wait_for_a_new_result(store, done)
+    os.killpg(driver.pid, signal.SIGKILL)
+    driver.wait()
+    done = finished(store)
     resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert resumed.returncode == 0 and f"{done} already finished" in resumed.stdout
-    got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
-    assert got == baseline
-
-
-@pytest.mark.e2e
-def test_ctrl_c_stops_cleanly_and_the_same_command_resumes(baseline, tmp_path):
-    store, cmd = sweep_command(tmp_path)
-    driver = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    wait_for_first_result(store)
-    driver.send_signal(signal.SIGINT)
-    out, _ = driver.communicate(timeout=120)
-    assert driver.returncode == 130 and "interrupted" in out
-    done = sqlite3.connect(store).execute("SELECT COUNT(*) FROM trials WHERE status='ok'").fetchone()[0]
-    assert 1 <= done < 4
-    resumed = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert resumed.returncode == 0 and f"{done} already finished" in resumed.stdout
+    assert resumed.returncode == 0 and f"{done} already finished" in resumed.stdout, resumed.stderr[-2000:]
+    assert sqlite3.connect(store).execute("SELECT status FROM trials").fetchall() == [("ok",)] * 4
     got = {s.trial_id: {k: r[k] for k in KEYS} for s, r in ResultStore(store, readonly=True).results()}
     assert got == baseline
 
