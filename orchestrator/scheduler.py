@@ -48,18 +48,23 @@ class Scheduler:
         self.recycle_after, self.trial_timeout_s = recycle_after, trial_timeout_s
         self.on_event = on_event or (lambda kind, trial_id, info: None)
         self.idle: list[WorkerSlot] = list(workers or [])
+        self.spare: list[WorkerSlot] = []  # handed-over workers this sweep has no use for, kept for the next
         self.state = TrialState()
         self._spawned = max((int(w.name.rsplit("-", 1)[-1]) for w in self.idle), default=0)
 
     # -- lifecycle -------------------------------------------------------------------------
     def run(self, trial_ids: list[str], keep_workers: bool = False) -> TrialState:
         """Run ``trial_ids`` to the end. With ``keep_workers`` the live idle workers of a sweep that
-        ended normally stay in ``self.idle`` for the caller to hand to the next one; otherwise (and
-        always after an error or Ctrl-C) every worker is killed."""
+        ended normally stay in ``self.idle`` for the caller to hand to the next one, those this sweep
+        had no use for among them (a one-trial sweep between two larger ones would otherwise make the
+        next one start a worker and build its envs again); otherwise (and always after an error or
+        Ctrl-C) every worker is killed."""
         self.state.pending.extend(trial_ids)
         wanted = min(self.num_workers, len(trial_ids))
-        while len(self.idle) > wanted:
-            ray.kill(self.idle.pop().actor, no_restart=True)
+        self.idle, self.spare = self.idle[:wanted], self.idle[wanted:]
+        if not keep_workers:
+            self._kill(self.spare)
+            self.spare = []
         while len(self.idle) < wanted:
             self.idle.append(self._spawn())
         finished = False
@@ -68,17 +73,22 @@ class Scheduler:
                 self.step()
             finished = True
         finally:
-            if not (finished and keep_workers):
+            if finished and keep_workers:
+                self.idle.extend(self.spare)
+                self.spare = []
+            else:
                 self.shutdown()
         return self.state
 
     def shutdown(self) -> None:
         """Kill every worker; in-flight trials stay 'running' in the store and are re-run on resume."""
-        for _, slot, _ in list(self.state.in_flight.values()):
+        self._kill([slot for _, slot, _ in self.state.in_flight.values()] + self.idle + self.spare)
+        self.idle, self.spare = [], []
+
+    @staticmethod
+    def _kill(slots: list[WorkerSlot]) -> None:
+        for slot in slots:
             ray.kill(slot.actor, no_restart=True)
-        for slot in self.idle:
-            ray.kill(slot.actor, no_restart=True)
-        self.idle.clear()
 
     def _spawn(self) -> WorkerSlot:
         self._spawned += 1

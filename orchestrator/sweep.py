@@ -171,10 +171,14 @@ def _head_processes(dashboard: bool) -> None:
             setattr(node.Node, method, skipped)
 
 
-def start_services(cfg: SweepConfig):
+def start_services(cfg: SweepConfig, trials: list[TrialSpec] | None = None):
+    """The sweep's policy replicas, masker service and worker factory, for ``trials`` (default: all of them):
+    a replica is started only for a policy some of them run (a resumed sweep whose trials left are one
+    policy's loads no other checkpoint)."""
     from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker
 
     r = cfg.resources
+    needed = set(cfg.policies) if trials is None else {t.policy for t in trials}
     # A batch never needs more rows than there are simulator workers to send them: capping max_batch there
     # closes a batch as soon as every worker is in (one worker: no batching, no waiting at all).
     batching = {**r.batching.model_dump(), "max_batch": min(r.batching.max_batch, r.simulators)}
@@ -183,7 +187,7 @@ def start_services(cfg: SweepConfig):
                                             max_restarts=-1, max_task_retries=-1).remote(
                                                 cfg.family(name), ckpt, r.policy_threads, batching)
                 if policy_in_replica(cfg, ckpt) else (cfg.family(name), ckpt)
-                for name, ckpt in cfg.policies.items()}
+                for name, ckpt in cfg.policies.items() if name in needed}
     # The masker actor (only where a trial needs it, see masker_placement) restarts too, but its
     # per-episode sessions are lost: those trials are re-run.
     masker = MaskerService.options(num_cpus=r.masker_cpus, resources={"masker": 1},
@@ -301,7 +305,7 @@ def _run_sweep(cfg: SweepConfig, out, declared: SweepConfig | None, session: Ray
 
         handed, session.workers = session.workers, []  # a worker lost below is never handed on
         try:
-            _, _, make_worker, configure = start_services(cfg)
+            _, _, make_worker, configure = start_services(cfg, [specs[t] for t in todo])
             for slot in handed:
                 configure(slot.actor)
             sched = Scheduler(store, specs, make_worker, num_workers=cfg.resources.simulators,

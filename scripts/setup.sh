@@ -21,8 +21,17 @@ if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$want" ] && [ -x "$VENV/bin/python"
   exit 0
 fi
 
+# A venv whose packages were installed before uv was asked to compile them (it compiles only what it installs) is
+# compiled once, here; a new venv's installs compile as they go (pip's and uv's alike).
+compiled_once() {  # VENV
+  [ -f "$1/.pcd-bytecode" ] && return 0
+  "$1/bin/python" -m compileall -q -j 0 "$("$1/bin/python" -c 'import sysconfig; print(sysconfig.get_path("purelib"))')" \
+    >/dev/null 2>&1 || true  # a few packages ship files of other Python versions: compileall says so and goes on
+  touch "$1/.pcd-bytecode"
+}
+
 echo "[setup] creating/updating $VENV (first run: ~2 minutes)" >&2
-[ -x "$VENV/bin/python" ] || "$PY" -m venv "$VENV"
+[ -x "$VENV/bin/python" ] || { "$PY" -m venv "$VENV" && touch "$VENV/.pcd-bytecode"; }
 pip=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
 # uv installs the ~180 packages (7 GB, most of it torch's CUDA libraries) in parallel: about a minute, where pip
 # took about three (BENCHMARKS.md, "Set-up"). uv reads none of pip's configuration, so the machine's pip
@@ -31,7 +40,10 @@ pip=("$VENV/bin/python" -m pip --disable-pip-version-check -q)
 install=("${pip[@]}" install)
 uv=()  # `uv pip install` and pip's settings, less --python (each venv names its own)
 if "${pip[@]}" install -r requirements/bootstrap.txt; then
-  uv=("$VENV/bin/uv" pip install -q --index-strategy unsafe-best-match)
+  # --compile-bytecode: pip compiles what it installs, uv does not unless asked; without it, and with
+  # PYTHONDONTWRITEBYTECODE set, every process (each Ray worker, each CLI call) compiles torch, Ray and
+  # ManiSkill from source again: 2.3x the import time (benchmarks/import_time.py, BENCHMARKS.md "Set-up")
+  uv=("$VENV/bin/uv" pip install -q --compile-bytecode --index-strategy unsafe-best-match)
   while IFS= read -r line; do
     key=${line%%=*}; key=${key##*.}; value=${line#*=}; value=${value#\'}; value=${value%\'}
     case $key in
@@ -63,6 +75,7 @@ if "$VENV/bin/python" -m pip show -q opencv-python >/dev/null 2>&1; then
 fi
 "$VENV/bin/python" -c "import cv2, torch, torchvision, ray, mani_skill, sapien, sam2, wandb, websockets" \
   || { echo "[setup] import check failed" >&2; exit 1; }
+compiled_once "$VENV"
 # openpi's own client (numpy<2) in a side venv, for the protocol interoperability test (~10 s).
 OPENPI_VENV="$ROOT/.venv-openpi"
 if ! { { [ -x "$OPENPI_VENV/bin/python" ] || "$PY" -m venv "$OPENPI_VENV"; } &&
@@ -75,9 +88,10 @@ fi
 LEROBOT_VENV="$ROOT/.venv-lerobot"
 lerobot_install=("$LEROBOT_VENV/bin/python" -m pip --disable-pip-version-check -q install)
 [ ${#uv[@]} -eq 0 ] || lerobot_install=("${uv[@]}" --python "$LEROBOT_VENV/bin/python")
-if ! { { [ -x "$LEROBOT_VENV/bin/python" ] || "$PY" -m venv "$LEROBOT_VENV"; } &&
+if ! { { [ -x "$LEROBOT_VENV/bin/python" ] || { "$PY" -m venv "$LEROBOT_VENV" && touch "$LEROBOT_VENV/.pcd-bytecode"; }; } &&
        "${lerobot_install[@]}" -r requirements/lerobot.txt &&
-       "$LEROBOT_VENV/bin/python" -c "import lerobot.policies.diffusion.modeling_diffusion, lerobot.policies.smolvla.modeling_smolvla, websockets, msgpack"; }; then
+       "$LEROBOT_VENV/bin/python" -c "import lerobot.policies.diffusion.modeling_diffusion, lerobot.policies.smolvla.modeling_smolvla, websockets, msgpack" &&
+       compiled_once "$LEROBOT_VENV"; }; then
   echo "[setup] lerobot could not be installed: the LeRobot family's tests will be skipped" >&2
 fi
 echo "$want" > "$STAMP"

@@ -62,6 +62,56 @@ def test_crashes_retry_errors_fail_and_every_trial_lands_once(ray_local, tmp_pat
     assert store.todo([by_ep[i] for i in (0, 1, 3, 4, 5)], max_attempts=3) == []
 
 
+def test_a_sweep_needing_fewer_workers_hands_the_rest_on_unused_and_a_last_sweep_kills_them(ray_local, tmp_path):
+    """Three sweeps of one call: two trials, one, then two. The one-trial sweep runs on one of the two
+    workers it was handed and passes both on, so the third starts none (a new worker builds its envs again)."""
+    trials = specs(6)
+    ids = [t for t, s in trials.items() if s.episode in (0, 3, 4, 5)]  # episodes that neither crash nor raise
+    store = ResultStore(tmp_path / "s.sqlite")
+    store.register("t", [trials[t] for t in ids])
+    spawned = []
+
+    def make(name):
+        spawned.append(name)
+        return ScriptedWorker.remote(str(tmp_path))
+
+    def sweep(run, workers, keep):
+        sched = Scheduler(store, trials, make, num_workers=2, max_attempts=1, recycle_after=10,
+                          trial_timeout_s=60, workers=workers)
+        sched.run(run, keep_workers=keep)
+        return sched.idle
+
+    first = sweep(ids[:2], [], keep=True)
+    assert spawned == ["sim-1", "sim-2"] and len(first) == 2
+    second = sweep(ids[2:3], first, keep=True)
+    assert {s.name for s in second} == {"sim-1", "sim-2"} and spawned == ["sim-1", "sim-2"]
+    actors = [s.actor for s in second]
+    assert sweep(ids[3:], second, keep=False) == [] and spawned == ["sim-1", "sim-2"]
+    assert len(store.results()) == 4
+    for actor in actors:  # the call's last sweep killed both
+        with pytest.raises(ray.exceptions.RayActorError):
+            ray.get(actor.run_trial.remote(trials[ids[0]].to_json()), timeout=30)
+
+
+def test_a_sweep_starts_replicas_only_for_the_policies_its_trials_left_run(ray_local, tmp_path):
+    from orchestrator.config import SweepConfig
+    from orchestrator.grid import expand
+    from orchestrator.sweep import start_services
+    from tests.conftest import CHECKPOINT
+
+    cfg = SweepConfig.model_validate(dict(
+        name="two", store=str(tmp_path / "s.sqlite"), tasks=["pick_cube"], episodes=1,
+        policies={"a": str(CHECKPOINT), "b": str(CHECKPOINT)}, grid={"method": ["base"]},
+        resources={"policy_placement": "replica"}))
+    left = [s for s in expand(cfg) if s.policy == "b"]
+    policies, masker, _, _ = start_services(cfg, left)
+    try:
+        assert set(policies) == {"b"} and masker is None
+    finally:
+        for actor in policies.values():
+            ray.kill(actor, no_restart=True)
+
+
 def test_masker_service_actor_keeps_one_session_per_trial(ray_local):
     import numpy as np
 

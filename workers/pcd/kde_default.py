@@ -19,7 +19,6 @@ import functools
 import math
 
 import numpy as np
-import torch
 
 from workers.pcd.contrast import contrast
 
@@ -61,6 +60,8 @@ def _gaussian_(z: np.ndarray) -> np.ndarray:
         np.square(z, out=z)
         np.negative(z, out=z)
         return np.exp(z, out=z)
+    import torch  # lazy, for start-up time: a CLI that only reads configs or stores never loads torch (~3 s)
+
     torch.from_numpy(z).square_().neg_().exp_()
     return z
 
