@@ -17,7 +17,12 @@ bash scripts/setup_vulkan.sh >/dev/null
 # Headless Chromium for the dashboard's browser tests; without it those tests are skipped (and say so).
 bash scripts/setup_chromium.sh >/dev/null || echo "[setup] no chromium: the dashboard browser tests will be skipped" >&2
 
+# The project's own modules compiled too (each run: about a second, only what changed), for the processes that
+# cannot write bytecode themselves (PYTHONDONTWRITEBYTECODE): ~0.6 s less start-up for each (BENCHMARKS.md)
+compile_project() { "$VENV/bin/python" -m compileall -q orchestrator workers dashboards tests >/dev/null || true; }
+
 if [ -f "$STAMP" ] && [ "$(cat "$STAMP")" = "$want" ] && [ -x "$VENV/bin/python" ]; then
+  compile_project
   exit 0
 fi
 
@@ -94,5 +99,6 @@ if ! { { [ -x "$LEROBOT_VENV/bin/python" ] || { "$PY" -m venv "$LEROBOT_VENV" &&
        compiled_once "$LEROBOT_VENV"; }; then
   echo "[setup] lerobot could not be installed: the LeRobot family's tests will be skipped" >&2
 fi
+compile_project
 echo "$want" > "$STAMP"
 echo "[setup] done" >&2
