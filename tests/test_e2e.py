@@ -85,10 +85,12 @@ def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
 
 
 def test_several_configs_run_in_one_ray_session_on_the_same_workers(tmp_path):
-    """`pcd sweep A B`: both sweeps run, each in its own store, and B's trials run on the worker process
-    that ran A's (handed over with its env and loaded policy: no second Ray start or env build). A bad
-    config anywhere in the list stops the call before any trial runs."""
-    stores = {n: tmp_path / f"{n}.sqlite" for n in ("a", "b")}
+    """`pcd sweep A B STAGES`: every sweep runs, each in its own store, and B's trials run on the worker process
+    that ran A's (handed over with its env and loaded policy: no second Ray start or env build). STAGES runs
+    Track2Mask's light stages in a sweep (box and colour-detector annotation, OpenCV tracking, Navier-Stokes
+    inpainting, beta masking, a strategy, a distractor scene). A bad config anywhere in the list stops the call
+    before any trial runs."""
+    stores = {n: tmp_path / f"{n}.sqlite" for n in ("a", "b", "stages")}
     paths = []
     for name, method in (("a", "base"), ("b", "pcd")):
         paths.append(tmp_path / f"{name}.yaml")
@@ -101,21 +103,37 @@ def test_several_configs_run_in_one_ray_session_on_the_same_workers(tmp_path):
             episodes: 1
             max_steps: 10
         """))
+    stages = tmp_path / "stages.yaml"
+    stages.write_text(textwrap.dedent(f"""
+        name: stages
+        store: {stores["stages"]}
+        tasks: [move_near]
+        policies: {{ar_pick_cube: {CHECKPOINT}}}
+        grid: {{method: [pcd], alpha: [0.5], annotator: [box, color_detector], tracker: [opencv],
+                inpainter: [ns], beta: [0.4], strategy: [first_then_second], shift: [distractors_few]}}
+        episodes: 1
+        max_steps: 15
+    """))
     bad = tmp_path / "bad.yaml"
     bad.write_text(paths[0].read_text().replace("episodes: 1", "episodes: 0").replace("name: a", "name: bad"))
     refused = pcd("sweep", str(paths[0]), str(bad))
     assert refused.returncode == 2 and "episodes" in refused.stderr, refused.stderr[-2000:]
     assert not stores["a"].exists(), "nothing ran before the bad config was found"
 
-    res = pcd("sweep", *map(str, paths))
+    res = pcd("sweep", *map(str, paths), str(stages))
     assert res.returncode == 0, res.stderr[-3000:]
-    assert res.stdout.count("ran 1 of 1 trials") == 2
+    assert res.stdout.count("ran 1 of 1 trials") == 2 and "ran 2 of 2 trials" in res.stdout
     pids = {}
-    for name, store in stores.items():
-        rows = sqlite3.connect(store).execute("SELECT status, result FROM trials").fetchall()
+    for name in ("a", "b"):
+        rows = sqlite3.connect(stores[name]).execute("SELECT status, result FROM trials").fetchall()
         assert [r[0] for r in rows] == ["ok"], rows
         pids[name] = json.loads(rows[0][1])["worker_pid"]
     assert pids["a"] == pids["b"]
+    rows = sqlite3.connect(stores["stages"]).execute("SELECT spec, result FROM trials WHERE status='ok'").fetchall()
+    assert len(rows) == 2
+    for spec, result in rows:
+        assert '"tracker":"opencv"' in spec and '"shift":"distractors_few"' in spec
+        assert '"mask_ms"' in result and '"steps": 15' in result
 
 
 def test_malformed_config_exits_2_naming_the_field_and_starts_nothing(tmp_path):
@@ -128,27 +146,6 @@ def test_malformed_config_exits_2_naming_the_field_and_starts_nothing(tmp_path):
     assert "field 'grid.alpha'" in res.stderr and "-0.5" in res.stderr
     assert "did you mean 'telea'" in res.stderr
     assert not store.exists()
-
-
-def test_track2mask_stages_run_in_a_sweep(tmp_path):
-    cfg, store = tmp_path / "stages.yaml", tmp_path / "stages.sqlite"
-    cfg.write_text(textwrap.dedent(f"""
-        name: stages
-        store: {store}
-        tasks: [move_near]
-        policies: {{ar_pick_cube: {CHECKPOINT}}}
-        grid: {{method: [pcd], alpha: [0.5], annotator: [box, color_detector], tracker: [opencv],
-                inpainter: [ns], beta: [0.4], strategy: [first_then_second], shift: [distractors_few]}}
-        episodes: 1
-        max_steps: 15
-    """))
-    res = pcd("sweep", str(cfg))
-    assert res.returncode == 0, res.stderr[-3000:]
-    rows = sqlite3.connect(store).execute("SELECT spec, result FROM trials WHERE status='ok'").fetchall()
-    assert len(rows) == 2
-    for spec, result in rows:
-        assert '"tracker":"opencv"' in spec and '"shift":"distractors_few"' in spec
-        assert '"mask_ms"' in result and '"steps": 15' in result
 
 
 def test_weight_loading_stages_run_in_a_sweep(tmp_path):
