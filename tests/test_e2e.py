@@ -20,6 +20,7 @@ def pcd(*args, timeout=600):
                           text=True, timeout=timeout)
 
 
+@pytest.mark.first  # minutes: started before the unit tests (the workers then end together)
 def test_tiny_sweep_runs_once_and_resumes_instantly(tmp_path):
     cfg = tmp_path / "tiny.yaml"
     store = tmp_path / "tiny.sqlite"
@@ -148,6 +149,7 @@ def test_malformed_config_exits_2_naming_the_field_and_starts_nothing(tmp_path):
     assert not store.exists()
 
 
+@pytest.mark.first  # minutes: started before the unit tests (the workers then end together)
 def test_weight_loading_stages_run_in_a_sweep(tmp_path):
     """SAM2 (random weights saved in its format), LaMa (a TorchScript stand-in) and Grounding DINO
     (a tiny random model) through the masker actor in a real sweep: code paths, not mask quality."""

@@ -17,7 +17,7 @@ import pytest
 
 from tests.conftest import CHECKPOINT, ROOT
 
-pytestmark = [pytest.mark.e2e, pytest.mark.sim, pytest.mark.ray]
+pytestmark = [pytest.mark.e2e, pytest.mark.sim, pytest.mark.ray, pytest.mark.first]
 RAY = str(Path(sys.executable).parent / "ray")
 
 
