@@ -296,7 +296,7 @@ def save_frames(path: Path, frames: dict) -> None:
 def save_trace(path: Path, spec, rows: list[dict]) -> None:
     """One row per step, with the trial id: `pyarrow.parquet.read_table(path)` or pandas reads it."""
     import pyarrow as pa  # lazy: only sweeps with save_traces write Parquet
-    import pyarrow.parquet as pq
+    import pyarrow.parquet as pq  # lazy: pyarrow, only where traces are written
 
     path.parent.mkdir(parents=True, exist_ok=True)
     table = pa.Table.from_pylist([{"trial_id": spec.trial_id, **r} for r in rows])

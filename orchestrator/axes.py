@@ -25,6 +25,7 @@ from orchestrator.methods import METHODS, Method
 from workers.pcd.build import PRESETS
 from workers.pcd.config import CONTRAST_DIM_SETS, GRIPPER_PHASES, check_alpha, contrast_dims_of
 from workers.registry import did_you_mean
+from workers.simulators.scenes import SHIFTS
 
 
 def choice(value: str, choices, what: str) -> str:
@@ -68,7 +69,6 @@ def _maskers(registry: str) -> Callable[[], tuple[str, ...]]:
 def _shifts() -> tuple[str, ...]:
     """Every scene shift: the tabletop tasks' and SIMPLER's Bridge scenes' (which task takes which: config.py)."""
     from workers.simulators.bridge_scenes import BRIDGE_SHIFTS  # lazy: the simulator registries import sapien
-    from workers.simulators.scenes import SHIFTS
 
     return (*SHIFTS.names(), *(s for s in BRIDGE_SHIFTS if s != "train"))
 

@@ -45,7 +45,7 @@ port = _whole(1, 65535, "a port number", "a port lies in 1-65535")
 def _cmd_sweep(args) -> int:
     """Every config is loaded and checked before any trial runs; several run one after another in one Ray
     session (workers, envs and loaded policies carry over), and the exit status is the worst of them."""
-    from orchestrator.config import load_config
+    from orchestrator.config import load_config  # lazy: start-up time (a subcommand loads only what it uses)
     from orchestrator.sweep import INTERRUPTED, RaySession, dry_run, run_sweep, simulator_cap
 
     cfgs = [_overridden(load_config(path, scale=args.scale), args) for path in args.config]
@@ -83,14 +83,14 @@ def _overridden(cfg, args):
 
 
 def _cmd_status(args) -> int:
-    from orchestrator.sweep import status_report
+    from orchestrator.sweep import status_report  # lazy: start-up time (a subcommand loads only what it uses)
 
     print(status_report(args.store))
     return 0
 
 
 def _cmd_report(args) -> int:
-    from orchestrator.report import write_report
+    from orchestrator.report import write_report  # lazy: start-up time (a subcommand loads only what it uses)
     from orchestrator.store import ResultStore
 
     ResultStore(args.store, readonly=True).close()  # a store, before any output folder is made
@@ -105,14 +105,14 @@ def _cmd_report(args) -> int:
     what = "every study's table" if has_trials else "no table: the store holds no finished trial yet"
     print(f"wrote {len(written)} files to {out}/ (README.md has {what})")
     if args.html:
-        from dashboards.app import export_static
+        from dashboards.app import export_static  # lazy: start-up time (a subcommand loads only what it uses)
 
         print(f"wrote the static dashboard to {export_static(args.store, args.html)}/index.html")
     return 0
 
 
 def _cmd_saliency(args) -> int:
-    from orchestrator.saliency import compute
+    from orchestrator.saliency import compute  # lazy: start-up time (a subcommand loads only what it uses)
     from workers.runtime import set_threads
 
     if not Path(args.store).is_file():
@@ -124,7 +124,7 @@ def _cmd_saliency(args) -> int:
 
 
 def _cmd_reliance(args) -> int:
-    from orchestrator.reliance import run
+    from orchestrator.reliance import run  # lazy: start-up time (a subcommand loads only what it uses)
     from workers.diagnostics.reliance import CARRY_STEP
 
     if args.carry_step != (CARRY_STEP,) or args.control != "none":
@@ -140,7 +140,7 @@ def _cmd_reliance(args) -> int:
 
 
 def _cmd_dashboard(args) -> int:
-    from dashboards.app import serve
+    from dashboards.app import serve  # lazy: start-up time (a subcommand loads only what it uses)
 
     if not Path(args.store).is_file():
         raise FileNotFoundError(f"no results store at {args.store}")
@@ -152,7 +152,7 @@ def _cmd_dashboard(args) -> int:
 
 
 def _cmd_record(args) -> int:
-    from workers.simulators.recorder import RecordConfig, record
+    from workers.simulators.recorder import RecordConfig, record  # lazy: start-up time
 
     out = args.out or f".cache/demos/{args.task}" + ("" if args.shift == "train" else f"_{args.shift}")
     cfg = RecordConfig(task=args.task, out_dir=out, episodes=args.episodes, noise=args.noise, shift=args.shift)
@@ -164,7 +164,7 @@ def _cmd_record(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from workers.policies.train import TrainConfig, train
+    from workers.policies.train import TrainConfig, train  # lazy: start-up time (a subcommand loads only what it uses)
 
     out = args.out or f"checkpoints/{args.family}_pick_cube"
     cfg = TrainConfig(demos=args.demos, out=out, steps=args.steps, seed=args.seed, threads=args.threads,
@@ -179,7 +179,7 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_serve(args) -> int:
-    from workers.policies import check_checkpoint, load_policy
+    from workers.policies import check_checkpoint, load_policy  # lazy: start-up time
     from workers.remote.server import PolicyServer
     from workers.runtime import set_threads
 
@@ -225,7 +225,7 @@ def _cmd_assets(args) -> int:
         if not Path(args.asset_dir).is_dir():
             raise UsageError(f"--asset-dir {args.asset_dir}: no such folder")
         root = Path(args.asset_dir).resolve() / "data"  # what ManiSkill reads with MS_ASSET_DIR set to it
-    from workers.simulators.tasks.simpler import check_lines
+    from workers.simulators.tasks.simpler import check_lines  # lazy: start-up time
 
     lines, runnable = check_lines(args.task, root)
     print("\n".join(lines))
@@ -233,14 +233,14 @@ def _cmd_assets(args) -> int:
 
 
 def _cmd_render_shifts(args) -> int:
-    from workers.simulators.render_shifts import render_shifts
+    from workers.simulators.render_shifts import render_shifts  # lazy: start-up time
 
     print(f"wrote {render_shifts(args.task, args.out, seed=args.seed)}")
     return 0
 
 
 def _add_reliance(sub) -> None:
-    from workers.diagnostics.reliance import CARRY_STEP, CONTROLS, parse_carry_step
+    from workers.diagnostics.reliance import CARRY_STEP, CONTROLS, parse_carry_step  # lazy: start-up time
 
     s = sub.add_parser("reliance", help="pre-study check: does each policy use the object, the cue, both? (resumable)")
     s.add_argument("config")
@@ -363,7 +363,7 @@ def _add_record(sub) -> None:
 
 def _in_lerobot(module: str, *args: str, threads: int = 1) -> int:
     """This process becomes ``python -m module args`` in the LeRobot venv (lerobot pins another torch)."""
-    from workers.policies.lerobot.host import exec_in_lerobot, lerobot_command
+    from workers.policies.lerobot.host import exec_in_lerobot, lerobot_command  # lazy: start-up time
 
     exec_in_lerobot(*lerobot_command(module, *args, threads=threads))
     return 0
@@ -395,7 +395,7 @@ def _add_serving(sub) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from orchestrator.config import ConfigError
+    from orchestrator.config import ConfigError  # lazy: start-up time (a subcommand loads only what it uses)
     from orchestrator.store import StoreBusyError, StoreError, StoreReplacedError
     from workers.policies.base import CheckpointError
     from workers.runtime import ensure_render_env

@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from orchestrator.store import ResultStore
+from workers.diagnostics.saliency import episode_saliency
+from workers.policies import checkpoint_family, load_policy
 
 
 def sidecar(artifacts: Path, trial_id: str) -> Path:
@@ -30,8 +32,6 @@ def _policy_paths(store: ResultStore) -> dict[str, str]:
 
 
 def compute(store_path: str | Path, limit: int | None = None, camera: str = "base_camera", out=print) -> int:
-    from workers.diagnostics.saliency import episode_saliency
-    from workers.policies import checkpoint_family, load_policy
 
     store_path = Path(store_path)
     artifacts = store_path.with_suffix(".artifacts")

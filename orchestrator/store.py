@@ -24,6 +24,7 @@ import json
 import os
 import re
 import sqlite3
+import tempfile
 import time
 import urllib.parse
 from collections import Counter
@@ -100,7 +101,6 @@ def store_lock(path: str | Path, wait: bool = False, out=None) -> Iterator[None]
 
 def identity_lock_dir() -> Path:
     """Where the per-file-identity driver locks live (one folder per machine and user)."""
-    import tempfile
 
     return Path(os.environ.get("XDG_RUNTIME_DIR") or tempfile.gettempdir()) / f"pcd-store-locks-{os.getuid()}"
 

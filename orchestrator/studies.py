@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from orchestrator.methods import is_baseline, method_of
+from orchestrator.prediction import control_predicted
 from orchestrator.spec import decoder_knobs
 from workers.registry import Registry
 
@@ -124,7 +125,6 @@ _register("overhead", Study("Computational overhead per decision", "method", "me
 
 
 def _control_predicted(spec, config: dict) -> float | None:
-    from orchestrator.prediction import control_predicted
 
     return control_predicted(spec, config)
 

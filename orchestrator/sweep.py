@@ -137,7 +137,7 @@ class RaySession:
             self.started = True
 
     def close(self) -> None:
-        import ray
+        import ray  # lazy: Ray (a second to import), only where a cluster is used
 
         self.workers = []
         if self.started:
@@ -154,7 +154,7 @@ def _head_processes(dashboard: bool) -> None:
       importing Ray beside the simulator workers', and ``ray.shutdown`` waits 1.0 s for it to exit (shutdown
       1.1-1.4 s -> 0.15-0.35 s, three runs each way). A cluster's head (`ray start`) keeps its own.
     Ray's internals are not an API: where they differ, nothing is changed."""
-    from ray._private import node
+    from ray._private import node  # lazy: Ray (a second to import), only where a cluster is used
 
     for method in ("start_api_server", "start_monitor"):
         current = getattr(node.Node, method, None)
@@ -175,7 +175,7 @@ def start_services(cfg: SweepConfig, trials: list[TrialSpec] | None = None):
     """The sweep's policy replicas, masker service and worker factory, for ``trials`` (default: all of them):
     a replica is started only for a policy some of them run (a resumed sweep whose trials left are one
     policy's loads no other checkpoint)."""
-    from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker
+    from orchestrator.actors import MaskerService, PolicyReplica, SimulatorWorker  # lazy: the actors import Ray
 
     r = cfg.resources
     needed = set(cfg.policies) if trials is None else {t.policy for t in trials}

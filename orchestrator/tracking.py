@@ -8,6 +8,7 @@ and ``wandb sync`` uploads it later. ``off`` (or ``pcd sweep --no-wandb``) logs 
 from __future__ import annotations
 
 import os
+import struct
 import time
 from pathlib import Path
 
@@ -35,7 +36,7 @@ class Tracker:
         self.rows: list[list] = []
         if self.mode == "off":
             return
-        import wandb
+        import wandb  # lazy: optional (W&B), and seconds to import
 
         directory.mkdir(parents=True, exist_ok=True)
         self.run = wandb.init(
@@ -72,7 +73,7 @@ class Tracker:
         """Per-cell summaries (``orchestrator.report.cells.summarise`` rows) into the run's summary."""
         if self.run is None:
             return
-        import wandb
+        import wandb  # lazy: optional (W&B), and seconds to import
 
         self.run.log({"trials": wandb.Table(columns=self.COLUMNS, data=self.rows)})
         for c in cells:
@@ -118,9 +119,8 @@ def read_offline_records(wandb_file: str | Path) -> list:
     Layout: a 7-byte header (":W&B", magic 0xBEE1, version), then 32 KiB blocks of chunks, each
     with a 7-byte header (crc32c, length, type: 1 full, 2 first, 3 middle, 4 last).
     """
-    import struct
 
-    from wandb.proto import wandb_internal_pb2
+    from wandb.proto import wandb_internal_pb2  # lazy: optional (W&B), and seconds to import
 
     data = Path(wandb_file).read_bytes()
     if data[:4] != b":W&B":

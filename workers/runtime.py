@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 import sys
+import threading
+import time
 from pathlib import Path
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -57,7 +59,6 @@ class StepWatchdog:
     a second thread can notice; killing the process lets the scheduler retry the trial elsewhere."""
 
     def __init__(self, timeout_s: float, on_expire=None):
-        import threading
 
         self.timeout_s, self.on_expire = timeout_s, on_expire or (lambda: os._exit(3))
         self._last, self._armed = 0.0, False
@@ -65,7 +66,6 @@ class StepWatchdog:
         self._thread.start()
 
     def beat(self) -> None:
-        import time
 
         self._last, self._armed = time.monotonic(), True
 
@@ -73,7 +73,6 @@ class StepWatchdog:
         self._armed = False
 
     def _watch(self) -> None:
-        import time
 
         while True:
             time.sleep(min(1.0, self.timeout_s / 4))
@@ -84,7 +83,7 @@ class StepWatchdog:
 
 def set_threads(n: int = 1) -> None:
     """One torch thread per Ray CPU: measured faster than 2 under load on these machines."""
-    import torch
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
     torch.set_num_threads(max(1, n))
     os.environ.setdefault("OMP_NUM_THREADS", str(max(1, n)))

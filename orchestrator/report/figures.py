@@ -32,10 +32,10 @@ def chart_series(data: dict) -> dict:
 
 
 def plot(data: dict, out_stem: Path) -> list[Path]:
-    import matplotlib
+    import matplotlib  # lazy: matplotlib (about a second), only where a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib (about a second), only where a figure is drawn
 
     cs = chart_series(data)
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -81,7 +81,7 @@ def plot(data: dict, out_stem: Path) -> list[Path]:
 def save_figure(fig, out_stem: Path, tight: bool = True) -> list[Path]:
     """PNG and SVG beside each other; the figure is closed. ``tight=False``: keep the figure's own
     layout (a figure legend, which tight_layout does not make room for)."""
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib (about a second), only where a figure is drawn
 
     if tight:
         fig.tight_layout()

@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from orchestrator.methods import method
+from orchestrator.report.figures import save_figure
 
 HOLM = 0.05
 
@@ -67,9 +68,8 @@ def plot(rows: list[dict], out_stem: Path) -> list[Path]:
     import matplotlib  # lazy: matplotlib is the report's, and takes a second to import
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib (about a second), only where a figure is drawn
 
-    from orchestrator.report.figures import save_figure
 
     data = forest(rows)
     if not data:

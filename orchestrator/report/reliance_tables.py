@@ -3,9 +3,14 @@ it), for `pcd report` and the dashboard."""
 
 from __future__ import annotations
 
+import csv
+import io
 from pathlib import Path
 
+from tabulate import tabulate
+
 from orchestrator.report.figures import save_figure
+from orchestrator.store import ResultStore
 from workers.diagnostics.reliance import CARRY_STEP
 from workers.simulators.tasks.cards import CARDS
 
@@ -24,7 +29,6 @@ CONDITIONS = ("original", "masked")  # then pcd_<alpha>, in the stored order
 
 
 def reliance_data(store_path: str | Path) -> list[dict]:
-    from orchestrator.store import ResultStore
 
     store = ResultStore(store_path, readonly=True)
     try:
@@ -80,7 +84,6 @@ def setting_rows(results: list[dict]) -> list[list[str]]:
 
 
 def markdown(results: list[dict]) -> str:
-    from tabulate import tabulate
 
     if not results:
         return ""
@@ -97,8 +100,6 @@ def markdown(results: list[dict]) -> str:
 
 
 def csv_text(results: list[dict]) -> str:
-    import csv
-    import io
 
     buf = io.StringIO()
     w = csv.writer(buf)
@@ -115,10 +116,10 @@ def csv_text(results: list[dict]) -> str:
 
 def plot(results: list[dict], out_stem: Path) -> list[Path]:
     """Object and cue weights per condition (original, masked, PCD at each alpha), one line per task/policy."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib (about a second), only where a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib (about a second), only where a figure is drawn
 
     rows = -(-len(results) // 3)  # the legend, three entries a row, below the axes
     legend_in = 0.125 * rows + 0.9  # inches of legend and x labels under the axes

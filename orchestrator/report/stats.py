@@ -49,7 +49,7 @@ class PairedDiff:
 
 def mcnemar_p(pairs: list[tuple[bool, bool]]) -> float:
     """Exact McNemar p-value for paired (base, method) outcomes (a binomial test on the discordant pairs)."""
-    from scipy.stats import binomtest
+    from scipy.stats import binomtest  # lazy: scipy.stats (seconds to import), only where the test runs
 
     b = sum(1 for x, y in pairs if x and not y)
     c = sum(1 for x, y in pairs if y and not x)

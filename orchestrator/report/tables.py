@@ -6,6 +6,8 @@ from __future__ import annotations
 import csv
 import io
 
+from tabulate import tabulate
+
 from orchestrator.methods import method
 from orchestrator.report.cells import BUDGET, CELL_FIELDS, SCENE_EXTRAS, label, scene
 from orchestrator.studies import STUDIES
@@ -27,7 +29,6 @@ CONSOLE_HEADERS = ["task", "shift", "policy", "method", "alpha / cfg", "annotato
 
 def format_table(rows: list[dict]) -> str:
     """The table `pcd sweep` prints when it ends: one line per cell."""
-    from tabulate import tabulate
 
     def rate(r: dict) -> str:
         return f"{100 * r['rate']:5.1f}% [{100 * r['low']:4.1f}, {100 * r['high']:5.1f}] ({r['k']}/{r['n']})"
@@ -62,7 +63,6 @@ def pooled_table_rows(rows: list[dict]) -> list[list[str]]:
 
 
 def pooled_markdown(rows: list[dict]) -> str:
-    from tabulate import tabulate
 
     return ("### Every paired PCD cell, pooled by alpha (GT masks, beta = 0)\n\n"
             + tabulate(pooled_table_rows(rows), POOLED_HEADERS, tablefmt="github")
@@ -125,7 +125,6 @@ def _table(data: dict) -> tuple[list[str], list[list[str]]]:
 
 
 def markdown(data: dict) -> str:
-    from tabulate import tabulate
 
     headers, rows = _table(data)
     return (f"### {data['title']} (`{data['name']}`)\n\n" + tabulate(rows, headers, tablefmt="github")
@@ -170,7 +169,6 @@ def mechanism_rows(rows: list[dict]) -> list[list[str]]:
 
 
 def mechanism_markdown(data: dict) -> str:
-    from tabulate import tabulate
 
     rows = mechanism_rows(data["rows"])
     if not rows:

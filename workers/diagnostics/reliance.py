@@ -55,6 +55,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from workers.contract import is_token_policy, tokens_to_values
+from workers.maskers import Track2Mask
+from workers.pcd.build import agent_for, policy_decoder
 from workers.registry import Registry
 from workers.simulators.base import Observation
 
@@ -133,7 +135,7 @@ def carry_probe(sim, seed: int, masker, carry_step=CARRY_STEP) -> list[ProbeFram
 
 
 def _carry_frame(sim, seed: int, obs, res, step: int) -> ProbeFrame:
-    from workers.simulators.tasks.tabletop_tasks import place_point
+    from workers.simulators.tasks.tabletop_tasks import place_point  # lazy: the tabletop tasks import ManiSkill
 
     env = sim.unwrapped
     stage = env.stages[0]
@@ -165,7 +167,6 @@ def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step
     """Probe frames, seed by seed; shared by every policy diagnosed on the same scenes (paired).
     ``carry_step``: the carry probe's frame or frames (see the module docstring), one ProbeFrame each;
     the reach probe (one frame, step 0) ignores it."""
-    from workers.maskers import Track2Mask
 
     fn = PROBES.get(probe or probe_for(sim))
     masker = masker or Track2Mask()
@@ -175,7 +176,6 @@ def collect_probes(sim, seeds, masker=None, probe: str | None = None, carry_step
 # -- decisions --------------------------------------------------------------------------------------
 def probe_actions(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0)) -> dict[str, np.ndarray]:
     """Condition -> [seeds, 2] xy actions: ``original``, ``masked`` and ``pcd_<alpha>``."""
-    from workers.pcd.build import agent_for, policy_decoder
 
     agent = agent_for(policy)
     out: dict[str, list] = {"original": [], "masked": [], **{f"pcd_{a:g}": [] for a in alphas}}
@@ -191,7 +191,7 @@ def probe_actions(policy, probes: list[ProbeFrame], alphas=(0.5, 1.0)) -> dict[s
 
 def divergence(policy, probes: list[ProbeFrame], num_samples: int = 24) -> np.ndarray:
     """Per seed: mean over the xy dims of W1(p, p_masked), in action units."""
-    from scipy.stats import wasserstein_distance
+    from scipy.stats import wasserstein_distance  # lazy: scipy.stats (seconds to import), only where the test runs
 
     out = []
     for f in probes:

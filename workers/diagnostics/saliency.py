@@ -18,13 +18,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from workers.simulators.base import Observation
+
 BLUR_SIGMA = 1.0
 
 
 def saliency(policy, obs, instruction: str, camera: str = "base_camera", action=None, seed: int = 0,
              blur_sigma: float = BLUR_SIGMA) -> np.ndarray:
-    import cv2
-    import torch
+    import cv2  # lazy: OpenCV only where images are resized or drawn
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
     image = torch.tensor(obs.images[camera], dtype=torch.float32)[None].requires_grad_(True)
     scores = policy.action_scores(image, [obs], instruction, action=action, seed=seed)[0]
@@ -52,7 +54,6 @@ def episode_saliency(policy, frames: dict, instruction: str, seed: int, camera: 
     """Saliency of each executed action on the original (and, with a masker, the masked) frames of one
     saved episode (``frames``: a trial's npz as a dict), and each step's mass inside the ground-truth
     task-object mask. Returns {"maps": {"original": [T, H, W], ...}, "mass_in_objects": {...}}."""
-    from workers.simulators.base import Observation
 
     steps = len(frames[f"{camera}/original"])
     kinds = [k for k in ("original", "masked") if f"{camera}/{k}" in frames]

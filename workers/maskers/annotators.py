@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from workers.maskers.grounding_dino import GroundingDinoDetector
 from workers.registry import Registry
 from workers.simulators.base import Observation
 
@@ -147,7 +148,6 @@ _DETECTORS: dict = {}  # path -> GroundingDinoDetector: loaded once per process,
 def annotate_grounding_dino(obs: Observation, camera: str, nouns, rng, grounding_dino_path: str | None = None,
                             box_threshold: float = 0.25, text_threshold: float = 0.3, **_):
     """A user's local Grounding DINO (workers/maskers/grounding_dino.py)."""
-    from workers.maskers.grounding_dino import GroundingDinoDetector
 
     key = (grounding_dino_path, box_threshold, text_threshold)
     if key not in _DETECTORS:

@@ -16,7 +16,9 @@ import numpy as np
 
 class GroundingDinoDetector:
     def __init__(self, path: str, box_threshold: float = 0.25, text_threshold: float = 0.3, threads: int = 1):
-        import torch
+        import torch  # lazy: torch (seconds to import) only where tensors are made
+
+        # lazy: transformers only where its models are built
         from transformers import AutoModelForZeroShotObjectDetection, AutoProcessor
 
         if not path or not (Path(path) / "config.json").is_file():
@@ -28,7 +30,7 @@ class GroundingDinoDetector:
         self.box_threshold, self.text_threshold = box_threshold, text_threshold
 
     def detect(self, image: np.ndarray, nouns: list[str]) -> dict[str, tuple[int, int, int, int] | None]:
-        import torch
+        import torch  # lazy: torch (seconds to import) only where tensors are made
 
         prompt = " ".join(f"{n.lower()}." for n in nouns)
         inputs = self.processor(images=image, text=prompt, return_tensors="pt")

@@ -34,7 +34,7 @@ class LamaInpainter:
     """A user's TorchScript LaMa. torch.jit.load reads TorchScript code and weights, not pickles."""
 
     def __init__(self, path: str, threads: int = 1):
-        import torch
+        import torch  # lazy: torch (seconds to import) only where tensors are made
 
         if not path or not os.path.isfile(path):
             raise FileNotFoundError(f"inpainter 'lama' needs a TorchScript file (option lama_path); got {path!r}")
@@ -42,7 +42,7 @@ class LamaInpainter:
         self.threads = threads
 
     def __call__(self, image: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        import torch
+        import torch  # lazy: torch (seconds to import) only where tensors are made
 
         h, w = image.shape[:2]
         ph, pw = (-h) % 8, (-w) % 8

@@ -29,8 +29,8 @@ IMG_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
 
 @functools.cache  # one model per process: a masker session per episode must not reload the weights
 def build_video_predictor(config: str, checkpoint: str | None, image_size: int, allow_random_weights: bool):
-    import sam2.sam2_video_predictor as video_module
-    from sam2.build_sam import build_sam2_video_predictor
+    import sam2.sam2_video_predictor as video_module  # lazy: SAM2 and its torch, only where the SAM2 tracker runs
+    from sam2.build_sam import build_sam2_video_predictor  # lazy: SAM2 and its torch, only where the SAM2 tracker runs
 
     video_module.tqdm = lambda iterable, **_: iterable  # its propagate loop draws a bar per call otherwise
 

@@ -109,7 +109,7 @@ class ColorTracker:
 @TRACKERS.register("sam2", weights="checkpoint")  # model weights: heavy
 def build_sam2_tracker(checkpoint: str | None = None, config: str = "configs/sam2.1/sam2.1_hiera_t.yaml",
                        image_size: int = 512, allow_random_weights: bool = False, **_):
-    from workers.maskers.sam2_stream import SAM2StreamTracker
+    from workers.maskers.sam2_stream import SAM2StreamTracker  # lazy: it imports SAM2's torch
 
     return SAM2StreamTracker(checkpoint=checkpoint, config=config, image_size=image_size,
                              allow_random_weights=allow_random_weights)

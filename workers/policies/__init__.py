@@ -24,21 +24,21 @@ POLICY_FAMILIES: Registry = Registry("policy family")
 
 @POLICY_FAMILIES.register("ar")
 def _load_ar(checkpoint: str):
-    from workers.policies.ar.policy import ARPolicy
+    from workers.policies.ar.policy import ARPolicy  # lazy: each family's torch, by its loader
 
     return ARPolicy.from_checkpoint(checkpoint)
 
 
 @POLICY_FAMILIES.register("diffusion")
 def _load_diffusion(checkpoint: str):
-    from workers.policies.diffusion.policy import DiffusionPolicy
+    from workers.policies.diffusion.policy import DiffusionPolicy  # lazy: each family's torch, by its loader
 
     return DiffusionPolicy.from_checkpoint(checkpoint)
 
 
 @POLICY_FAMILIES.register("flow")
 def _load_flow(checkpoint: str):
-    from workers.policies.flow.policy import FlowPolicy
+    from workers.policies.flow.policy import FlowPolicy  # lazy: each family's torch, by its loader
 
     return FlowPolicy.from_checkpoint(checkpoint)
 
@@ -52,14 +52,14 @@ def _load_lerobot(checkpoint: str):
 
 @POLICY_FAMILIES.register("control_token")
 def _load_control_token(checkpoint: str):
-    from workers.policies.control import ControlTokenPolicy
+    from workers.policies.control import ControlTokenPolicy  # lazy: each family's torch, by its loader
 
     return ControlTokenPolicy.from_checkpoint(checkpoint)
 
 
 @POLICY_FAMILIES.register("control_sample")
 def _load_control_sample(checkpoint: str):
-    from workers.policies.control import ControlSamplePolicy
+    from workers.policies.control import ControlSamplePolicy  # lazy: each family's torch, by its loader
 
     return ControlSamplePolicy.from_checkpoint(checkpoint)
 
@@ -85,7 +85,7 @@ def checkpoint_family(checkpoint: str) -> str:
     directory where config.json is missing, is not JSON, or names no family); a served policy
     (``ws://``) says in its metadata ("remote" where it does not)."""
     if is_remote(checkpoint):
-        from workers.remote.client import remote_metadata
+        from workers.remote.client import remote_metadata  # lazy: websockets, only for a ws:// policy
 
         return str(remote_metadata(checkpoint).get("family", "remote"))
     meta = _checkpoint_meta(checkpoint)
@@ -101,7 +101,7 @@ def checkpoint_horizon(checkpoint: str) -> int | None:
     """The action chunk a sample policy predicts (its config's ``horizon``; a served policy's metadata), None
     where the checkpoint does not say (a token policy, a served policy that does not advertise one)."""
     if is_remote(checkpoint):
-        from workers.remote.client import remote_metadata
+        from workers.remote.client import remote_metadata  # lazy: websockets, only for a ws:// policy
 
         horizon = remote_metadata(checkpoint).get("horizon")
     elif is_lerobot_config(meta := _checkpoint_meta(checkpoint)):
@@ -164,7 +164,7 @@ def _check_weights_family(checkpoint: str, family: str, tops: set[str]) -> None:
 def load_policy(family: str, checkpoint: str):
     """A local checkpoint directory, or ``ws://host:port`` for a policy served with openpi's protocol."""
     if is_remote(checkpoint):
-        from workers.remote.client import RemotePolicy
+        from workers.remote.client import RemotePolicy  # lazy: websockets, only for a ws:// policy
 
         policy = RemotePolicy(checkpoint)
         if family not in ("remote", policy.family):

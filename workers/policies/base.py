@@ -8,6 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
+from workers.policies.cameras import view_images
+from workers.policies.tokenizer import tokenize
 from workers.simulators.base import Observation
 
 WEIGHTS_FILE = "model.safetensors"
@@ -28,7 +30,7 @@ class CheckpointError(ValueError):
 
 def read_checkpoint(directory: str | Path, family: str) -> tuple[dict, dict]:
     """(config dict, state dict of tensors) from ``directory``; weights-only (safetensors, no pickle)."""
-    from safetensors.torch import load_file
+    from safetensors.torch import load_file  # lazy: torch (seconds to import) only where tensors are made
 
     directory = Path(directory)
     cfg_path, w_path = directory / CONFIG_FILE, directory / WEIGHTS_FILE
@@ -44,7 +46,7 @@ def read_checkpoint(directory: str | Path, family: str) -> tuple[dict, dict]:
 
 
 def write_checkpoint(directory: str | Path, family: str, config: dict, state: dict, extra: dict) -> None:
-    from safetensors.torch import save_file
+    from safetensors.torch import save_file  # lazy: torch (seconds to import) only where tensors are made
 
     directory = Path(directory)
     directory.mkdir(parents=True, exist_ok=True)
@@ -78,7 +80,7 @@ class SampleRequest:
 def paired_noise(b: int, n: int, seed: int, horizon: int, action_dim: int):
     """[b * n, horizon, action_dim]: the same n seeded noises for each of the b observations, so the
     original and masked image's samples are paired (their difference is the image's, not the noise's)."""
-    import torch
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
     gen = torch.Generator().manual_seed(int(seed))
     return torch.randn((n, horizon, action_dim), generator=gen).repeat(b, 1, 1)
@@ -87,7 +89,7 @@ def paired_noise(b: int, n: int, seed: int, horizon: int, action_dim: int):
 def flatten_requests(requests: list[SampleRequest], horizon: int, action_dim: int):
     """(observations, per-observation instructions, rows, noise) for one batched sampling pass:
     noise row r belongs to observation ``rows[r]``."""
-    import torch
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
     obs = [o for r in requests for o in r.obs_batch]
     instructions = [r.instruction for r in requests for _ in r.obs_batch]
@@ -114,10 +116,8 @@ def obs_tensors(obs_batch: list[Observation], instruction: str | list[str], cfg)
     """(images uint8 [B, H, W, 3] or [B, V, H, W, 3] for V views, proprio float32 [B, P], words int64
     [B, L]) for the encoders; ``instruction`` is one string for the batch or one per observation;
     ``cfg``: the policy config (vocab_size, max_words, cameras)."""
-    import torch
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
-    from workers.policies.cameras import view_images
-    from workers.policies.tokenizer import tokenize
 
     images = view_images(obs_batch, cfg.cameras)
     proprio = torch.from_numpy(np.stack([o.proprio for o in obs_batch]).astype(np.float32))

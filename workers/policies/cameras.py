@@ -14,7 +14,7 @@ def check_cameras(cameras) -> tuple[str, ...]:
 
 
 def view_images(obs_batch, cameras: tuple[str, ...]):
-    import torch
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
     missing = [c for c in cameras if c not in obs_batch[0].images]
     if missing:
@@ -27,7 +27,7 @@ def view_images(obs_batch, cameras: tuple[str, ...]):
 def with_main_view(main, obs_batch, cameras: tuple[str, ...]):
     """``main`` (a float [B, H, W, 3] tensor, e.g. one saliency differentiates) as the first view, the
     other views from the observations."""
-    import torch
+    import torch  # lazy: torch (seconds to import) only where tensors are made
 
     if len(cameras) == 1:
         return main

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workers.maskers.annotators import color_mask
 from workers.policies.base import CONFIG_FILE, CheckpointError, config_from_dict
 from workers.policies.families import CONTROL_FAMILIES as FAMILIES
 from workers.simulators.base import Observation
@@ -124,9 +125,8 @@ class ControlPolicy:
 
     def locate(self, image: np.ndarray, noun: str) -> np.ndarray | None:
         """The table-plane xyz of the largest blob of ``noun``'s colour, or None when none is seen."""
-        import cv2
+        import cv2  # lazy: OpenCV only where images are resized or drawn
 
-        from workers.maskers.annotators import color_mask
 
         color, z, _, least, fill = self.cfg.objects.get(noun, ("yellow", self.cfg.marker_height, 0.0, 1, 0.0))
         m = cv2.morphologyEx(color_mask(image, color).astype(np.uint8), cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
@@ -153,7 +153,7 @@ class ControlPolicy:
 
     def beliefs(self, obs: Observation, instruction: str) -> list[tuple[float, np.ndarray | None]]:
         """[(pi_o, a_o), (pi_c, a_c)]; an action is None where its object is not seen (the prior then)."""
-        from workers.simulators.tasks.tabletop_tasks import expert_action
+        from workers.simulators.tasks.tabletop_tasks import expert_action  # lazy: the tabletop tasks import ManiSkill
 
         pick, place, relation = parse_instruction(instruction, self.cfg.objects)
         image = obs.images[self.cfg.camera]

@@ -61,7 +61,7 @@ def attach_vit_encoder(net: nn.Module, image_size: int, patch_size: int, hidden:
                        proprio_dim: int, vocab_size: int, width: int, views: int = 1) -> None:
     """A SigLIP tower (no pooling head) shared by all ``views``; every patch token, projected to
     ``PATCH_CODE`` numbers, goes to the context MLP in patch order, so where things are survives."""
-    from transformers import SiglipVisionConfig, SiglipVisionModel
+    from transformers import SiglipVisionConfig, SiglipVisionModel  # lazy: transformers only where its models are built
 
     net.vision = SiglipVisionModel(SiglipVisionConfig(
         **siglip_vision_fields(hidden, layers, heads, image_size, patch_size), vision_use_head=False))

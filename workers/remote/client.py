@@ -80,6 +80,7 @@ class RemotePolicy:
 
     # -- transport ---------------------------------------------------------------------------------
     def _connect(self) -> dict:
+        # lazy: websockets only where a remote policy or server runs
         from websockets.exceptions import WebSocketException
         from websockets.sync.client import connect
 
@@ -107,7 +108,7 @@ class RemotePolicy:
         return wire.unpackb(message)
 
     def infer(self, request: dict) -> dict:
-        import websockets
+        import websockets  # lazy: websockets only where a remote policy or server runs
 
         data = wire.packb(request)
         for attempt in range(self.max_reconnects + 1):

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import threading
 import time
 import traceback
 from concurrent.futures import ThreadPoolExecutor
@@ -242,13 +243,13 @@ class PolicyServer:
                              "(metadata image_shape): send that size, or ask for resizing with 'pcd/resize': true")
         if min(images.shape[1:3]) < 1:
             raise ValueError(f"cannot resize an image of {images.shape[1]}x{images.shape[2]}")
-        import cv2
+        import cv2  # lazy: OpenCV only where images are resized or drawn
 
         return np.stack([cv2.resize(im, (w, h), interpolation=cv2.INTER_AREA) for im in images])
 
     # -- transport ---------------------------------------------------------------------------------
     async def _handler(self, ws) -> None:
-        import websockets
+        import websockets  # lazy: websockets only where a remote policy or server runs
 
         await ws.send(wire.packb(self.metadata()))
         loop = asyncio.get_running_loop()
@@ -287,7 +288,7 @@ class PolicyServer:
         return None
 
     async def serve(self, ready: asyncio.Event | None = None, stop: asyncio.Event | None = None) -> None:
-        from websockets.asyncio.server import serve
+        from websockets.asyncio.server import serve  # lazy: websockets only where a remote policy or server runs
 
         async with serve(self._handler, self.host, self.port, compression=None, max_size=self.max_message_bytes,
                          process_request=self._health) as server:
@@ -303,7 +304,6 @@ class PolicyServer:
 
 def serve_in_thread(server: PolicyServer):
     """Start ``server`` in a daemon thread (tests, benchmarks); returns a function that stops it."""
-    import threading
 
     loop = asyncio.new_event_loop()
     ready, holder = threading.Event(), {}

@@ -50,7 +50,7 @@ def policy_view(obs: Observation, size: int) -> Observation:
     """The observation as a policy with ``size`` x ``size`` input sees it: every camera's frame resized with
     area averaging (OpenCV's INTER_AREA, the antialiased choice for shrinking; a 640x480 SIMPLER frame is
     squashed to the square, as Octo's and OpenVLA's image preprocessing does)."""
-    import cv2
+    import cv2  # lazy: OpenCV only where images are resized or drawn
 
     return obs.with_images({c: cv2.resize(im, (size, size), interpolation=cv2.INTER_AREA)
                             for c, im in obs.images.items()})

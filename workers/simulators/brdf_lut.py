@@ -21,6 +21,10 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
+from workers.runtime import cache_dir
+
 _FLAG = "_pcd_brdf_lut"
 _state: dict[str, object] = {}
 
@@ -33,11 +37,9 @@ def _texture():
     """The substitute table, created once per process (a file, as SAPIEN's Python API takes textures
     from files: its array constructors do not accept numpy 2 arrays)."""
     if "texture" not in _state:
-        import cv2
-        import numpy as np
-        import sapien
+        import cv2  # lazy: OpenCV only where images are resized or drawn
+        import sapien  # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
 
-        from workers.runtime import cache_dir
 
         path = cache_dir() / "brdf_lut_zeros.png"
         if not path.exists():
@@ -68,6 +70,7 @@ def install() -> None:
     """Wrap ManiSkill's camera capture so every camera is prepared before its first picture (idempotent)."""
     if not enabled():
         return
+    # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
     from mani_skill.utils.structs.render_camera import RenderCamera
 
     if getattr(RenderCamera.take_picture, _FLAG, False):

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +36,6 @@ DOWNLOAD = ("python -m mani_skill.utils.download_asset bridge_v2_real2sim -y && 
 def asset_root() -> Path:
     """The folder ManiSkill3 reads its assets from: ``$MS_ASSET_DIR/data`` (default ``~/.maniskill/data``).
     ManiSkill fixes it when it is first imported, so once it is, its own value is the truth."""
-    import sys
 
     if "mani_skill" in sys.modules:
         return Path(sys.modules["mani_skill"].ASSET_DIR)
@@ -82,7 +82,9 @@ def stage_substituted(scene: str, root: Path | None = None) -> bool:
 def substitute_missing_stage():
     """While ManiSkill loads a Bridge scene: a missing scanned stage is built as the flat box instead of failing
     to open the file (its collision and its visual; the overlay hides the visual)."""
-    import sapien
+    import sapien  # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
+
+    # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
     from mani_skill.utils.building.actor_builder import ActorBuilder
 
     real_collision, real_visual = ActorBuilder.add_nonconvex_collision_from_file, ActorBuilder.add_visual_from_file

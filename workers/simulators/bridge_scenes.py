@@ -16,6 +16,8 @@ subclass of each (``PCD-<env id>``) that takes ``shift=<name>`` and applies its 
 
 from __future__ import annotations
 
+from workers.simulators.bridge_assets import DATASET, OVERLAYS, asset_root
+
 BRIDGE_SHIFT_TABLE: dict[str, tuple[str, dict]] = {
     "bridge_dim": ("every light at 40%", {"light": 0.4}),
     "bridge_bright": ("every light at 180%", {"light": 1.8}),
@@ -62,8 +64,10 @@ def ensure_registered(env_id: str) -> str:
     uid = PREFIX + env_id
     if uid in _REGISTERED:
         return uid
-    import gymnasium as gym
+    import gymnasium as gym  # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
     import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
+
+    # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
     from mani_skill.utils.registration import REGISTERED_ENVS, register_env
 
     base = REGISTERED_ENVS[env_id]
@@ -103,7 +107,6 @@ class ShiftMixin:
         overlay = getattr(self, "pcd_shift", {}).get("overlay")
         if overlay is None or self._photo is None:
             return self._photo
-        from workers.simulators.bridge_assets import DATASET, OVERLAYS, asset_root
 
         return {camera: str(asset_root() / DATASET / OVERLAYS[overlay]) for camera in self._photo}
 
@@ -126,7 +129,7 @@ class ShiftMixin:
             del scene.set_ambient_light, scene.add_directional_light
 
     def _load_scene(self, options: dict):
-        import sapien
+        import sapien  # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
 
         super()._load_scene(options)
         for model in distractors_for(list(self.obj_names), self.pcd_shift.get("distractors", 0), self.model_db):
@@ -137,8 +140,8 @@ class ShiftMixin:
     def _initialize_episode(self, env_idx, options: dict):
         """Distractors first, at their spots just above the table; the base class then places the task's
         objects and lets everything settle together."""
-        import sapien
-        import torch
+        import sapien  # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
+        import torch  # lazy: torch (seconds to import) only where tensors are made
 
         centre = self.xyz_configs[..., :2].reshape(-1, 2).mean(0).cpu().numpy()
         z = float(self.xyz_configs[..., 2].max()) + 0.01

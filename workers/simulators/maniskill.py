@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
 
+from workers.simulators import brdf_lut
 from workers.simulators.base import Observation
+from workers.simulators.bridge_assets import free_the_gripper, srdf_present, substitute_missing_stage
+from workers.simulators.bridge_scenes import ensure_registered
 from workers.simulators.tasks import TaskInfo, load_tasks
+from workers.simulators.tasks.simpler import check_assets, stage_of
 
 
 def _np(x) -> np.ndarray:
@@ -28,11 +33,9 @@ class ManiSkillSimulator:
         state from one episode into the next in a long-lived env: with PCM on (ManiSkill's default, and every
         stored study's), an episode's physics depends on what the env ran before (BENCHMARKS.md,
         "Reproducibility"); off, it depends on its seed alone, and the contacts are computed differently."""
-        import gymnasium as gym
+        import gymnasium as gym  # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
         import mani_skill.envs  # noqa: F401  (registers ManiSkill's envs)
 
-        from workers.simulators import brdf_lut
-        from workers.simulators.tasks.simpler import check_assets, stage_of
 
         brdf_lut.install()  # before the first picture: skips SAPIEN's 9.5 s BRDF table where it has no effect
 
@@ -58,7 +61,6 @@ class ManiSkillSimulator:
         self.stage = stage_of(self.task)  # Bridge: "scanned", or "substitute" where the flat box stands in
         env_id = self.task.env_id
         if self.task.shifts == "bridge":  # ManiSkill's Bridge env, subclassed to take a shift
-            from workers.simulators.bridge_scenes import ensure_registered
 
             env_id = ensure_registered(env_id)
         with self._scene_loading():
@@ -70,7 +72,6 @@ class ManiSkillSimulator:
             self.unwrapped = self.env.unwrapped  # ManiSkill loads the scene in its constructor
         self.gripper = None  # Bridge: "srdf", or "exclusions" where the description has none (bridge_assets)
         if self.stage is not None:
-            from workers.simulators.bridge_assets import free_the_gripper, srdf_present
 
             self.gripper = "srdf" if srdf_present() else "exclusions"
             if self.gripper == "exclusions":
@@ -96,13 +97,12 @@ class ManiSkillSimulator:
         self.unwrapped.get_obs = timed_get_obs
 
     def _scene_loading(self):
-        import contextlib
 
-        from workers.simulators.bridge_assets import substitute_missing_stage
 
         return substitute_missing_stage() if self.stage == "substitute" else contextlib.nullcontext()
 
     def _segmentation_ids(self) -> tuple[dict[str, tuple[int, ...]], tuple[int, ...]]:
+        # lazy: ManiSkill/SAPIEN, after the render env is set and only where a scene is built
         from mani_skill.utils.structs import Link
 
         seg_map = self.unwrapped.segmentation_id_map

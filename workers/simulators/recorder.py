@@ -27,11 +27,15 @@ how to recover from small errors.
 
 from __future__ import annotations
 
+import json
 import os
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
+
+from workers.simulators.maniskill import ManiSkillSimulator
 
 DEMO_SEED_OFFSET = 100_000  # demo seeds never overlap evaluation seeds (0 .. 99_999)
 
@@ -56,7 +60,7 @@ def _policy_frames(sim, image: np.ndarray, masks: np.ndarray) -> tuple[np.ndarra
     size = getattr(sim, "policy_size", None)
     if size is None:
         return image, masks
-    import cv2
+    import cv2  # lazy: OpenCV only where images are resized or drawn
 
     small = cv2.resize(image, (size, size), interpolation=cv2.INTER_AREA)
     return small, np.stack([cv2.resize(m.astype(np.uint8), (size, size), interpolation=cv2.INTER_NEAREST) > 0
@@ -104,8 +108,6 @@ def record_episode(sim, seed: int, noise: float) -> dict[str, np.ndarray] | None
 
 
 def scene_json(sim) -> str:
-    import json
-    from dataclasses import asdict
 
     scene = getattr(sim.unwrapped, "scene_config", None)
     return json.dumps(asdict(scene) if scene is not None else {"shift": "none (fixed scene)"}, sort_keys=True)
@@ -113,9 +115,7 @@ def scene_json(sim) -> str:
 
 def record(cfg: RecordConfig, worker: int = 0, num_workers: int = 1) -> tuple[int, int]:
     """Record episodes ``worker, worker + num_workers, ...``; returns (recorded, failed)."""
-    from tqdm import tqdm
 
-    from workers.simulators.maniskill import ManiSkillSimulator
 
     out = Path(cfg.out_dir)
     out.mkdir(parents=True, exist_ok=True)

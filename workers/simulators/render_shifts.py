@@ -7,15 +7,15 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
+from workers.simulators.maniskill import ManiSkillSimulator
 from workers.simulators.scenes import SHIFTS
+from workers.simulators.tasks import load_tasks
 
 
 def render_shifts(task: str, out_dir: str | Path, seed: int = 0, size: int = 256) -> Path:
     """Every shift the task takes (the tabletop ones, or SIMPLER's Bridge ones at their own 640x480 camera,
     saved at ``size`` px wide)."""
-    from workers.simulators.bridge_scenes import BRIDGE_SHIFTS
-    from workers.simulators.maniskill import ManiSkillSimulator
-    from workers.simulators.tasks import load_tasks
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import yaml
+
 from workers.registry import Registry
 
 
@@ -104,7 +106,6 @@ def register_shifts(table: dict[str, tuple[str, dict]], source: str = "SHIFT_TAB
 def load_shift_file(path: str | Path) -> list[str]:
     """Register the shifts of a YAML file ``{name: {what: "...", factors: {factor: value}}}``; returns
     their names. Loading the same file again does nothing; a name already taken is an error."""
-    import yaml
 
     p = Path(path).resolve()
     if str(p) in _LOADED:

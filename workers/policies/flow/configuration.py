@@ -54,9 +54,9 @@ class FlowPolicyConfig:
         return asdict(self)
 
     def pi0_config(self):
-        from transformers import PI0Config
+        from transformers import PI0Config  # lazy: transformers only where its models are built
 
-        from workers.policies.encoders import siglip_vision_fields
+        from workers.policies.encoders import siglip_vision_fields  # lazy: it imports torch
 
         text = dict(model_type="gemma", vocab_size=self.vocab_size + 1, hidden_size=self.hidden,
                     intermediate_size=2 * self.hidden, num_hidden_layers=self.layers,

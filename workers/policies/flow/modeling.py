@@ -23,7 +23,7 @@ from workers.policies.flow.configuration import FlowPolicyConfig
 class FlowPolicyNet(nn.Module):
     def __init__(self, cfg: FlowPolicyConfig):
         super().__init__()
-        from transformers import PI0ForConditionalGeneration
+        from transformers import PI0ForConditionalGeneration  # lazy: transformers only where its models are built
 
         self.cfg = cfg
         self.pi0 = PI0ForConditionalGeneration(cfg.pi0_config())

@@ -35,7 +35,7 @@ SETTINGS = {
 
 def tiny_vlm(out: Path) -> str:
     """A SmolVLM config and processor small enough for a test (2 text layers of width 64, one vision layer)."""
-    from tokenizers import Tokenizer, models, pre_tokenizers
+    from tokenizers import Tokenizer, models, pre_tokenizers  # lazy: transformers only where its models are built
     from transformers import (
         PreTrainedTokenizerFast,
         SmolVLMConfig,

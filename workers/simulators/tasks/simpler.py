@@ -15,7 +15,9 @@ import os
 
 import numpy as np
 
-from workers.simulators.tasks import TASKS, TaskInfo
+from workers.provenance import assets_hash as hash_files
+from workers.simulators.bridge_assets import DOWNLOAD, asset_report, asset_root, stage_substituted
+from workers.simulators.tasks import TASKS, TaskInfo, load_tasks
 
 BRIDGE = {  # task name -> (env id, instruction, noun -> actor name, steps, scene)
     "bridge_carrot_plate": ("PutCarrotOnPlateInScene-v1", "put carrot on plate",
@@ -45,7 +47,6 @@ def task_models(task: TaskInfo) -> dict[str, str]:
 def report(task: TaskInfo, root=None) -> list:
     """Every file the task reads under ``root`` (default: ManiSkill's asset folder): present, missing, or
     substitute (bridge_assets.asset_report)."""
-    from workers.simulators.bridge_assets import asset_report
 
     return asset_report(task_models(task), BRIDGE[task.name][4], root)
 
@@ -55,7 +56,6 @@ def check_assets(task: TaskInfo) -> None:
     missing), before any env is made: no download prompt, no hang."""
     if not task.needs_assets:
         return
-    from workers.simulators.bridge_assets import DOWNLOAD, asset_root
 
     missing = [line for line in report(task) if line.state == "missing"]
     if missing:
@@ -71,8 +71,6 @@ def assets_hash(task: TaskInfo) -> str | None:
     """The provenance hash of every file the task reads (workers.provenance); None for tasks on no assets."""
     if not task.needs_assets:
         return None
-    from workers.provenance import assets_hash as hash_files
-    from workers.simulators.bridge_assets import asset_root
 
     return hash_files([line.path for line in report(task)], asset_root())
 
@@ -81,7 +79,6 @@ def stage_of(task: TaskInfo) -> str | None:
     """``scanned`` or ``substitute`` (the flat box, bridge_assets) for a Bridge task; None for the others."""
     if task.name not in BRIDGE:
         return None
-    from workers.simulators.bridge_assets import stage_substituted
 
     return "substitute" if stage_substituted(BRIDGE[task.name][4]) else "scanned"
 
@@ -89,8 +86,6 @@ def stage_of(task: TaskInfo) -> str | None:
 def check_lines(names: list[str] | None = None, root=None) -> tuple[list[str], bool]:
     """`pcd assets check`: per asset task, every file it reads (under ``root``, default ManiSkill's asset
     folder) and a verdict; returns (lines, every task asked for can run)."""
-    from workers.simulators.bridge_assets import DOWNLOAD, asset_root
-    from workers.simulators.tasks import load_tasks
 
     tasks = load_tasks()
     wanted = names or [n for n in tasks.names() if tasks.get(n).needs_assets]
