@@ -1,0 +1,74 @@
+"""SIMPLER's Google-robot scenes on ManiSkill3 (workers/simulators/google_robot.py, google_scenes.py): work in
+progress, not yet a project task. They need SIMPLER's Google-robot assets, which the lab keeps beside the
+checkout (never copied into it): the scene test points MS_ASSET_DIR at that folder in a child process
+(ManiSkill fixes its asset folder when first imported) and skips where it is absent."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import ROOT
+
+SHARED = ROOT.parent / "shared" / "simpler_google"
+needs_assets = pytest.mark.skipif(not (SHARED / "data").is_dir(),
+                                  reason=f"no SIMPLER Google-robot assets at {SHARED}")
+
+SCENE_CHECK = """
+import json
+import numpy as np
+import gymnasium as gym
+import mani_skill.envs  # noqa: F401
+from workers.simulators import brdf_lut, google_robot, google_scenes  # noqa: F401  (registers the scene)
+from workers.simulators.google_robot import kinematics_urdf
+
+brdf_lut.install()
+env = gym.make("PCDGooglePickCokeCan-v1", obs_mode="rgb+segmentation", render_mode="rgb_array", sim_backend="cpu",
+               render_backend="cpu", control_mode=google_robot.CONTROL_MODE, num_envs=1)
+u = env.unwrapped
+out = {"stage": u.stage, "agent": u.agent.uid, "action": list(env.action_space.shape),
+       "joints": {j.name: float(q) for j, q in zip(u.agent.robot.active_joints, [0] * 11)}}
+obs, _ = env.reset(seed=0, options={"episode_id": 0})
+cam = obs["sensor_data"]["overhead_camera"]
+rgb, seg = cam["rgb"][0].numpy(), cam["segmentation"][0, ..., 0].numpy()
+can = u.objs[u.can]
+keep = np.isin(seg, u._segmentation_ids_to_keep.numpy())
+photo = u._rgb_overlay_images["overhead_camera"].numpy()
+out.update(shape=list(rgb.shape), can_pixels=int(np.isin(seg, can.per_scene_id.numpy()).sum()),
+           robot_pixels=int(keep.sum()), background_is_photo=bool((rgb[~keep] == photo[~keep]).all()),
+           can_z=float(u.settled[u.can][0, 2]), can_xy=[float(v) for v in can.pose.p[0, :2]],
+           qpos={j.name: float(q) for j, q in zip(u.agent.robot.active_joints, u.agent.robot.get_qpos()[0])},
+           kinematics_has_inf="inf" in open(kinematics_urdf(u.agent.urdf_path)).read())
+tcp = u.agent.tcp.pose.p[0].numpy().copy()
+for _ in range(3):
+    obs, _, _, _, info = env.step(np.array([-0.02, 0, 0, 0, 0, 0, 0], np.float32))  # base frame -x
+out["tcp_moved"] = (u.agent.tcp.pose.p[0].numpy() - tcp).tolist()
+out["success"] = bool(info["success"][0])
+print(json.dumps(out))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_settles_the_can():
+    """The wheel-fixed robot at SIMPLER's rest pose, the 640x512 overhead camera with the real photo behind the
+    robot and can, the empty can dropped onto the stand-in table at its first grid spot, and the end-effector
+    controller moving the hand along the base's -x (world +x: the base is turned by pi)."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", SCENE_CHECK], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(run.stdout.strip().splitlines()[-1])
+    assert got["stage"] == "substitute" and got["agent"] == "googlerobot_static" and got["action"] == [7]
+    assert len(got["joints"]) == 11 and "joint_wheel_left" not in got["joints"]
+    assert got["qpos"]["joint_head_tilt"] == pytest.approx(0.7851361, abs=1e-3)
+    assert got["qpos"]["joint_elbow"] == pytest.approx(1.156859026208673, abs=1e-3)
+    assert got["shape"] == [512, 640, 3] and got["can_pixels"] > 500 and got["robot_pixels"] > 10_000
+    assert got["background_is_photo"]
+    assert got["can_z"] == pytest.approx(0.87 + 0.033, abs=0.005)  # lying: its radius above the table top
+    assert got["can_xy"] == pytest.approx([-0.35, -0.02], abs=0.01)
+    assert not got["kinematics_has_inf"]
+    moved = got["tcp_moved"]
+    assert moved[0] > 0.005 and abs(moved[1]) < 0.003 and not got["success"]

@@ -1,0 +1,222 @@
+"""SIMPLER's Google-robot visual-matching scenes on ManiSkill3, written from what SIMPLER's ManiSkill2 code does
+(docs/google.md: every number below and where it was read). Work in progress: Pick Coke Can is the first scene;
+none is registered as a project task yet (workers/simulators/tasks/), so no sweep can reach them.
+
+``GoogleSceneEnv`` holds what the five scenes share: the static robot (``google_robot.py``) at SIMPLER's pose,
+3 Hz control over 513 Hz physics, the real photo behind the overhead camera (each env its own: ManiSkill keeps
+the photos on the class), SIMPLER's lighting, objects built from the model database and dropped onto the table
+to settle, and the table itself. The scanned stage is rarely at hand; where it is missing the table is a flat
+static box whose top is at SIMPLER's table height (``stage`` says which, and every trial records it).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import sapien
+import torch
+from mani_skill import ASSET_DIR
+from mani_skill.envs.tasks.digital_twins.base_env import BaseDigitalTwinEnv
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.structs.pose import Pose
+from mani_skill.utils.structs.types import SimConfig
+from transforms3d.euler import euler2quat
+
+from workers.simulators import google_robot
+
+DATA = Path("tasks/simpler_google")
+STAGE = DATA / "hab2_bench_assets/stages/google_pick_coke_can_1_v4.glb"
+STAGE_OFFSET = (-1.6616, -3.0337, 0.0)  # the stage file's own offset, as SIMPLER places it
+TABLE_HEIGHT = 0.87
+# The stand-in table: a 4 cm slab under every placement of the table tasks (x -0.35..-0.12, y -0.02..0.42 and
+# Move Near's centres) with a margin, ending at x = 0 so that it stays clear of the robot's base (x = 0.35); the
+# scan's true extent is unknown here and the overlay hides the slab.
+BOX_CENTRE, BOX_HALF = (-0.5, 0.2, TABLE_HEIGHT - 0.02), (0.5, 0.7, 0.02)
+SETTLE_S = 0.5
+
+
+def asset_root() -> Path:
+    return Path(ASSET_DIR)
+
+
+def model_db(name: str) -> dict:
+    return json.loads((asset_root() / DATA / "custom" / name).read_text())
+
+
+def model_files(model: str) -> tuple[Path, Path | None]:
+    """A model's collision mesh and the visual ManiSkill would draw (textured.obj, .dae, .glb; None: none)."""
+    folder = asset_root() / DATA / "custom" / "models" / model
+    visual = next((folder / f"textured.{e}" for e in ("obj", "dae", "glb") if (folder / f"textured.{e}").exists()),
+                  None)
+    return folder / "collision.obj", visual
+
+
+class GoogleSceneEnv(BaseDigitalTwinEnv):
+    """The shared part of SIMPLER's Google-robot scenes (module docstring)."""
+
+    SUPPORTED_ROBOTS = [a.uid for a in google_robot.AGENTS.values()]
+    SUPPORTED_REWARD_MODES = ["sparse", "none"]  # SIMPLER's scenes reward success only
+    overlay = ""  # the real photo, under real_inpainting/
+    model_json = "info_pick_custom_v0.json"
+    robot_xy, robot_yaw = (0.35, 0.20), 0.0
+    light = "table"  # SIMPLER's default table-top lighting; "simple" for the drawers
+
+    def __init__(self, *args, urdf_version: str | None = None, **kwargs):
+        self.rgb_overlay_paths = {"overhead_camera": str(asset_root() / DATA / "real_inpainting" / self.overlay)}
+        self._rgb_overlay_images = {}  # per env, not the class's dict (the Bridge scenes' fix)
+        self.models = model_db(self.model_json)
+        self.stage = "scanned" if (asset_root() / STAGE).exists() else "substitute"
+        self.settled: dict[str, torch.Tensor] = {}
+        super().__init__(*args, robot_uids=google_robot.agent_uid(urdf_version), **kwargs)
+
+    @property
+    def _default_sim_config(self):
+        return SimConfig(sim_freq=513, control_freq=3)
+
+    @property
+    def _default_sensor_configs(self):
+        return []  # the agent's overhead camera is the view
+
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, sapien.Pose(p=[*self.robot_xy, google_robot.BASE_HEIGHT]))
+
+    def _load_lighting(self, options: dict):
+        if self.light == "simple":
+            self.scene.set_ambient_light([1.0, 1.0, 1.0])
+            a = np.deg2rad(75)
+            self.scene.add_directional_light([-np.cos(a), 0, -np.sin(a)], [1.0, 1.0, 1.0])
+            return
+        self.scene.set_ambient_light([0.3, 0.3, 0.3])
+        self.scene.add_directional_light([0, 0, -1], [2.2, 2.2, 2.2], shadow=False)
+        self.scene.add_directional_light([-1, -0.5, -1], [0.7, 0.7, 0.7])
+        self.scene.add_directional_light([1, 1, -1], [0.7, 0.7, 0.7])
+
+    def _load_table(self) -> None:
+        builder = self.scene.create_actor_builder()
+        if self.stage == "scanned":
+            y_up = sapien.Pose(q=[0.707, 0.707, 0, 0])
+            builder.add_nonconvex_collision_from_file(str(asset_root() / STAGE), pose=y_up)
+            builder.add_visual_from_file(str(asset_root() / STAGE), pose=y_up)
+            builder.initial_pose = sapien.Pose(p=[-v for v in STAGE_OFFSET])
+        else:
+            builder.add_box_collision(half_size=BOX_HALF)
+            builder.add_box_visual(half_size=BOX_HALF,
+                                   material=sapien.render.RenderMaterial(base_color=[0.5, 0.45, 0.4, 1.0]))
+            builder.initial_pose = sapien.Pose(p=BOX_CENTRE)
+        builder.build_static(name="arena")
+
+    def _build_model(self, model: str, density: float | None = None):
+        """An object of the model database: convex collision pieces, its visual, SIMPLER's friction (0.5),
+        restitution 0 and damping 0.1."""
+        collision, visual = model_files(model)
+        if visual is None:
+            raise FileNotFoundError(f"model '{model}' has no visual mesh under {collision.parent}: a scene never "
+                                    "draws it silently (a stand-in model must be chosen and recorded)")
+        info = self.models[model]
+        scale = float(info.get("scales", [1.0])[0])
+        builder = self.scene.create_actor_builder()
+        material = sapien.pysapien.physx.PhysxMaterial(static_friction=0.5, dynamic_friction=0.5, restitution=0.0)
+        builder.add_multiple_convex_collisions_from_file(str(collision), scale=[scale] * 3, material=material,
+                                                         density=density or info.get("density", 1000))
+        builder.add_visual_from_file(str(visual), scale=[scale] * 3)
+        builder.initial_pose = sapien.Pose(p=[0, 0, TABLE_HEIGHT + 0.5])
+        actor = builder.build(name=model)
+        for body in actor._bodies:
+            body.linear_damping, body.angular_damping = 0.1, 0.1
+        return actor
+
+    def _settle(self, seconds: float) -> None:
+        for _ in range(int(self.sim_freq * seconds)):
+            self.scene.step()
+
+    def _drop(self, actors: dict, poses: dict[str, tuple]) -> None:
+        """SIMPLER's drop: each object 0.5 m above its spot, its x and y rotations locked for 0.5 s, then free
+        for 0.5 s, and 1.5 s more if anything still moves; the settled poses are the success rules' reference.
+        The robot waits out of the way (10 m off) meanwhile."""
+        self.agent.robot.set_pose(sapien.Pose(p=[-10, 0, 0]))
+        for name, (xy, quat) in poses.items():
+            actors[name].set_pose(Pose.create_from_pq(p=[*xy, TABLE_HEIGHT + 0.5], q=quat))
+            actors[name].set_linear_velocity(torch.zeros(3))
+            actors[name].set_angular_velocity(torch.zeros(3))
+        locks = {name: a._bodies[0].locked_motion_axes for name, a in actors.items()}
+        for a in actors.values():
+            a._bodies[0].set_locked_motion_axes([False, False, False, True, True, False])
+        self._settle(SETTLE_S)
+        for name, a in actors.items():
+            a._bodies[0].set_locked_motion_axes(locks[name])
+            a.set_pose(a.pose)  # wakes it
+            a.set_linear_velocity(torch.zeros(3))
+            a.set_angular_velocity(torch.zeros(3))
+        self._settle(SETTLE_S)
+        moving = sum(float(torch.linalg.norm(a.linear_velocity)) for a in actors.values())
+        turning = sum(float(torch.linalg.norm(a.angular_velocity)) for a in actors.values())
+        if moving > 1e-3 or turning > 1e-2:
+            self._settle(1.5)
+        self.settled = {name: a.pose.p.clone() for name, a in actors.items()}
+
+    def _place_robot(self) -> None:
+        quat = euler2quat(0, 0, self.robot_yaw)  # the extra yaw on top of SIMPLER's base orientation (0, 0, 0, 1)
+        base = (sapien.Pose(q=quat) * sapien.Pose(q=[0, 0, 0, 1])).q
+        self.agent.robot.set_pose(sapien.Pose(p=[*self.robot_xy, google_robot.BASE_HEIGHT], q=base))
+        self.agent.reset(init_qpos=torch.from_numpy(self.agent.rest_qpos)[None])
+
+
+# SIMPLER's coke-can orientations (wxyz): lying and turned by pi about z ("horizontal"), standing, laid along y
+CAN_ORIENTATIONS = {"horizontal": euler2quat(0, 0, np.pi), "standing": euler2quat(np.pi / 2, 0, 0),
+                    "vertical": euler2quat(0, 0, np.pi / 2)}
+CAN_GRID = [(x, y) for x in np.linspace(-0.35, -0.12, 5) for y in np.linspace(-0.02, 0.42, 5)]
+
+
+@register_env("PCDGooglePickCokeCan-v1", max_episode_steps=80)
+class GooglePickCokeCanEnv(GoogleSceneEnv):
+    """Pick Coke Can (SIMPLER's GraspSingleOpenedCokeCanInScene-v0, visual matching): the empty opened can
+    (density 50) on a 5 x 5 grid in one of three orientations; 75 placements (episode id = orientation x 25 +
+    grid spot). Success as SIMPLER's (docs/google.md): held and lifted clear of everything else."""
+
+    overlay = "google_coke_can_real_eval_1.png"
+    robot_xy, robot_yaw = (0.35, 0.20), 0.0
+    can = "opened_coke_can"
+
+    def _load_scene(self, options: dict):
+        self._load_table()
+        self.objs = {self.can: self._build_model(self.can)}
+        self.remove_object_from_greenscreen(self.agent.robot)
+        self.remove_object_from_greenscreen(self.objs[self.can])
+
+    def placement(self, episode_id: int) -> tuple[tuple[float, float], np.ndarray, str]:
+        orientation = list(CAN_ORIENTATIONS)[(episode_id // len(CAN_GRID)) % len(CAN_ORIENTATIONS)]
+        return CAN_GRID[episode_id % len(CAN_GRID)], CAN_ORIENTATIONS[orientation], orientation
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        episode = int(options.get("episode_id", 0))
+        xy, quat, self.orientation = self.placement(episode)
+        self._drop(self.objs, {self.can: (xy, quat)})
+        self._place_robot()
+        self.lifted = False
+        self.lifts = 0  # steps held and more than 0.02 m up
+
+    def evaluate(self):
+        can = self.objs[self.can]
+        held = bool(self.agent.is_grasping(can)[0])
+        alone = not any(np.linalg.norm(np.sum([pt.impulse for pt in c.points], axis=0)) > 1e-6
+                        for c in self._foreign_contacts(can) if c.points)
+        rise = float(can.pose.p[0, 2] - self.settled[self.can][0, 2])
+        self.lifted = held and (self.lifted or (alone and rise > 0.01))
+        significant = self.lifted and rise > 0.02
+        self.lifts += int(significant)
+        success = self.lifted or self.lifts >= 5
+        return dict(success=torch.tensor([success]), is_grasped=torch.tensor([held]),
+                    lifted=torch.tensor([self.lifted]), lifts=torch.tensor([self.lifts]))
+
+    def _foreign_contacts(self, actor):
+        """The contacts between ``actor`` and anything that is not a link of the robot."""
+        robot = {id(link._bodies[0].entity) for link in self.agent.robot.links}
+        mine = actor._bodies[0].entity
+        for contact in self.scene.px.get_contacts():
+            bodies = [b.entity for b in contact.bodies]
+            if mine in bodies:
+                other = bodies[1] if bodies[0] is mine else bodies[0]
+                if id(other) not in robot:
+                    yield contact
