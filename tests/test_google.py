@@ -46,6 +46,13 @@ for _ in range(3):
     obs, _, _, _, info = env.step(np.array([-0.02, 0, 0, 0, 0, 0, 0], np.float32))  # base frame -x
 out["tcp_moved"] = (u.agent.tcp.pose.p[0].numpy() - tcp).tolist()
 out["success"] = bool(info["success"][0])
+import torch
+from workers.simulators.google_robot import straight_line_plan
+plan = straight_line_plan(torch.zeros(1, 7), torch.full((1, 7), 0.05), 1.5, 2.0, 1 / 513)
+vel = plan.diff(dim=0) * 513
+out["plan"] = dict(steps=len(plan), start=float(plan[0].abs().max()), end=float(plan[-1].min()),
+                   vmax=float(vel.abs().max()), amax=float((vel.diff(dim=0) * 513).abs().max()),
+                   monotone=bool((plan.diff(dim=0) >= 0).all()))
 print(json.dumps(out))
 """
 
@@ -55,7 +62,8 @@ print(json.dumps(out))
 def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_settles_the_can():
     """The wheel-fixed robot at SIMPLER's rest pose, the 640x512 overhead camera with the real photo behind the
     robot and can, the empty can dropped onto the stand-in table at its first grid spot, and the end-effector
-    controller moving the hand along the base's -x (world +x: the base is turned by pi)."""
+    controller moving the hand along the base's -x (world +x: the base is turned by pi); the arm's plan keeps to
+    its velocity and acceleration limits."""
     env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
     run = subprocess.run([sys.executable, "-c", SCENE_CHECK], cwd=ROOT, env=env, capture_output=True, text=True,
                          timeout=600)
@@ -71,4 +79,7 @@ def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_s
     assert got["can_xy"] == pytest.approx([-0.35, -0.02], abs=0.01)
     assert not got["kinematics_has_inf"]
     moved = got["tcp_moved"]
-    assert moved[0] > 0.005 and abs(moved[1]) < 0.003 and not got["success"]
+    assert moved[0] > 0.015 and abs(moved[1]) < 0.003 and not got["success"]  # 3 x 0.0076 m measured (not 0.06)
+    plan = got["plan"]  # 0.05 rad from rest to rest at 2 rad/s^2: 2 x sqrt(0.05 / 2) = 0.316 s, peak 0.316 rad/s
+    assert plan["start"] == 0 and plan["end"] == pytest.approx(0.05) and plan["monotone"]
+    assert plan["steps"] == 1 + 163 and plan["vmax"] == pytest.approx(0.316, abs=0.01) and plan["amax"] < 2.1

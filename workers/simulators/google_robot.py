@@ -7,22 +7,23 @@ has the numbers and where they were read). This module registers one agent per d
 ``googlerobot_static`` and ``googlerobot_static_<urdf version>``.
 
 What differs from SIMPLER (docs/google.md, "What ManiSkill3 offers the port"):
-- the arm's target is interpolated linearly over the simulation steps of a control step (ManiSkill3's
-  ``interpolate``), where SIMPLER plans a velocity, acceleration and jerk limited trajectory;
+- the arm's plan (``PlannedEEPoseController``) is SIMPLER's kind, simplified: it starts where the previous plan
+  stood at the end of the last control step and is velocity and acceleration limited, but starts at rest and
+  has no jerk limit;
 - ManiSkill3's controller reads the rotation delta as XYZ Euler angles, ManiSkill2's as a rotation vector
   (docs/google.md): not converted yet;
 - the head is held by its own drives (SIMPLER's arm controller carries it; ManiSkill3's IK takes only the
   joints on the chain to the hand);
-- measured by hand (8 steps): with SIMPLER's gains, 3 Hz control and ManiSkill3's position-only
-  interpolation, each 0.02 m step along the base's x moved the hand 0.0045 m, the joints ending each step about
-  0.025 rad short of their targets. SIMPLER's gripper controller sets velocity targets along its planned
-  trajectory (``interpolate_planner_exec_set_target_vel``); whether its arm controller does was not read. To
-  be settled before any policy runs on these scenes.
+- measured by hand (8 steps of 0.02 m along the base's x, SIMPLER's gains, 3 Hz): the hand moved 0.0076 m a
+  step with this plan, 0.0045 m with ManiSkill3's linear interpolation (the joints' damping over stiffness is
+  ~0.6 s against a 0.33 s control step). SIMPLER's own figure is not measured here (no SIMPLER install); to be
+  settled before any policy runs on these scenes.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,7 @@ import torch
 from mani_skill import ASSET_DIR
 from mani_skill.agents.base_agent import BaseAgent
 from mani_skill.agents.controllers import PDEEPoseControllerConfig, PDJointPosMimicControllerConfig, deepcopy_dict
+from mani_skill.agents.controllers.pd_ee_pose import PDEEPoseController
 from mani_skill.agents.registration import register_agent
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import common
@@ -80,6 +82,60 @@ def _materials() -> dict:
     return dict(_materials=mats, link=links)
 
 
+class PlannedEEPoseController(PDEEPoseController):
+    """ManiSkill3's end-effector delta-pose controller, its per-control-step interpolation replaced by SIMPLER's
+    kind of plan (docs/google.md, "What ManiSkill3 offers the port"): each plan starts where the previous plan
+    stood at the end of the last control step (ahead of the lagging joints), not at the sensed joints, and runs a
+    straight joint-space line under a velocity and acceleration limited (trapezoidal) time law, so a short move
+    ends within the control step. Departures from SIMPLER, unmeasured: every plan starts at rest (SIMPLER carries
+    the previous plan's velocity), and there is no jerk limit."""
+
+    config: PlannedEEPoseControllerConfig
+
+    def reset(self):
+        super().reset()
+        self._path = None
+
+    def set_action(self, action):
+        super().set_action(action)  # the IK target (config.interpolate is off: it also sets it as drive target)
+        start = self.qpos if self._path is None else self._path[min(self._sim_steps, len(self._path) - 1)]
+        self._path = straight_line_plan(start, self._target_qpos, self.config.vlim, self.config.alim,
+                                        1.0 / (self._control_freq * self._sim_steps))
+        self._step = 0
+
+    def before_simulation_step(self):
+        self._step += 1
+        self.set_drive_targets(self._path[min(self._step, len(self._path) - 1)])
+
+
+@dataclass
+class PlannedEEPoseControllerConfig(PDEEPoseControllerConfig):
+    vlim: float = 1.5  # SIMPLER's arm limits: rad/s, rad/s^2
+    alim: float = 2.0
+    controller_cls = PlannedEEPoseController
+
+
+def straight_line_plan(start: torch.Tensor, goal: torch.Tensor, vlim: float, alim: float, dt: float) -> torch.Tensor:
+    """Waypoints [T + 1, *start.shape] every ``dt`` from ``start`` to ``goal`` along the straight joint-space line,
+    timed by the slowest joint's trapezoidal profile (from rest to rest, |velocity| <= vlim, |acceleration| <=
+    alim); the last waypoint is ``goal``."""
+    span = float((goal - start).abs().max())
+    if span == 0.0:
+        return torch.stack([start, goal])
+    ramp = vlim * vlim / alim  # the distance of a full acceleration to vlim and back down
+    t_acc = min(vlim / alim, (span / alim) ** 0.5)
+    v_top = alim * t_acc
+    total = 2 * t_acc + max(0.0, span - ramp) / vlim
+    t = torch.arange(1, int(np.ceil(total / dt)) + 1, dtype=torch.float64) * dt
+    t = t.clamp(max=total)
+    rising, falling = t.clamp(max=t_acc), (t - (total - t_acc)).clamp(min=0.0)
+    travelled = 0.5 * alim * rising**2 + v_top * (t - rising).clamp(min=0.0) - 0.5 * alim * falling**2
+    share = (travelled / span).clamp(0.0, 1.0).to(start.dtype)
+    share[-1] = 1.0
+    shape = (-1,) + (1,) * start.dim()
+    return torch.cat([start[None], start[None] + share.view(shape) * (goal - start)[None]])
+
+
 class GoogleRobotStatic(BaseAgent):
     uid = "googlerobot_static"
     urdf_path = f"{ASSET_DIR}/{DESCRIPTION.format('')}"
@@ -88,10 +144,10 @@ class GoogleRobotStatic(BaseAgent):
 
     @property
     def _controller_configs(self):
-        arm = PDEEPoseControllerConfig(
+        arm = PlannedEEPoseControllerConfig(
             joint_names=list(ARM_JOINTS), pos_lower=-1.0, pos_upper=1.0, rot_lower=-np.pi / 2, rot_upper=np.pi / 2,
             stiffness=list(ARM_STIFFNESS), damping=list(ARM_DAMPING), force_limit=list(ARM_FORCE), friction=0.0,
-            ee_link=self.ee_link_name, urdf_path=kinematics_urdf(self.urdf_path), use_delta=True, interpolate=True,
+            ee_link=self.ee_link_name, urdf_path=kinematics_urdf(self.urdf_path), use_delta=True,
             frame="root_translation:root_aligned_body_rotation", normalize_action=False, drive_mode="force")
         # the two fingers as one (mimic); -1.31..1.31 as SIMPLER ("a trick to have force when grasping")
         gripper = PDJointPosMimicControllerConfig(
