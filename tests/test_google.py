@@ -83,3 +83,51 @@ def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_s
     plan = got["plan"]  # 0.05 rad from rest to rest at 2 rad/s^2: 2 x sqrt(0.05 / 2) = 0.316 s, peak 0.316 rad/s
     assert plan["start"] == 0 and plan["end"] == pytest.approx(0.05) and plan["monotone"]
     assert plan["steps"] == 1 + 163 and plan["vmax"] == pytest.approx(0.316, abs=0.01) and plan["amax"] < 2.1
+
+
+DRAWER_CHECK = """
+import json
+import numpy as np
+import gymnasium as gym
+import mani_skill.envs  # noqa: F401
+from workers.simulators import brdf_lut, google_robot, google_scenes  # noqa: F401  (registers the scenes)
+
+brdf_lut.install()
+out = {}
+for env_id in ("PCDGoogleOpenDrawer-v1", "PCDGoogleCloseDrawer-v1"):
+    env = gym.make(env_id, obs_mode="rgb+segmentation", render_mode="rgb_array", sim_backend="cpu",
+                   render_backend="cpu", control_mode=google_robot.CONTROL_MODE, num_envs=1)
+    u = env.unwrapped
+    obs, _ = env.reset(seed=0, options={"episode_id": 22})  # pose 7 (c1), the middle drawer
+    cam = obs["sensor_data"]["overhead_camera"]
+    rgb, seg = cam["rgb"][0].numpy(), cam["segmentation"][0, ..., 0].numpy()
+    keep = np.isin(seg, u._segmentation_ids_to_keep.numpy())
+    cabinet = np.isin(seg, np.concatenate([link.per_scene_id.numpy() for link in u.cabinet.links]))
+    photo = u._rgb_overlay_images["overhead_camera"].numpy()
+    for _ in range(2):
+        obs, _, _, _, info = env.step(np.zeros(7, np.float32))
+    out[env_id] = dict(drawer=u.drawer, robot=[float(v) for v in u.agent.robot.pose.p[0, :2]], stage=u.stage,
+                       qpos=u.drawer_qpos(), cabinet_pixels=int(cabinet.sum()),
+                       photo_c1=bool((photo == u.photos["c1"].numpy()).all()),
+                       background_is_photo=bool((rgb[~keep] == photo[~keep]).all()), success=bool(info["success"][0]))
+    env.close()
+print(json.dumps(out))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_the_drawer_scenes_put_the_robot_at_simplers_pose_with_its_photo_and_judge_the_drawer():
+    """Open and Close Drawer: episode 22 is SIMPLER's pose c1 (0.765, 0.222) with its own photo and the middle
+    drawer; the cabinet renders in front of the photo; the close task's drawer starts (and, untouched, stays)
+    open at 0.2, so neither task succeeds by standing still."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", DRAWER_CHECK], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(run.stdout.strip().splitlines()[-1])
+    for env_id, start in (("PCDGoogleOpenDrawer-v1", 0.0), ("PCDGoogleCloseDrawer-v1", 0.2)):
+        g = got[env_id]
+        assert g["drawer"] == "middle" and g["robot"] == pytest.approx([0.765, 0.222], abs=1e-3), g
+        assert g["stage"] == "none" and g["photo_c1"] and g["background_is_photo"] and g["cabinet_pixels"] > 20_000
+        assert g["qpos"] == pytest.approx(start, abs=0.01) and not g["success"]

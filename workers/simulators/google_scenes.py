@@ -1,6 +1,7 @@
 """SIMPLER's Google-robot visual-matching scenes on ManiSkill3, written from what SIMPLER's ManiSkill2 code does
-(docs/google.md: every number below and where it was read). Work in progress: Pick Coke Can is the first scene;
-none is registered as a project task yet (workers/simulators/tasks/), so no sweep can reach them.
+(docs/google.md: every number below and where it was read). Work in progress: Pick Coke Can, Open Drawer and
+Close Drawer are built; Move Near and Apple Drawer are not yet; none is registered as a project task
+(workers/simulators/tasks/), so no sweep can reach them.
 
 ``GoogleSceneEnv`` holds what the five scenes share: the static robot (``google_robot.py``) at SIMPLER's pose,
 3 Hz control over 513 Hz physics, the real photo behind the overhead camera (each env its own: ManiSkill keeps
@@ -14,11 +15,13 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import cv2
 import numpy as np
 import sapien
 import torch
 from mani_skill import ASSET_DIR
 from mani_skill.envs.tasks.digital_twins.base_env import BaseDigitalTwinEnv
+from mani_skill.utils import common, sapien_utils
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
 from mani_skill.utils.structs.types import SimConfig
@@ -92,6 +95,13 @@ class GoogleSceneEnv(BaseDigitalTwinEnv):
         self.scene.add_directional_light([0, 0, -1], [2.2, 2.2, 2.2], shadow=False)
         self.scene.add_directional_light([-1, -0.5, -1], [0.7, 0.7, 0.7])
         self.scene.add_directional_light([1, 1, -1], [0.7, 0.7, 0.7])
+
+    def _robot_material(self) -> None:
+        """SIMPLER's table scenes render the robot with specular 0.9 and roughness 0.3; the drawer scenes keep the
+        description's own materials (SIMPLER's ``disable_bad_material``)."""
+        if self.light == "table":
+            for robot in self.agent.robot._objs:
+                sapien_utils.set_articulation_render_material(robot, specular=0.9, roughness=0.3)
 
     def _load_table(self) -> None:
         builder = self.scene.create_actor_builder()
@@ -180,6 +190,7 @@ class GooglePickCokeCanEnv(GoogleSceneEnv):
     can = "opened_coke_can"
 
     def _load_scene(self, options: dict):
+        self._robot_material()
         self._load_table()
         self.objs = {self.can: self._build_model(self.can)}
         self.remove_object_from_greenscreen(self.agent.robot)
@@ -220,3 +231,91 @@ class GooglePickCokeCanEnv(GoogleSceneEnv):
                 other = bodies[1] if bodies[0] is mine else bodies[0]
                 if id(other) not in robot:
                     yield contact
+
+
+# SIMPLER's nine robot poses in front of the cabinet, each with its real photo: (overlay, x, y, yaw)
+DRAWER_POSES = (("a0", 0.644, -0.179, -0.03), ("a1", 0.765, -0.182, -0.02), ("a2", 0.889, -0.203, -0.06),
+                ("b0", 0.652, 0.009, 0.0), ("b1", 0.752, 0.009, 0.0), ("b2", 0.851, 0.035, 0.0),
+                ("c0", 0.665, 0.224, 0.0), ("c1", 0.765, 0.222, -0.025), ("c2", 0.865, 0.222, -0.025))
+DRAWERS = ("top", "middle", "bottom")
+CABINET, CABINET_POSE = "mk_station_recolor.urdf", (-0.295, 0.0, 0.017)
+
+
+class GoogleDrawerEnv(GoogleSceneEnv):
+    """The cabinet scenes (SIMPLER's Open/Close...DrawerCustomInScene-v0, visual matching): no stage (SIMPLER's
+    ``dummy_drawer``: a white floor, drawn only), the drawer cabinet fixed at (-0.295, 0, 0.017), its joints free
+    (friction 0.05, damping 1), the robot at one of nine poses with that pose's photo, ``simple`` lighting.
+    Episode id = pose x 3 + drawer: 27 placements. SIMPLER renders these with ray tracing; this renderer
+    rasterises (the departure is not measured)."""
+
+    overlay = "open_drawer_a0.png"
+    light = "simple"
+    poses, drawers = DRAWER_POSES, DRAWERS
+    start_qpos = 0.0
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.stage = "none"  # the drawer scenes have no stage (SIMPLER's dummy_drawer)
+
+    def _load_table(self) -> None:
+        builder = self.scene.create_actor_builder()
+        builder.add_box_visual(half_size=(10.0, 10.0, 0.017), material=sapien.render.RenderMaterial(
+            base_color=[1.0, 1.0, 1.0, 1.0]))
+        builder.initial_pose = sapien.Pose()
+        builder.build_static(name="arena")
+
+    def _load_scene(self, options: dict):
+        self._load_table()
+        loader = self.scene.create_urdf_loader()
+        loader.fix_root_link = True
+        builder = loader.parse(str(asset_root() / DATA / "custom" / CABINET))["articulation_builders"][0]
+        builder.initial_pose = sapien.Pose(p=CABINET_POSE)
+        self.cabinet = builder.build(name="cabinet")
+        for joint in self.cabinet.active_joints:
+            joint.set_friction(0.05)
+            joint.set_drive_properties(stiffness=0.0, damping=1.0)
+        self.remove_object_from_greenscreen(self.agent.robot)
+        self.remove_object_from_greenscreen(self.cabinet)
+        size = (640, 512)
+        self.photos = {name: common.to_tensor(cv2.resize(cv2.cvtColor(cv2.imread(
+            str(asset_root() / DATA / "real_inpainting" / f"open_drawer_{name}.png")), cv2.COLOR_BGR2RGB), size),
+            device=self.device) for name, *_ in self.poses}
+
+    def placement(self, episode_id: int) -> tuple[tuple, str]:
+        pose = self.poses[(episode_id // len(self.drawers)) % len(self.poses)]
+        return pose, self.drawers[episode_id % len(self.drawers)]
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        (name, x, y, yaw), self.drawer = self.placement(int(options.get("episode_id", 0)))
+        self.robot_xy, self.robot_yaw = (x, y), yaw
+        self._rgb_overlay_images["overhead_camera"] = self.photos[name]
+        names = [j.name for j in self.cabinet.active_joints]
+        self.joint = names.index(f"{self.drawer}_drawer_joint")
+        qpos = torch.zeros(1, len(names))
+        qpos[0, self.joint] = self.start_qpos
+        self.cabinet.set_qpos(qpos)
+        self.cabinet.set_qvel(torch.zeros(1, len(names)))
+        self._place_robot()
+
+    def drawer_qpos(self) -> float:
+        return float(self.cabinet.get_qpos()[0, self.joint])
+
+
+@register_env("PCDGoogleOpenDrawer-v1", max_episode_steps=113)
+class GoogleOpenDrawerEnv(GoogleDrawerEnv):
+    """Open Drawer: success when the drawer's joint is at least 0.15 (SIMPLER's rule)."""
+
+    def evaluate(self):
+        q = self.drawer_qpos()
+        return dict(success=torch.tensor([q >= 0.15]), drawer_qpos=torch.tensor([q]))
+
+
+@register_env("PCDGoogleCloseDrawer-v1", max_episode_steps=113)
+class GoogleCloseDrawerEnv(GoogleDrawerEnv):
+    """Close Drawer: the drawer starts open at 0.2; success when its joint is at most 0.05 (SIMPLER's rule)."""
+
+    start_qpos = 0.2
+
+    def evaluate(self):
+        q = self.drawer_qpos()
+        return dict(success=torch.tensor([q <= 0.05]), drawer_qpos=torch.tensor([q]))
