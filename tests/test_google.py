@@ -111,6 +111,18 @@ for env_id in ("PCDGoogleOpenDrawer-v1", "PCDGoogleCloseDrawer-v1"):
                        photo_c1=bool((photo == u.photos["c1"].numpy()).all()),
                        background_is_photo=bool((rgb[~keep] == photo[~keep]).all()), success=bool(info["success"][0]))
     env.close()
+env = gym.make("PCDGoogleAppleDrawer-v1", obs_mode="rgb+segmentation", render_mode="rgb_array", sim_backend="cpu",
+               render_backend="cpu", control_mode=google_robot.CONTROL_MODE, num_envs=1)
+u = env.unwrapped
+obs, _ = env.reset(seed=0, options={"episode_id": 13})  # pose b0, the grid's centre spot
+seg = obs["sensor_data"]["overhead_camera"]["segmentation"][0, ..., 0].numpy()
+apple = u.objs[u.apple]
+obs, _, _, _, info = env.step(np.zeros(7, np.float32))
+out["apple"] = dict(robot=[float(v) for v in u.agent.robot.pose.p[0, :2]], drawer=u.drawer,
+                    apple=[float(v) for v in apple.pose.p[0]],
+                    pixels=int(np.isin(seg, apple.per_scene_id.numpy()).sum()),
+                    photo_b0=bool((u._rgb_overlay_images["overhead_camera"].numpy() == u.photos["b0"].numpy()).all()),
+                    success=bool(info["success"][0]), touches=int(info["touches"][0]))
 print(json.dumps(out))
 """
 
@@ -118,9 +130,9 @@ print(json.dumps(out))
 @needs_assets
 @pytest.mark.sim
 def test_the_drawer_scenes_put_the_robot_at_simplers_pose_with_its_photo_and_judge_the_drawer():
-    """Open and Close Drawer: episode 22 is SIMPLER's pose c1 (0.765, 0.222) with its own photo and the middle
-    drawer; the cabinet renders in front of the photo; the close task's drawer starts (and, untouched, stays)
-    open at 0.2, so neither task succeeds by standing still."""
+    """Open and Close Drawer, and Apple Drawer's apple: episode 22 is SIMPLER's pose c1 (0.765, 0.222) with its
+    own photo and the middle drawer; the cabinet renders in front of the photo; the close task's drawer starts
+    (and, untouched, stays) open at 0.2, so neither task succeeds by standing still."""
     env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
     run = subprocess.run([sys.executable, "-c", DRAWER_CHECK], cwd=ROOT, env=env, capture_output=True, text=True,
                          timeout=600)
@@ -131,3 +143,7 @@ def test_the_drawer_scenes_put_the_robot_at_simplers_pose_with_its_photo_and_jud
         assert g["drawer"] == "middle" and g["robot"] == pytest.approx([0.765, 0.222], abs=1e-3), g
         assert g["stage"] == "none" and g["photo_c1"] and g["background_is_photo"] and g["cabinet_pixels"] > 20_000
         assert g["qpos"] == pytest.approx(start, abs=0.01) and not g["success"]
+    apple = got["apple"]  # Apple Drawer: the apple dropped onto the cabinet's top (0.878) at the grid's centre
+    assert apple["robot"] == pytest.approx([0.652, 0.009], abs=1e-3) and apple["drawer"] == "top" and apple["photo_b0"]
+    assert apple["apple"] == pytest.approx([-0.05, 0.03, 0.918], abs=0.01) and apple["pixels"] > 500
+    assert not apple["success"] and apple["touches"] == 0

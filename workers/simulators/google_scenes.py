@@ -1,6 +1,6 @@
 """SIMPLER's Google-robot visual-matching scenes on ManiSkill3, written from what SIMPLER's ManiSkill2 code does
 (docs/google.md: every number below and where it was read). Work in progress: Pick Coke Can, Open Drawer and
-Close Drawer are built; Move Near and Apple Drawer are not yet; none is registered as a project task
+Close Drawer and Apple Drawer are built; Move Near is not yet; none is registered as a project task
 (workers/simulators/tasks/), so no sweep can reach them.
 
 ``GoogleSceneEnv`` holds what the five scenes share: the static robot (``google_robot.py``) at SIMPLER's pose,
@@ -319,3 +319,53 @@ class GoogleCloseDrawerEnv(GoogleDrawerEnv):
     def evaluate(self):
         q = self.drawer_qpos()
         return dict(success=torch.tensor([q <= 0.05]), drawer_qpos=torch.tensor([q]))
+
+
+APPLE_GRID = [(x, y) for x in np.linspace(-0.08, -0.02, 3) for y in np.linspace(-0.02, 0.08, 3)]
+
+
+@register_env("PCDGoogleAppleDrawer-v1", max_episode_steps=200)
+class GoogleAppleDrawerEnv(GoogleDrawerEnv):
+    """Apple Drawer (SIMPLER's PlaceIntoClosedTopDrawerCustomInScene-v0, visual matching): the closed top drawer,
+    the robot at pose a0, b0 or c0, ``baked_apple_v2`` dropped onto the cabinet at one of 3 x 3 spots: 27
+    placements (episode id = pose x 9 + spot). Success as SIMPLER's: the drawer open (joint > 0.05) and the apple
+    touching the drawer's third collision shape on at least 3 steps of the episode."""
+
+    poses = tuple(p for p in DRAWER_POSES if p[0] in ("a0", "b0", "c0"))
+    drawers = ("top",)
+    model_json = "info_pick_custom_baked_tex_v1.json"
+    apple = "baked_apple_v2"
+
+    def _load_scene(self, options: dict):
+        super()._load_scene(options)
+        self.objs = {self.apple: self._build_model(self.apple)}
+        self.remove_object_from_greenscreen(self.objs[self.apple])
+        self.bottom = self.cabinet.links_map["top_drawer"]._bodies[0].collision_shapes[2]
+
+    def placement(self, episode_id: int) -> tuple[tuple, str, tuple[float, float]]:
+        pose = self.poses[(episode_id // len(APPLE_GRID)) % len(self.poses)]
+        return pose, "top", APPLE_GRID[episode_id % len(APPLE_GRID)]
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        (name, x, y, yaw), self.drawer, spot = self.placement(int(options.get("episode_id", 0)))
+        self.robot_xy, self.robot_yaw = (x, y), yaw
+        self._rgb_overlay_images["overhead_camera"] = self.photos[name]
+        names = [j.name for j in self.cabinet.active_joints]
+        self.joint = names.index("top_drawer_joint")
+        self.cabinet.set_qpos(torch.zeros(1, len(names)))
+        self.cabinet.set_qvel(torch.zeros(1, len(names)))
+        self._drop(self.objs, {self.apple: (spot, [1.0, 0.0, 0.0, 0.0])})
+        self._place_robot()
+        self.touches = 0  # steps on which the apple touched the drawer's bottom
+
+    def evaluate(self):
+        q = self.drawer_qpos()
+        apple = self.objs[self.apple]._bodies[0]
+        impulse = np.zeros(3)
+        for contact in self.scene.px.get_contacts():
+            if apple in contact.bodies and self.bottom in contact.shapes:
+                impulse += np.sum([pt.impulse for pt in contact.points], axis=0) if contact.points else 0.0
+        self.touches += int(np.linalg.norm(impulse) > 1e-3)
+        opened = q > 0.05
+        return dict(success=torch.tensor([opened and self.touches >= 3]), drawer_qpos=torch.tensor([q]),
+                    drawer_open=torch.tensor([opened]), touches=torch.tensor([self.touches]))
