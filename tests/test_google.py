@@ -147,3 +147,53 @@ def test_the_drawer_scenes_put_the_robot_at_simplers_pose_with_its_photo_and_jud
     assert apple["robot"] == pytest.approx([0.652, 0.009], abs=1e-3) and apple["drawer"] == "top" and apple["photo_b0"]
     assert apple["apple"] == pytest.approx([-0.05, 0.03, 0.918], abs=0.01) and apple["pixels"] > 500
     assert not apple["success"] and apple["touches"] == 0
+
+
+NEAR_CHECK = """
+import json
+import numpy as np
+import gymnasium as gym
+import mani_skill.envs  # noqa: F401
+from workers.simulators import brdf_lut, google_robot, google_scenes  # noqa: F401  (registers the scene)
+
+brdf_lut.install()
+env = gym.make("PCDGoogleMoveNear-v1", obs_mode="rgb+segmentation", render_mode="rgb_array", sim_backend="cpu",
+               render_backend="cpu", control_mode=google_robot.CONTROL_MODE, num_envs=1)
+u = env.unwrapped
+out = {}
+for ep in (13, 59):
+    obs, _ = env.reset(seed=0, options={"episode_id": ep})
+    seg = obs["sensor_data"]["overhead_camera"]["segmentation"][0, ..., 0].numpy()
+    obs, _, _, _, info = env.step(np.zeros(7, np.float32))
+    out[ep] = dict(models=list(u.episode["models"]), swaps=u.swaps, source=u.source, target=u.target,
+                   pixels={m: int(np.isin(seg, u.objs[m].per_scene_id.numpy()).sum()) for m in u.episode["models"]},
+                   z={m: float(u.settled[m][0, 2]) for m in u.episode["models"]},
+                   xy={m: [float(v) for v in u.objs[m].pose.p[0, :2]] for m in u.episode["models"]},
+                   success=bool(info["success"][0]))
+print(json.dumps(out))
+"""
+
+
+@needs_assets
+@pytest.mark.sim
+def test_move_near_draws_simplers_triplets_and_records_each_stand_in():
+    """Episode 13: the triplet (7up can, apple, sponge), layout 0, source 7up can -> target sponge, every model
+    drawn as SIMPLER's. Episode 59: (orange, Pepsi can, Red Bull can), whose Red Bull can has no visual in the
+    lab's copy: the 7up can stands in, and the scene says so. Each object settles at its layout's spot, standing
+    cans at their half height above the table."""
+    env = {**os.environ, "MS_ASSET_DIR": str(SHARED)}
+    run = subprocess.run([sys.executable, "-c", NEAR_CHECK], cwd=ROOT, env=env, capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    got = json.loads(run.stdout.strip().splitlines()[-1])
+    first, last = got["13"], got["59"]
+    assert first["models"] == ["baked_opened_7up_can", "baked_apple", "baked_sponge"] and first["swaps"] == {}
+    assert (first["source"], first["target"]) == ("baked_opened_7up_can", "baked_sponge")
+    assert first["xy"]["baked_apple"] == pytest.approx([-0.33, 0.34], abs=0.02)
+    assert last["swaps"] == {"baked_opened_redbull_can": "baked_opened_7up_can"}
+    assert last["models"] == ["orange", "baked_opened_pepsi_can", "baked_opened_7up_can"]
+    assert (last["source"], last["target"]) == ("baked_opened_7up_can", "baked_opened_pepsi_can")
+    for g in (first, last):
+        assert all(n > 500 for n in g["pixels"].values()), g["pixels"]
+        assert not g["success"]
+    assert last["z"]["baked_opened_pepsi_can"] == pytest.approx(0.87 + 0.0615, abs=0.006)  # standing

@@ -1,7 +1,7 @@
 """SIMPLER's Google-robot visual-matching scenes on ManiSkill3, written from what SIMPLER's ManiSkill2 code does
-(docs/google.md: every number below and where it was read). Work in progress: Pick Coke Can, Open Drawer and
-Close Drawer and Apple Drawer are built; Move Near is not yet; none is registered as a project task
-(workers/simulators/tasks/), so no sweep can reach them.
+(docs/google.md: every number below and where it was read). Work in progress: the five scenes build, render
+and judge success (tests/test_google.py); none is registered as a project task yet (no scripted expert, no
+policy trained on them; workers/simulators/tasks/), so no sweep can reach them.
 
 ``GoogleSceneEnv`` holds what the five scenes share: the static robot (``google_robot.py``) at SIMPLER's pose,
 3 Hz control over 513 Hz physics, the real photo behind the overhead camera (each env its own: ManiSkill keeps
@@ -24,8 +24,9 @@ from mani_skill.envs.tasks.digital_twins.base_env import BaseDigitalTwinEnv
 from mani_skill.utils import common, sapien_utils
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
-from mani_skill.utils.structs.types import SimConfig
+from mani_skill.utils.structs.types import SceneConfig, SimConfig
 from transforms3d.euler import euler2quat
+from transforms3d.quaternions import quat2mat
 
 from workers.simulators import google_robot
 
@@ -369,3 +370,113 @@ class GoogleAppleDrawerEnv(GoogleDrawerEnv):
         opened = q > 0.05
         return dict(success=torch.tensor([opened and self.touches >= 3]), drawer_qpos=torch.tensor([q]),
                     drawer_open=torch.tensor([opened]), touches=torch.tensor([self.touches]))
+
+
+# SIMPLER's Move Near objects (MoveNearGoogleBakedTexInScene-v0): five triplets, two layouts of their centres, each
+# ordered (source, target) pair of a triplet
+NEAR_TRIPLETS = (("blue_plastic_bottle", "baked_opened_pepsi_can", "orange"),
+                 ("baked_opened_7up_can", "baked_apple", "baked_sponge"),
+                 ("baked_opened_coke_can", "baked_opened_redbull_can", "baked_apple"),
+                 ("baked_sponge", "blue_plastic_bottle", "baked_opened_7up_can"),
+                 ("orange", "baked_opened_pepsi_can", "baked_opened_redbull_can"))
+NEAR_LAYOUTS = (((-0.33, 0.04), (-0.33, 0.34), (-0.13, 0.19)), ((-0.13, 0.04), (-0.33, 0.19), (-0.13, 0.34)))
+NEAR_PAIRS = tuple((i, j) for i in range(3) for j in range(3) if i != j)
+NEAR_QUATS = {"blue_plastic_bottle": euler2quat(np.pi / 2, 0, np.pi / 2),
+              "baked_opened_pepsi_can": euler2quat(np.pi / 2, 0, 0),
+              "orange": euler2quat(0, 0, np.pi / 2), "baked_opened_7up_can": euler2quat(np.pi / 2, 0, 0),
+              "baked_apple": np.array([1.0, 0, 0, 0]), "baked_sponge": euler2quat(0, 0, np.pi / 2),
+              "baked_opened_coke_can": euler2quat(np.pi / 2, 0, 0),
+              "baked_opened_redbull_can": euler2quat(np.pi / 2, 0, 0)}
+NEAR_DENSITY = {"baked_apple": 200, "orange": 200}  # SIMPLER's toy fruit
+# Stand-ins for models whose visual mesh the lab's copy lacks (docs/google.md): the same bottle with its baked
+# texture, and for the Red Bull can (no visual of any of its versions) the first other can not in the triplet
+BOTTLE_STAND_IN = {"blue_plastic_bottle": "baked_blue_plastic_bottle"}
+CAN_STAND_INS = ("baked_opened_7up_can", "baked_opened_pepsi_can", "baked_opened_coke_can")
+PARKING = (20.0, 0.0)  # where the models an episode does not use wait, on a shelf out of every view
+
+
+def near_models(triplet: tuple[str, ...], has_visual) -> tuple[tuple[str, ...], dict[str, str]]:
+    """The models a triplet is drawn with, and which stood in for which (``has_visual(model)``: its mesh exists)."""
+    used, swaps = [], {}
+    for model in triplet:
+        drawn = model
+        if not has_visual(model):
+            drawn = BOTTLE_STAND_IN.get(model) or next(c for c in CAN_STAND_INS if c not in triplet and c not in used)
+            swaps[model] = drawn
+        used.append(drawn)
+    return tuple(used), swaps
+
+
+@register_env("PCDGoogleMoveNear-v1", max_episode_steps=80)
+class GoogleMoveNearEnv(GoogleSceneEnv):
+    """Move Near (SIMPLER's MoveNearGoogleBakedTexInScene-v0, visual matching): 5 triplets x 2 layouts x 6
+    (source, target) pairs = 60 placements (episode id = triplet x 12 + layout x 6 + pair), SIMPLER's
+    orientations and densities, contact offset 0.005. A model the asset copy draws no visual for is replaced by
+    ``near_models``'s stand-in, in ``swaps``. Success as SIMPLER's (docs/google.md)."""
+
+    overlay = "google_move_near_real_eval_1.png"
+    model_json = "info_pick_custom_baked_tex_v0.json"
+    robot_xy, robot_yaw = (0.35, 0.21), -0.09
+
+    @property
+    def _default_sim_config(self):
+        return SimConfig(sim_freq=513, control_freq=3, scene_config=SceneConfig(contact_offset=0.005))
+
+    def _load_scene(self, options: dict):
+        self._robot_material()
+        self._load_table()
+        builder = self.scene.create_actor_builder()  # the parking shelf
+        builder.add_box_collision(half_size=(1.0, 2.0, 0.02))
+        builder.initial_pose = sapien.Pose(p=[*PARKING, TABLE_HEIGHT - 0.02])
+        builder.build_static(name="parking")
+        self.triplets = [near_models(t, lambda m: model_files(m)[1] is not None) for t in NEAR_TRIPLETS]
+        names = sorted({m for drawn, _ in self.triplets for m in drawn})
+        self.objs = {m: self._build_model(m, density=NEAR_DENSITY.get(m)) for m in names}
+        self.remove_object_from_greenscreen(self.agent.robot)
+        for actor in self.objs.values():
+            self.remove_object_from_greenscreen(actor)
+
+    def placement(self, episode_id: int) -> dict:
+        e = episode_id % (len(NEAR_TRIPLETS) * len(NEAR_LAYOUTS) * len(NEAR_PAIRS))
+        triplet = e // (len(NEAR_LAYOUTS) * len(NEAR_PAIRS))
+        layout = NEAR_LAYOUTS[(e % (len(NEAR_LAYOUTS) * len(NEAR_PAIRS))) // len(NEAR_PAIRS)]
+        source, target = NEAR_PAIRS[e % len(NEAR_PAIRS)]
+        drawn, swaps = self.triplets[triplet]
+        return dict(models=drawn, swaps=swaps, source=drawn[source], target=drawn[target], layout=layout,
+                    asked=NEAR_TRIPLETS[triplet])
+
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        self.episode = self.placement(int(options.get("episode_id", 0)))
+        models, self.swaps = self.episode["models"], self.episode["swaps"]
+        for k, (name, actor) in enumerate(self.objs.items()):  # the rest wait on the shelf
+            if name not in models:
+                actor.set_pose(sapien.Pose(p=[PARKING[0], PARKING[1] - 1.5 + 0.3 * k, TABLE_HEIGHT + 0.1]))
+        asked = dict(zip(models, self.episode["asked"], strict=True))
+        self._drop({m: self.objs[m] for m in models},
+                   {m: (xy, NEAR_QUATS[asked[m]]) for m, xy in zip(models, self.episode["layout"], strict=True)})
+        self.source, self.target = self.episode["source"], self.episode["target"]
+        self.bbox = {}
+        for m in (self.source, self.target):  # SIMPLER's bbox extents in the world frame after settling
+            info = self.models[m]["bbox"]
+            size = np.array(info["max"]) - np.array(info["min"])
+            self.bbox[m] = quat2mat(self.objs[m].pose.q[0].numpy()) @ size
+        self._place_robot()
+
+    def evaluate(self):
+        models = self.episode["models"]
+        pos = {m: self.objs[m].pose.p[0].numpy() for m in models}
+        settled = {m: self.settled[m][0].numpy() for m in models}
+        others = [m for m in models if m not in (self.source, self.target)]
+        fell = {m: pos[m][2] - settled[m][2] for m in models}
+        kept = all(fell[m] > -0.02 for m in others) and fell[self.source] > -0.15 and fell[self.target] > -0.15
+        moved = {m: float(np.linalg.norm(pos[m][:2] - settled[m][:2])) for m in models}
+        source_moved = moved[self.source]
+        correct = source_moved > 0.03 and all(moved[m] < source_moved for m in models if m != self.source)
+        gap = float(np.linalg.norm(pos[self.source][:2] - pos[self.target][:2]))
+        reach = (np.linalg.norm(self.bbox[self.target][:2]) + np.linalg.norm(self.bbox[self.source][:2])) / 2
+        near = gap < reach + 0.10
+        closest = all(gap < float(np.linalg.norm(pos[self.source][:2] - pos[m][:2])) + 0.01
+                      for m in models if m != self.source)
+        success = kept and correct and near and closest
+        return dict(success=torch.tensor([success]), moved_correct_obj=torch.tensor([correct]),
+                    near_tgt_obj=torch.tensor([bool(near)]), all_obj_keep_height=torch.tensor([kept]))
