@@ -46,6 +46,15 @@ for _ in range(3):
     obs, _, _, _, info = env.step(np.array([-0.02, 0, 0, 0, 0, 0, 0], np.float32))  # base frame -x
 out["tcp_moved"] = (u.agent.tcp.pose.p[0].numpy() - tcp).tolist()
 out["success"] = bool(info["success"][0])
+from scipy.spatial.transform import Rotation
+arm = u.agent.controller.controllers["arm"]
+before = Rotation.from_quat(arm.ee_pose_at_base.q[0].numpy()[[1, 2, 3, 0]])
+rotvec = np.array([0.2, -0.15, 0.1])
+env.step(np.array([0, 0, 0, *rotvec, 0], np.float32))
+target = Rotation.from_quat(arm._target_pose.q[0].numpy()[[1, 2, 3, 0]])
+out["rotation_error_deg"] = float(np.degrees(((Rotation.from_rotvec(rotvec) * before).inv() * target).magnitude()))
+out["euler_reading_deg"] = float(np.degrees(((Rotation.from_rotvec(rotvec) * before).inv()
+                                             * Rotation.from_euler("XYZ", rotvec) * before).magnitude()))
 import torch
 from workers.simulators.google_robot import straight_line_plan
 plan = straight_line_plan(torch.zeros(1, 7), torch.full((1, 7), 0.05), 1.5, 2.0, 1 / 513)
@@ -80,6 +89,8 @@ def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_s
     assert not got["kinematics_has_inf"]
     moved = got["tcp_moved"]
     assert moved[0] > 0.015 and abs(moved[1]) < 0.003 and not got["success"]  # 3 x 0.0076 m measured (not 0.06)
+    # the rotation is SIMPLER's rotation vector, applied in the base's axes (read as Euler angles it would be off)
+    assert got["rotation_error_deg"] < 1e-3 and got["euler_reading_deg"] > 0.5
     plan = got["plan"]  # 0.05 rad from rest to rest at 2 rad/s^2: 2 x sqrt(0.05 / 2) = 0.316 s, peak 0.316 rad/s
     assert plan["start"] == 0 and plan["end"] == pytest.approx(0.05) and plan["monotone"]
     assert plan["steps"] == 1 + 163 and plan["vmax"] == pytest.approx(0.316, abs=0.01) and plan["amax"] < 2.1

@@ -10,8 +10,8 @@ What differs from SIMPLER (docs/google.md, "What ManiSkill3 offers the port"):
 - the arm's plan (``PlannedEEPoseController``) is SIMPLER's kind, simplified: it starts where the previous plan
   stood at the end of the last control step and is velocity and acceleration limited, but starts at rest and
   has no jerk limit;
-- ManiSkill3's controller reads the rotation delta as XYZ Euler angles, ManiSkill2's as a rotation vector
-  (docs/google.md): not converted yet;
+- ManiSkill3's controller reads the rotation delta as XYZ Euler angles, ManiSkill2's as a rotation vector:
+  the scenes take SIMPLER's rotation vector and convert it (``google_scenes.rotvec_action``);
 - the head is held by its own drives (SIMPLER's arm controller carries it; ManiSkill3's IK takes only the
   joints on the chain to the hand);
 - measured by hand (8 steps of 0.02 m along the base's x, SIMPLER's gains, 3 Hz): the hand moved 0.0076 m a

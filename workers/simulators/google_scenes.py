@@ -25,6 +25,7 @@ from mani_skill.utils import common, sapien_utils
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
 from mani_skill.utils.structs.types import SceneConfig, SimConfig
+from scipy.spatial.transform import Rotation
 from transforms3d.euler import euler2quat
 from transforms3d.quaternions import quat2mat
 
@@ -57,6 +58,16 @@ def model_files(model: str) -> tuple[Path, Path | None]:
     return folder / "collision.obj", visual
 
 
+def rotvec_action(action):
+    """An action [..., 7] whose elements 3:6 are a rotation vector, with those elements as the XYZ Euler angles of
+    the same rotation (what ManiSkill3's PDEEPoseController reads)."""
+    a = torch.as_tensor(action, dtype=torch.float32).clone()
+    flat = a.reshape(-1, a.shape[-1])
+    euler = Rotation.from_rotvec(flat[:, 3:6].double().numpy()).as_euler("XYZ")
+    flat[:, 3:6] = torch.from_numpy(euler).to(flat.dtype)
+    return flat.reshape(a.shape)
+
+
 class GoogleSceneEnv(BaseDigitalTwinEnv):
     """The shared part of SIMPLER's Google-robot scenes (module docstring)."""
 
@@ -85,6 +96,12 @@ class GoogleSceneEnv(BaseDigitalTwinEnv):
 
     def _load_agent(self, options: dict):
         super()._load_agent(options, sapien.Pose(p=[*self.robot_xy, google_robot.BASE_HEIGHT]))
+
+    def step(self, action):
+        """Actions as SIMPLER's: xyz delta, a rotation vector, the gripper. ManiSkill3's end-effector controller
+        reads the rotation as XYZ Euler angles (ManiSkill2's, which SIMPLER's policies were evaluated on, as a
+        rotation vector), so it gets the same rotation in its own convention."""
+        return super().step(rotvec_action(action))
 
     def _load_lighting(self, options: dict):
         if self.light == "simple":
