@@ -53,6 +53,12 @@ rotvec = np.array([0.2, -0.15, 0.1])
 env.step(np.array([0, 0, 0, *rotvec, 0], np.float32))
 target = Rotation.from_quat(arm._target_pose.q[0].numpy()[[1, 2, 3, 0]])
 out["rotation_error_deg"] = float(np.degrees(((Rotation.from_rotvec(rotvec) * before).inv() * target).magnitude()))
+fingers = [u.agent.robot.active_joints_map[n].active_index[0] for n in google_robot.GRIPPER_JOINTS]
+for _ in range(3):
+    env.step(np.array([0, 0, 0, 0, 0, 0, 1.0], np.float32))  # close, and close again
+out["closed"] = [float(v) for v in u.agent.robot.get_qpos()[0, fingers]]
+env.step(np.array([0, 0, 0, 0, 0, 0, -1.0], np.float32))  # one open
+out["opened"] = [float(v) for v in u.agent.robot.get_qpos()[0, fingers]]
 out["euler_reading_deg"] = float(np.degrees(((Rotation.from_rotvec(rotvec) * before).inv()
                                              * Rotation.from_euler("XYZ", rotvec) * before).magnitude()))
 import torch
@@ -91,6 +97,8 @@ def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_s
     assert moved[0] > 0.015 and abs(moved[1]) < 0.003 and not got["success"]  # 3 x 0.0076 m measured (not 0.06)
     # the rotation is SIMPLER's rotation vector, applied in the base's axes (read as Euler angles it would be off)
     assert got["rotation_error_deg"] < 1e-3 and got["euler_reading_deg"] > 0.5
+    # the gripper's target stays within its limits (SIMPLER's clip), so one "open" opens after any closings
+    assert min(got["closed"]) > 0.8 and max(got["opened"]) < 0.05
     plan = got["plan"]  # 0.05 rad from rest to rest at 2 rad/s^2: 2 x sqrt(0.05 / 2) = 0.316 s, peak 0.316 rad/s
     assert plan["start"] == 0 and plan["end"] == pytest.approx(0.05) and plan["monotone"]
     assert plan["steps"] == 1 + 163 and plan["vmax"] == pytest.approx(0.316, abs=0.01) and plan["amax"] < 2.1

@@ -12,6 +12,8 @@ What differs from SIMPLER (docs/google.md, "What ManiSkill3 offers the port"):
   has no jerk limit;
 - ManiSkill3's controller reads the rotation delta as XYZ Euler angles, ManiSkill2's as a rotation vector:
   the scenes take SIMPLER's rotation vector and convert it (``google_scenes.rotvec_action``);
+- the gripper clips its accumulated target as SIMPLER's does (``ClippedMimicController``), but neither repeats
+  the last target for small actions nor plans its motion;
 - the head is held by its own drives (SIMPLER's arm controller carries it; ManiSkill3's IK takes only the
   joints on the chain to the hand);
 - measured by hand (8 steps of 0.02 m along the base's x, SIMPLER's gains, 3 Hz): the hand moved 0.0076 m a
@@ -33,6 +35,7 @@ from mani_skill import ASSET_DIR
 from mani_skill.agents.base_agent import BaseAgent
 from mani_skill.agents.controllers import PDEEPoseControllerConfig, PDJointPosMimicControllerConfig, deepcopy_dict
 from mani_skill.agents.controllers.pd_ee_pose import PDEEPoseController
+from mani_skill.agents.controllers.pd_joint_pos import PDJointPosMimicController
 from mani_skill.agents.registration import register_agent
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import common
@@ -136,6 +139,27 @@ def straight_line_plan(start: torch.Tensor, goal: torch.Tensor, vlim: float, ali
     return torch.cat([start[None], start[None] + share.view(shape) * (goal - start)[None]])
 
 
+class ClippedMimicController(PDJointPosMimicController):
+    """ManiSkill3's mimic gripper with SIMPLER's ``clip_target``: the accumulated delta target is kept within the
+    joints' limits widened by ``clip_thres`` (without it, four "close" actions leave a target four closings deep
+    and the next "open" does not open: measured by hand, the fingers stayed shut for three "open" steps)."""
+
+    config: ClippedMimicControllerConfig
+
+    def set_action(self, action):
+        super().set_action(action)
+        limits = self.articulation.get_qlimits()[:, self.active_joint_indices]
+        thres = self.config.clip_thres
+        self._target_qpos = torch.clamp(self._target_qpos, limits[..., 0] - thres, limits[..., 1] + thres)
+        self.set_drive_targets(self._target_qpos)
+
+
+@dataclass
+class ClippedMimicControllerConfig(PDJointPosMimicControllerConfig):
+    clip_thres: float = 0.01  # SIMPLER's clip_target_thres
+    controller_cls = ClippedMimicController
+
+
 class GoogleRobotStatic(BaseAgent):
     uid = "googlerobot_static"
     urdf_path = f"{ASSET_DIR}/{DESCRIPTION.format('')}"
@@ -150,7 +174,7 @@ class GoogleRobotStatic(BaseAgent):
             ee_link=self.ee_link_name, urdf_path=kinematics_urdf(self.urdf_path), use_delta=True,
             frame="root_translation:root_aligned_body_rotation", normalize_action=False, drive_mode="force")
         # the two fingers as one (mimic); -1.31..1.31 as SIMPLER ("a trick to have force when grasping")
-        gripper = PDJointPosMimicControllerConfig(
+        gripper = ClippedMimicControllerConfig(
             joint_names=list(GRIPPER_JOINTS), lower=-1.3 - 0.01, upper=1.3 + 0.01, stiffness=200, damping=8,
             force_limit=60, use_delta=True, use_target=True, normalize_action=True, drive_mode="force",
             mimic={"joint_finger_left": {"joint": "joint_finger_right"}})
