@@ -240,14 +240,15 @@ class GooglePickCokeCanEnv(GoogleSceneEnv):
                     lifted=torch.tensor([self.lifted]), lifts=torch.tensor([self.lifts]))
 
     def _foreign_contacts(self, actor):
-        """The contacts between ``actor`` and anything that is not a link of the robot."""
-        robot = {id(link._bodies[0].entity) for link in self.agent.robot.links}
-        mine = actor._bodies[0].entity
+        """The contacts between ``actor`` and anything that is not a link of the robot (by entity name: SAPIEN
+        hands out a new Python wrapper for an entity on every access, so identity cannot be compared)."""
+        robot = {link._bodies[0].entity.name for link in self.agent.robot.links}
+        mine = actor._bodies[0].entity.name
         for contact in self.scene.px.get_contacts():
-            bodies = [b.entity for b in contact.bodies]
-            if mine in bodies:
-                other = bodies[1] if bodies[0] is mine else bodies[0]
-                if id(other) not in robot:
+            names = [b.entity.name for b in contact.bodies]
+            if mine in names:
+                other = names[1] if names[0] == mine else names[0]
+                if other not in robot:
                     yield contact
 
 
