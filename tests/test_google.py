@@ -163,6 +163,18 @@ out["apple"] = dict(robot=[float(v) for v in u.agent.robot.pose.p[0, :2]], drawe
                     pixels=int(np.isin(seg, apple.per_scene_id.numpy()).sum()),
                     photo_b0=bool((u._rgb_overlay_images["overhead_camera"].numpy() == u.photos["b0"].numpy()).all()),
                     success=bool(info["success"][0]), touches=int(info["touches"][0]))
+import sapien
+import torch
+qpos = torch.zeros(1, len(u.cabinet.active_joints))
+qpos[0, u.joint] = 0.25  # the top drawer pulled open, the apple put on its bottom: the rule must fire
+u.cabinet.set_qpos(qpos)
+bottom = u.cabinet.links_map["top_drawer"].pose.sp * u.bottom.local_pose
+apple.set_pose(sapien.Pose(p=bottom.p + np.array([0, 0, 0.08])))
+steps = []
+for _ in range(5):
+    obs, _, _, _, info = env.step(np.zeros(7, np.float32))
+    steps.append(bool(info["success"][0]))
+out["apple"]["in_open_drawer"] = steps
 print(json.dumps(out))
 """
 
@@ -187,6 +199,7 @@ def test_the_drawer_scenes_put_the_robot_at_simplers_pose_with_its_photo_and_jud
     assert apple["robot"] == pytest.approx([0.652, 0.009], abs=1e-3) and apple["drawer"] == "top" and apple["photo_b0"]
     assert apple["apple"] == pytest.approx([-0.05, 0.03, 0.918], abs=0.01) and apple["pixels"] > 500
     assert not apple["success"] and apple["touches"] == 0
+    assert apple["in_open_drawer"][:2] == [False, False] and all(apple["in_open_drawer"][2:])  # 3 touching steps
 
 
 NEAR_CHECK = """
