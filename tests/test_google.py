@@ -61,20 +61,11 @@ env.step(np.array([0, 0, 0, 0, 0, 0, -1.0], np.float32))  # one open
 out["opened"] = [float(v) for v in u.agent.robot.get_qpos()[0, fingers]]
 out["euler_reading_deg"] = float(np.degrees(((Rotation.from_rotvec(rotvec) * before).inv()
                                              * Rotation.from_euler("XYZ", rotvec) * before).magnitude()))
-# a scripted grasp (test code, not the scene's expert): episode 12, the can lying on its side; hover, descend,
-# close, lift, each step steering by what is left (the arm makes ~40% of a step)
-env.reset(seed=12, options={"episode_id": 12})
-can, phase, k, lifted_at = u.objs[u.can], 0, 0, None
-for t in range(60):
-    c, tcp = can.pose.p[0].numpy(), u.agent.tcp.pose.p[0].numpy()
-    err = c + [0, 0, (0.12, 0.0, 0.0, 0.15)[phase]] - tcp
-    near = np.linalg.norm(err)
-    if (phase == 0 and near < 0.015 and k > 3) or (phase == 1 and (near < 0.01 or k > 25)) or (phase == 2 and k >= 3):
-        phase, k = phase + 1, 0
-    k += 1
-    world = np.zeros(3) if phase == 2 else np.clip(np.clip(err, -0.03, 0.03) / 0.38, -0.06, 0.06)
-    grip = 1.0 if phase >= 2 else (-1.0 if t == 0 else 0.0)
-    _, _, _, _, info = env.step(np.array([-world[0], -world[1], world[2], 0, 0, 0, grip], np.float32))
+# the scene's scripted expert on episode 62: the can laid along x, so the fingers must turn a quarter first
+env.reset(seed=62, options={"episode_id": 62})
+act, lifted_at = google_scenes.pick_coke_can_expert(u), None
+for t in range(80):
+    _, _, _, _, info = env.step(act(None, t))
     if bool(info["success"][0]):
         lifted_at = t
         break
@@ -118,7 +109,8 @@ def test_the_pick_coke_can_scene_builds_the_static_robot_renders_the_photo_and_s
     assert got["rotation_error_deg"] < 1e-3 and got["euler_reading_deg"] > 0.5
     # the gripper's target stays within its limits (SIMPLER's clip), so one "open" opens after any closings
     assert min(got["closed"]) > 0.8 and max(got["opened"]) < 0.05
-    # SIMPLER's success rule fires on a real grasp: held, and up more than 0.01 m with only the robot touching
+    # the expert turns the fingers across the can and lifts it: SIMPLER's rule fires (held, up more than 0.01 m
+    # with only the robot touching)
     assert got["scripted_grasp_success_step"] is not None and got["scripted_grasp_held"], got
     plan = got["plan"]  # 0.05 rad from rest to rest at 2 rad/s^2: 2 x sqrt(0.05 / 2) = 0.316 s, peak 0.316 rad/s
     assert plan["start"] == 0 and plan["end"] == pytest.approx(0.05) and plan["monotone"]

@@ -1,7 +1,8 @@
 """SIMPLER's Google-robot visual-matching scenes on ManiSkill3, written from what SIMPLER's ManiSkill2 code does
 (docs/google.md: every number below and where it was read). Work in progress: the five scenes build, render
-and judge success (tests/test_google.py); none is registered as a project task yet (no scripted expert, no
-policy trained on them; workers/simulators/tasks/), so no sweep can reach them.
+and judge success (tests/test_google.py); Pick Coke Can has a scripted expert (``pick_coke_can_expert``), the
+other four none yet; none is registered as a project task (workers/simulators/tasks/), so no sweep reaches
+them.
 
 ``GoogleSceneEnv`` holds what the five scenes share: the static robot (``google_robot.py``) at SIMPLER's pose,
 3 Hz control over 513 Hz physics, the real photo behind the overhead camera (each env its own: ManiSkill keeps
@@ -195,6 +196,56 @@ class GoogleSceneEnv(BaseDigitalTwinEnv):
 CAN_ORIENTATIONS = {"horizontal": euler2quat(0, 0, np.pi), "standing": euler2quat(np.pi / 2, 0, 0),
                     "vertical": euler2quat(0, 0, np.pi / 2)}
 CAN_GRID = [(x, y) for x in np.linspace(-0.35, -0.12, 5) for y in np.linspace(-0.02, 0.42, 5)]
+
+
+# The scripted Pick Coke Can expert's phases: (height of the TCP above the can's centre (m), gripper action,
+# min steps, max steps, distance at which the phase is done (None: it runs its min))
+CAN_PHASES = ((0.12, 0.0, 4, 30, 0.015),  # hover, turning the fingers across the can's long axis
+              (0.0, 0.0, 1, 25, 0.01),  # descend to the can's centre (standing: 2 cm above it)
+              (0.0, 1.0, 3, 3, None),  # close
+              (0.15, 1.0, 10**6, 10**6, None))  # lift and hold
+CAN_STEP = 0.03  # the largest hand motion the expert asks for in one step, before the arm's lag
+ARM_SHARE = 0.38  # the share of a commanded step the arm makes within one control step (measured: 0.0076 / 0.02)
+
+
+def pick_coke_can_expert(env: GooglePickCokeCanEnv):
+    """A waypoint grasp on the true can pose: each step asks for what is left to the phase's goal divided by the
+    share of a step the arm makes (so it arrives instead of creeping), and turns the fingers to close across the
+    can's long axis (a standing can: any way). Actions are SIMPLER's (base frame; the base faces -x)."""
+    can = env.objs[env.can]
+    left, right = (env.agent.robot.links_map[f"link_finger_{s}"] for s in ("left", "right"))
+    state = {"phase": 0, "k": 0}
+
+    def yaw_error() -> float:
+        closing = (left.pose.p[0] - right.pose.p[0]).numpy()
+        axis = can.pose.to_transformation_matrix()[0, :3, 1].numpy()  # the can's long axis
+        if abs(axis[2]) > 0.7:
+            return 0.0
+        want = np.arctan2(axis[1], axis[0]) + np.pi / 2
+        return float((want - np.arctan2(closing[1], closing[0]) + np.pi / 2) % np.pi - np.pi / 2)
+
+    def goal(phase: int) -> np.ndarray:
+        centre = can.pose.p[0].numpy()
+        lift = 0.02 if env.orientation == "standing" else 0.0
+        return centre + [0.0, 0.0, lift + CAN_PHASES[phase][0]]
+
+    def act(obs, t: int) -> np.ndarray:
+        err = goal(state["phase"]) - env.agent.tcp.pose.p[0].numpy()
+        _, _, k_min, k_max, tol = CAN_PHASES[state["phase"]]
+        near = tol is None or (np.linalg.norm(err) < tol and (state["phase"] or abs(yaw_error()) < 0.1))
+        last = state["phase"] == len(CAN_PHASES) - 1
+        if not last and (state["k"] >= k_max or (state["k"] >= k_min and near)):
+            state["phase"], state["k"] = state["phase"] + 1, 0
+            err = goal(state["phase"]) - env.agent.tcp.pose.p[0].numpy()
+        state["k"] += 1
+        _, grip, *_ = CAN_PHASES[state["phase"]]
+        world = np.zeros(3) if grip and state["phase"] == 2 else np.clip(
+            np.clip(err, -CAN_STEP, CAN_STEP) / ARM_SHARE, -2 * CAN_STEP, 2 * CAN_STEP)
+        yaw = float(np.clip(yaw_error() / ARM_SHARE, -0.3, 0.3)) if state["phase"] == 0 else 0.0
+        opening = -1.0 if t == 0 else 0.0  # open once; then only the close phase moves the fingers
+        return np.array([-world[0], -world[1], world[2], 0.0, 0.0, yaw, grip or opening], np.float32)
+
+    return act
 
 
 @register_env("PCDGooglePickCokeCan-v1", max_episode_steps=80)
